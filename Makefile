@@ -1,0 +1,29 @@
+# Thin wrapper over CMake + CTest so the quick start is two commands.
+#   make demo   install deps, build, run the end-to-end demo
+#   make test   install deps, build, run every test
+BUILD ?= build
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+
+.PHONY: deps configure build test demo bench clean
+
+deps:
+	bash scripts/install-deps
+
+configure: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
+
+demo: build
+	bash scripts/demo
+
+bench: build
+	bash scripts/bench
+
+clean:
+	rm -rf $(BUILD)

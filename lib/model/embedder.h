@@ -1,0 +1,65 @@
+// The embedding network as the rest of the system sees it: Cartesian radar images in,
+// MC-dropout embedding families out. This header is deliberately free of libtorch so
+// that servers, evaluation and tools can use a model without compiling torch headers;
+// the implementation lives beside it in lib/model.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+
+namespace radarplace::model {
+
+// What a trained model is and what input it takes (also written as model.json).
+struct ModelInfo {
+  std::string model_id;          // content hash of the weights; embeddings carry it
+  std::string backbone;          // "vgg19", "resnet152" or "lite"
+  int width = 128;               // W: Cartesian input is W×W
+  double metres_per_pixel = 1.0;
+  int dim = 0;                   // d: embedding length
+  int default_samples = 24;      // T for families when the caller passes 0
+  double dropout = 0.5;          // p of the head's dropout layers
+  std::string strategy;          // batch strategy it was trained with
+};
+
+// A scan's family: T embeddings with dropout active, as per-dimension mean and
+// variance, and the deterministic (dropout off) embedding. All L2-normalised before
+// the statistics are taken. mean/variance are empty when only deterministic was asked.
+struct EmbeddingFamily {
+  std::vector<float> mean;
+  std::vector<float> variance;
+  std::vector<float> deterministic;
+  int samples = 0;
+};
+
+struct EmbedOptions {
+  int samples = 0;               // T; 0 = ModelInfo::default_samples
+  bool deterministic_only = false;
+  uint64_t seed = 0;             // dropout masks are drawn from this seed when non-zero
+};
+
+struct RuntimeOptions {
+  std::string device = "cpu";    // "cpu" or "cuda" (when libtorch was built with it)
+  int threads = 0;               // intra-op threads; 0 = all cores of this machine
+};
+
+// Thread-safe: Embed may be called concurrently from several threads.
+class Embedder {
+ public:
+  virtual ~Embedder() = default;
+  virtual const ModelInfo& info() const = 0;
+  // `images` holds n × W × W floats in [0, 1], row-major, W = info().width.
+  // Returns n families in order. The trunk runs once per image; the head T times.
+  virtual absl::StatusOr<std::vector<EmbeddingFamily>> Embed(const float* images, int n,
+                                                             const EmbedOptions& options) = 0;
+};
+
+// Loads a model folder written by `radarplace train` (or a Python TorchScript export
+// following docs/model-format.md). Errors name the file and what is wrong.
+absl::StatusOr<std::unique_ptr<Embedder>> LoadEmbedder(const std::string& model_dir,
+                                                       const RuntimeOptions& options = {});
+
+}  // namespace radarplace::model

@@ -1,0 +1,6 @@
+# One GoogleTest executable per module, mirroring lib/, server/ and client/.
+foreach(module common radar sim model train place baseline eval server client cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
