@@ -1,0 +1,80 @@
+// Unsupervised training of the radar embedding network (paper §III; DESIGN.md §1):
+// batches of instance pairs drawn from radar forays by one of the batch strategies
+// vR / vT / vTR / vTR2, Ye et al.'s invariant & spreading instance loss, Adam.
+//
+// This header is deliberately free of libtorch so that tools (e.g. `radarplace
+// ablation`) can train models without compiling torch headers.
+//
+// Thread-safety: Train() may be called from any thread but uses libtorch's global
+// intra-op thread count and RNG; do not run two trainings concurrently in one process.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+
+namespace radarplace::train {
+
+struct TrainOptions {
+  // Foray directories (Oxford or MulRan layout) that training samples from. Required.
+  std::vector<std::string> train_forays;
+  // Output folder: receives the model (model.json + weights), checkpoints, train_log.csv
+  // and loss_curve.png. Created if missing. Required.
+  std::string out_dir;
+
+  std::string strategy = "vTR2";  // "vR", "vT", "vTR" or "vTR2"
+  // "lite" (W=128, 1.0 m/px, narrow VGG-style, d=256) or "paper" (VGG-19, W=256,
+  // 0.5 m/px, d=4096). The fields below override the preset when set (non-empty / > 0).
+  std::string preset = "lite";
+  std::string backbone;            // "vgg19", "resnet152" or "lite"
+  int width = 0;                   // W
+  double metres_per_pixel = 0;     // Cartesian resolution
+  int dim = 0;                     // d
+  double dropout = 0.5;            // p of the head's two dropout layers
+
+  int epochs = 10;
+  int steps_per_epoch = 0;         // 0 = ceil(scans in all forays / batch)
+  int batch = 12;                  // instances per batch (2·batch images through the net)
+  double learning_rate = 3e-4;     // Adam
+  double temperature = 0.1;        // τ of the instance loss
+  double d_min_s = 2.0;            // vT/vTR positive window (0, d_min], vTR2 partner [d_min, d_max]
+  double d_max_s = 6.0;
+  uint64_t seed = 1;               // same seed + same data ⇒ same model (on one device)
+
+  std::string device = "cpu";      // "cpu" or "cuda"
+  int threads = 0;                 // libtorch intra-op threads; 0 = all cores
+  int loader_threads = 2;          // background threads decoding/rolling/remapping scans
+  int prefetch_batches = 4;        // bounded queue of prepared batches
+  bool resume = false;             // continue from out_dir/checkpoint if present
+  bool show_progress = true;       // progress bar / periodic lines on stderr
+
+  // Optional: called after every step (epoch, global step, loss). Runs on the
+  // training thread; keep it cheap.
+  std::function<void(int epoch, int64_t step, double loss)> on_step;
+};
+
+struct TrainResult {
+  std::string model_dir;           // == options.out_dir; LoadEmbedder(model_dir) reads it
+  std::string model_id;            // content hash of the saved weights
+  int epochs_done = 0;             // epochs completed in total (including resumed ones)
+  int64_t steps_done = 0;          // optimiser steps in total
+  double first_loss = 0;           // mean loss of the first epoch run
+  double final_loss = 0;           // mean loss of the last epoch
+  std::vector<double> epoch_losses;  // mean loss per epoch (including resumed ones)
+  double seconds = 0;              // wall time of this call
+  double scans_per_second = 0;     // images through the network per second of training
+};
+
+// Checks options and forays (flags, strategies, windows against the forays' timestamps)
+// without training. Train() calls it first; the CLI calls it to fail fast.
+absl::Status ValidateTrainOptions(const TrainOptions& options);
+
+// Trains (or resumes) and writes the model folder. Errors: invalid options, unreadable
+// forays or scans, a foray too short for the strategy's windows, I/O failures.
+absl::StatusOr<TrainResult> Train(const TrainOptions& options);
+
+}  // namespace radarplace::train
