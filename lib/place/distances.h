@@ -1,0 +1,86 @@
+// Place similarity: the distances the paper compares embeddings with.
+//
+// Deterministic embeddings: cosine distance 1 − a·b/(|a||b|) and Euclidean distance.
+// MC-dropout families (diagonal Gaussians N(μ, σ²)): the Kullback–Leibler divergence
+//   KL(q‖p) = ½ Σ_d [ log(σp²/σq²) + (σq² + (μq − μp)²)/σp² − 1 ]
+// with q the QUERY family and p the MAP family. This direction divides by the map's
+// variances, which are stored once per place, so the map side can be precomputed and a
+// whole query×map matrix becomes one matrix product. The symmetric form
+// ½ (KL(q‖p) + KL(p‖q)) is offered as Metric::kSymmetricKl.
+//
+// Every variance is clamped below at `variance_floor` before use: a dimension that
+// dropout never touches has σ² = 0 and would make the divergence infinite.
+//
+// All functions are pure and thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+
+namespace radarplace::place {
+
+enum class Metric {
+  kCosine,        // 1 − cos(a, b) on deterministic embeddings (or means), in [0, 2]
+  kEuclidean,     // ‖a − b‖₂ on deterministic embeddings (or means)
+  kKl,            // KL(query ‖ map) between diagonal Gaussians
+  kSymmetricKl,   // ½ (KL(q‖p) + KL(p‖q))
+};
+
+// "cosine", "l2", "kl", "symmetric_kl".
+const char* MetricName(Metric metric);
+// Accepts the names above (and "euclidean" for kEuclidean). Error names the bad value.
+absl::StatusOr<Metric> ParseMetric(const std::string& name);
+// Whether the metric needs variances (families) rather than single vectors.
+bool MetricUsesVariance(Metric metric);
+
+inline constexpr float kDefaultVarianceFloor = 1e-6f;
+
+// A row-major rows×dim matrix that the caller owns. `variance` is null for
+// deterministic embeddings; when present it is rows×dim like `mean`.
+struct EmbeddingView {
+  const float* mean = nullptr;
+  const float* variance = nullptr;
+  int64_t rows = 0;
+  int dim = 0;
+};
+
+// Single-pair distances. `d` is the dimension.
+float CosineDistance(const float* a, const float* b, int d);
+float EuclideanDistance(const float* a, const float* b, int d);
+// KL(q‖p) with both variances clamped at `variance_floor`.
+float KlDivergence(const float* mean_q, const float* var_q, const float* mean_p,
+                   const float* var_p, int d, float variance_floor = kDefaultVarianceFloor);
+float SymmetricKlDivergence(const float* mean_q, const float* var_q, const float* mean_p,
+                            const float* var_p, int d,
+                            float variance_floor = kDefaultVarianceFloor);
+// Dispatches on `metric`; variances are ignored by kCosine/kEuclidean.
+float PairDistance(Metric metric, const float* mean_q, const float* var_q, const float* mean_p,
+                   const float* var_p, int d, float variance_floor = kDefaultVarianceFloor);
+
+struct DistanceMatrixOptions {
+  // Tile size: at most block_rows queries × block_cols map rows are expanded into
+  // scratch at once (besides the output), so memory stays O(block·dim).
+  int block_rows = 256;
+  int block_cols = 1024;
+  float variance_floor = kDefaultVarianceFloor;
+};
+
+// out[i·map.rows + j] = distance(query i, map j), computed tile by tile with BLAS sgemm:
+//   cosine/L2 from dot products and norms; KL from the expansion
+//   Σ (μq−μp)²/σp² = Σ μq²/σp² − 2 μq·(μp/σp²) + Σ μp²/σp²  and  Σ σq²/σp² = σq²·(1/σp²),
+// i.e. one product of [σq²+μq², μq] with [1/σp²; −2μp/σp²] per tile.
+// Errors: mismatched dims, missing variances for a KL metric, empty inputs.
+absl::Status DistanceMatrix(Metric metric, const EmbeddingView& queries,
+                            const EmbeddingView& map, std::vector<float>* out,
+                            const DistanceMatrixOptions& options = {});
+
+// The reference: every pair through PairDistance, no BLAS. For tests and benchmarks.
+absl::Status NaiveDistanceMatrix(Metric metric, const EmbeddingView& queries,
+                                 const EmbeddingView& map, std::vector<float>* out,
+                                 float variance_floor = kDefaultVarianceFloor);
+
+}  // namespace radarplace::place

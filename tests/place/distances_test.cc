@@ -1,0 +1,105 @@
+#include "lib/place/distances.h"
+
+#include <cmath>
+#include <random>
+
+#include "gtest/gtest.h"
+
+namespace radarplace::place {
+namespace {
+
+TEST(Distances, CosineAndEuclideanKnownValues) {
+  const float a[] = {1, 0, 0};
+  const float b[] = {0, 2, 0};
+  const float c[] = {3, 0, 0};
+  EXPECT_NEAR(CosineDistance(a, b, 3), 1.0f, 1e-6);
+  EXPECT_NEAR(CosineDistance(a, c, 3), 0.0f, 1e-6);
+  const float neg[] = {-1, 0, 0};
+  EXPECT_NEAR(CosineDistance(a, neg, 3), 2.0f, 1e-6);
+  EXPECT_NEAR(EuclideanDistance(a, b, 3), std::sqrt(5.0f), 1e-6);
+}
+
+TEST(Distances, KlKnownValuesAndDirection) {
+  // 1-d: q = N(0, 1), p = N(1, 2): KL(q‖p) = ½[log 2 + (1 + 1)/2 − 1] = ½ log 2.
+  const float mq[] = {0}, vq[] = {1}, mp[] = {1}, vp[] = {2};
+  EXPECT_NEAR(KlDivergence(mq, vq, mp, vp, 1), 0.5 * std::log(2.0), 1e-6);
+  // KL(p‖q) = ½[log ½ + (2 + 1)/1 − 1] = ½(2 − log 2): different, so the direction matters.
+  EXPECT_NEAR(KlDivergence(mp, vp, mq, vq, 1), 0.5 * (2 - std::log(2.0)), 1e-6);
+  EXPECT_NEAR(SymmetricKlDivergence(mq, vq, mp, vp, 1), 0.5, 1e-6);
+  // Identical families: zero.
+  EXPECT_NEAR(KlDivergence(mp, vp, mp, vp, 1), 0.0, 1e-7);
+}
+
+TEST(Distances, VarianceFloorKeepsZeroVarianceFinite) {
+  const float m1[] = {0.5f, 0.5f}, m2[] = {0.5f, 0.4f}, zero[] = {0, 0};
+  const float kl = KlDivergence(m1, zero, m2, zero, 2, 1e-4f);
+  // Only dim 1 differs: ½ · (0.1² / 1e-4) = 50.
+  EXPECT_NEAR(kl, 50.0f, 1e-2);
+  EXPECT_TRUE(std::isfinite(KlDivergence(m1, zero, m2, zero, 2, 1e-6f)));
+}
+
+TEST(Distances, ParseMetric) {
+  EXPECT_EQ(*ParseMetric("kl"), Metric::kKl);
+  EXPECT_EQ(*ParseMetric("l2"), Metric::kEuclidean);
+  EXPECT_EQ(*ParseMetric("euclidean"), Metric::kEuclidean);
+  EXPECT_EQ(*ParseMetric("symmetric_kl"), Metric::kSymmetricKl);
+  EXPECT_FALSE(ParseMetric("manhattan").ok());
+}
+
+struct Families {
+  std::vector<float> mean, var;
+};
+
+Families RandomFamilies(int n, int d, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> g(0, 1);
+  std::uniform_real_distribution<float> u(1e-3f, 0.05f);
+  Families f;
+  f.mean.resize(size_t(n) * d);
+  f.var.resize(size_t(n) * d);
+  for (int i = 0; i < n; ++i) {
+    double nn = 0;
+    for (int k = 0; k < d; ++k) nn += std::pow(f.mean[i * d + k] = g(rng), 2);
+    for (int k = 0; k < d; ++k) f.mean[i * d + k] /= std::sqrt(nn);  // unit, like embeddings
+    for (int k = 0; k < d; ++k) f.var[i * d + k] = u(rng) * 1e-2f;
+  }
+  f.var[3] = 0;  // one zero variance exercises the floor in both paths
+  return f;
+}
+
+class BlockedMatrix : public ::testing::TestWithParam<Metric> {};
+
+TEST_P(BlockedMatrix, MatchesNaiveAcrossOddBlockSizes) {
+  const int n = 37, m = 53, d = 24;
+  Families q = RandomFamilies(n, d, 1), p = RandomFamilies(m, d, 2);
+  EmbeddingView qv{q.mean.data(), q.var.data(), n, d}, pv{p.mean.data(), p.var.data(), m, d};
+  std::vector<float> naive, blocked;
+  ASSERT_TRUE(NaiveDistanceMatrix(GetParam(), qv, pv, &naive).ok());
+  DistanceMatrixOptions opt;
+  opt.block_rows = 7;
+  opt.block_cols = 10;
+  ASSERT_TRUE(DistanceMatrix(GetParam(), qv, pv, &blocked, opt).ok());
+  ASSERT_EQ(naive.size(), blocked.size());
+  for (size_t i = 0; i < naive.size(); ++i) {
+    EXPECT_NEAR(blocked[i], naive[i], 1e-3 * (1 + std::abs(naive[i]))) << "entry " << i;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllMetrics, BlockedMatrix,
+                         ::testing::Values(Metric::kCosine, Metric::kEuclidean, Metric::kKl,
+                                           Metric::kSymmetricKl));
+
+TEST(Distances, MatrixRejectsBadInput) {
+  std::vector<float> a(6, 1.0f), out;
+  EmbeddingView q{a.data(), nullptr, 2, 3}, p{a.data(), nullptr, 3, 2};
+  EXPECT_FALSE(DistanceMatrix(Metric::kCosine, q, p, &out).ok());  // dims differ
+  p.dim = 3;
+  p.rows = 2;
+  EXPECT_FALSE(DistanceMatrix(Metric::kKl, q, p, &out).ok());  // no variances
+  EXPECT_TRUE(DistanceMatrix(Metric::kCosine, q, p, &out).ok());
+  EXPECT_EQ(out.size(), 4u);
+  EXPECT_FALSE(DistanceMatrix(Metric::kCosine, q, p, nullptr).ok());
+}
+
+}  // namespace
+}  // namespace radarplace::place

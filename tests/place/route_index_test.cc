@@ -1,0 +1,147 @@
+#include "lib/place/route_index.h"
+
+#include <cmath>
+#include <random>
+#include <thread>
+
+#include "gtest/gtest.h"
+
+namespace radarplace::place {
+namespace {
+
+Place MakePlace(int d, std::mt19937* rng, int64_t ts, float var_scale = 1e-3f) {
+  std::normal_distribution<float> g(0, 1);
+  std::uniform_real_distribution<float> u(0.5f, 1.5f);
+  Place p;
+  p.mean.resize(d);
+  p.variance.resize(d);
+  double nn = 0;
+  for (float& v : p.mean) nn += std::pow(v = g(*rng), 2);
+  for (float& v : p.mean) v /= std::sqrt(nn);
+  for (float& v : p.variance) v = u(*rng) * var_scale;
+  p.timestamp_us = ts;
+  p.pose = {double(ts), -double(ts), 0.25};
+  p.run = "teach-" + std::to_string(ts % 3);
+  return p;
+}
+
+TEST(RouteIndex, FindsItselfFirstWithZeroDistances) {
+  std::mt19937 rng(7);
+  RouteIndex index(16);
+  std::vector<Place> places;
+  for (int i = 0; i < 50; ++i) places.push_back(MakePlace(16, &rng, 1000 + i));
+  ASSERT_TRUE(index.AddBatch(places).ok());
+  ASSERT_EQ(index.size(), 50u);
+  for (int i : {0, 17, 49}) {
+    auto r = index.Search(places[i].mean.data(), places[i].variance.data(), {3, 10});
+    ASSERT_TRUE(r.ok()) << r.status();
+    ASSERT_EQ(r->size(), 3u);
+    EXPECT_EQ((*r)[0].place_id, i);
+    EXPECT_NEAR((*r)[0].kl, 0.0f, 1e-3);
+    EXPECT_NEAR((*r)[0].cosine_distance, 0.0f, 1e-5);
+    EXPECT_EQ((*r)[0].timestamp_us, 1000 + i);
+    EXPECT_EQ((*r)[0].run, places[i].run);
+    EXPECT_DOUBLE_EQ((*r)[0].pose.x, places[i].pose.x);
+    EXPECT_LE((*r)[0].kl, (*r)[1].kl);
+    EXPECT_LE((*r)[1].kl, (*r)[2].kl);
+  }
+}
+
+TEST(RouteIndex, KlReRankingUsesStoredVariances) {
+  // Two places equally close in cosine to the query; the one whose family is wide
+  // explains the offset better, so KL(q‖p) prefers it while cosine ties.
+  RouteIndex index(2);
+  Place narrow{{1.0f, 0.1f}, {1e-4f, 1e-4f}, 1, {}, "a"};
+  Place wide{{1.0f, -0.1f}, {1e-1f, 1e-1f}, 2, {}, "a"};
+  ASSERT_TRUE(index.Add(narrow).ok());
+  ASSERT_TRUE(index.Add(wide).ok());
+  const float qm[] = {1.0f, 0.0f}, qv[] = {1e-4f, 1e-4f};
+  auto kl = index.Search(qm, qv, {2, 2, Rerank::kKl});
+  ASSERT_TRUE(kl.ok());
+  EXPECT_EQ((*kl)[0].place_id, 1);
+  EXPECT_NEAR((*kl)[0].cosine_distance, (*kl)[1].cosine_distance, 1e-6);
+  auto cos = index.Search(qm, nullptr, {2, 2, Rerank::kCosine});
+  ASSERT_TRUE(cos.ok());
+  EXPECT_EQ(cos->size(), 2u);
+  EXPECT_FALSE(index.Search(qm, nullptr, {2, 2, Rerank::kKl}).ok());
+}
+
+TEST(RouteIndex, RejectsBadPlacesAndQueries) {
+  RouteIndex index(3);
+  EXPECT_FALSE(index.Add({{1, 0}, {1, 1}, 0, {}, ""}).ok());               // short mean
+  EXPECT_FALSE(index.Add({{1, 0, 0}, {1, -1, 1}, 0, {}, ""}).ok());        // negative variance
+  EXPECT_FALSE(index.Add({{0, 0, 0}, {1, 1, 1}, 0, {}, ""}).ok());         // zero mean
+  EXPECT_FALSE(index.Add({{NAN, 0, 1}, {1, 1, 1}, 0, {}, ""}).ok());       // NaN
+  // AddBatch is all-or-none.
+  EXPECT_FALSE(index.AddBatch({{{1, 0, 0}, {1, 1, 1}, 0, {}, ""}, {{1, 0}, {1}, 0, {}, ""}}).ok());
+  EXPECT_EQ(index.size(), 0u);
+  const float q[] = {1, 0, 0}, v[] = {1, 1, 1};
+  auto empty = index.Search(q, v);
+  ASSERT_TRUE(empty.ok());
+  EXPECT_TRUE(empty->empty());
+  const float zero[] = {0, 0, 0};
+  EXPECT_FALSE(index.Search(zero, v).ok());
+  EXPECT_FALSE(index.Search(q, v, {0, 5}).ok());
+  EXPECT_FALSE(index.GetPlace(0).ok());
+}
+
+TEST(RouteIndex, SerializeRoundTripAndCorruptionDetected) {
+  std::mt19937 rng(3);
+  RouteIndex index(8);
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(index.Add(MakePlace(8, &rng, i)).ok());
+  const std::string bytes = index.Serialize();
+  auto back = RouteIndex::Deserialize(bytes);
+  ASSERT_TRUE(back.ok()) << back.status();
+  ASSERT_EQ(back->size(), 20u);
+  for (int i = 0; i < 20; ++i) {
+    auto a = index.GetPlace(i), b = back->GetPlace(i);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(a->timestamp_us, b->timestamp_us);
+    EXPECT_EQ(a->run, b->run);
+    EXPECT_DOUBLE_EQ(a->pose.yaw, b->pose.yaw);
+    for (int k = 0; k < 8; ++k) {
+      EXPECT_NEAR(a->mean[k], b->mean[k], 1e-6);
+      EXPECT_EQ(a->variance[k], b->variance[k]);
+    }
+  }
+  std::string flipped = bytes;
+  flipped[bytes.size() / 2] ^= 0x40;
+  EXPECT_FALSE(RouteIndex::Deserialize(flipped).ok());
+  EXPECT_FALSE(RouteIndex::Deserialize(bytes.substr(0, bytes.size() - 9)).ok());
+  EXPECT_FALSE(RouteIndex::Deserialize("not an index").ok());
+
+  const std::string path = ::testing::TempDir() + "/route_index_test.idx";
+  ASSERT_TRUE(index.Save(path).ok());
+  auto loaded = RouteIndex::Load(path);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(loaded->size(), 20u);
+  EXPECT_FALSE(RouteIndex::Load(path + ".missing").ok());
+}
+
+TEST(RouteIndex, ConcurrentSearchesWhileAdding) {
+  std::mt19937 rng(11);
+  RouteIndex index(32);
+  std::vector<Place> seed;
+  for (int i = 0; i < 64; ++i) seed.push_back(MakePlace(32, &rng, i));
+  ASSERT_TRUE(index.AddBatch(seed).ok());
+  std::vector<Place> more;
+  for (int i = 0; i < 64; ++i) more.push_back(MakePlace(32, &rng, 100 + i));
+  std::atomic<int> failures{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < 50; ++i) {
+        const Place& q = seed[(t * 13 + i) % seed.size()];
+        auto r = index.Search(q.mean.data(), q.variance.data(), {1, 8});
+        if (!r.ok() || r->empty() || (*r)[0].timestamp_us != q.timestamp_us) ++failures;
+      }
+    });
+  }
+  for (const Place& p : more) ASSERT_TRUE(index.Add(p).ok());
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(index.size(), 128u);
+}
+
+}  // namespace
+}  // namespace radarplace::place
