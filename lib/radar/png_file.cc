@@ -1,0 +1,89 @@
+#include "lib/radar/png_file.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "absl/strings/str_cat.h"
+
+namespace radarplace::radar::internal {
+
+absl::StatusOr<GreyImage> ReadGreyPng(const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) {
+    return absl::NotFoundError(absl::StrCat(path, ": no such file (", std::strerror(errno), ")"));
+  }
+  if (!S_ISREG(st.st_mode)) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": not a regular file"));
+  }
+  cv::Mat image;
+  try {
+    image = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    return absl::DataLossError(absl::StrCat(path, ": cannot decode image: ", e.what()));
+  }
+  if (image.empty()) {
+    return absl::DataLossError(
+        absl::StrCat(path, ": cannot decode image (not a PNG, or truncated)"));
+  }
+  if (image.depth() != CV_8U || image.channels() != 1) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": expected an 8-bit single-channel (grey) PNG, got ", image.channels(),
+        " channel(s) of ", image.elemSize1() * 8, "-bit samples"));
+  }
+  GreyImage out;
+  out.rows = image.rows;
+  out.cols = image.cols;
+  out.pixels.resize(static_cast<size_t>(image.rows) * image.cols);
+  for (int r = 0; r < image.rows; ++r) {
+    std::memcpy(out.pixels.data() + static_cast<size_t>(r) * image.cols, image.ptr<uint8_t>(r),
+                image.cols);
+  }
+  return out;
+}
+
+absl::Status WriteGreyPngAtomically(const std::string& path, const uint8_t* pixels, int rows,
+                                    int cols, int compression) {
+  // cv::Mat over the caller's bytes: no copy before encoding.
+  const cv::Mat image(rows, cols, CV_8UC1, const_cast<uint8_t*>(pixels));
+  std::vector<uchar> encoded;
+  try {
+    if (!cv::imencode(".png", image, encoded, {cv::IMWRITE_PNG_COMPRESSION, compression})) {
+      return absl::InternalError(absl::StrCat(path, ": PNG encoding failed"));
+    }
+  } catch (const cv::Exception& e) {
+    return absl::InternalError(absl::StrCat(path, ": PNG encoding failed: ", e.what()));
+  }
+  // A unique name per process and call, in the target folder so rename stays atomic.
+  static std::atomic<uint64_t> counter{0};
+  const std::string tmp =
+      absl::StrCat(path, ".tmp.", ::getpid(), ".", counter.fetch_add(1, std::memory_order_relaxed));
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (f == nullptr) {
+    return absl::PermissionDeniedError(
+        absl::StrCat(path, ": cannot create ", tmp, ": ", std::strerror(errno)));
+  }
+  const size_t written = std::fwrite(encoded.data(), 1, encoded.size(), f);
+  const bool closed = std::fclose(f) == 0;
+  if (written != encoded.size() || !closed) {
+    std::remove(tmp.c_str());
+    return absl::DataLossError(absl::StrCat(path, ": short write to ", tmp, " (", written, " of ",
+                                            encoded.size(), " bytes)"));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    std::remove(tmp.c_str());
+    return absl::InternalError(
+        absl::StrCat(path, ": cannot rename ", tmp, " into place: ", std::strerror(err)));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace radarplace::radar::internal

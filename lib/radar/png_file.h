@@ -1,0 +1,30 @@
+// Shared PNG plumbing for the radar readers and writers: decode a file into an 8-bit
+// single-channel image with errors that name the file, and write an encoded image
+// atomically (temporary file in the same folder, then rename).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+
+namespace radarplace::radar::internal {
+
+struct GreyImage {
+  int rows = 0;
+  int cols = 0;
+  std::vector<uint8_t> pixels;  // rows × cols, row-major
+};
+
+// Reads `path` as an 8-bit grey PNG. Errors: NotFound when the file is missing,
+// DataLoss when it does not decode, InvalidArgument for another depth or channel count.
+absl::StatusOr<GreyImage> ReadGreyPng(const std::string& path);
+
+// Encodes rows × cols grey bytes as PNG (zlib level `compression`, 0–9) and writes it to
+// `path` via a temporary file and rename, so readers never see a partial file.
+absl::Status WriteGreyPngAtomically(const std::string& path, const uint8_t* pixels, int rows,
+                                    int cols, int compression);
+
+}  // namespace radarplace::radar::internal

@@ -1,0 +1,4 @@
+radarplace_test(radar_test
+  SOURCES oxford_png_test.cc cartesian_test.cc azimuth_roll_test.cc
+  DEPS radarplace_radar opencv_core opencv_imgcodecs opencv_imgproc
+  LABELS unit)

@@ -1,0 +1,168 @@
+#include "lib/radar/cartesian.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace radarplace::radar {
+namespace {
+
+// The SDK's formula in double precision with plain bilinear interpolation (no 1/32
+// quantisation): our output must agree with it to within the quantisation error.
+float ReferencePixel(const PolarScan& scan, const CartesianGeometry& g, int i, int j) {
+  const double m = g.HalfExtentM();
+  const int w = g.width;
+  auto coord = [&](int k) { return w == 1 ? 0.0 : -m + k * 2.0 * m / (w - 1); };
+  const double x = -coord(i), y = coord(j);
+  const double r = std::hypot(x, y);
+  double theta = std::atan2(y, x);
+  if (theta < 0) theta += 2 * M_PI;
+  const double res = scan.range_resolution_m;
+  const double u = std::max(0.0, (r - res / 2) / res);
+  const double step = scan.azimuths_rad[1] - scan.azimuths_rad[0];
+  const double v = (theta - scan.azimuths_rad[0]) / step + 1;
+  const int a = scan.num_azimuths();
+  auto sample = [&](int padded_row, int col) -> double {
+    if (padded_row < 0 || padded_row > a + 1 || col < 0 || col >= scan.num_bins) return 0;
+    const int row = padded_row == 0 ? a - 1 : (padded_row == a + 1 ? 0 : padded_row - 1);
+    return scan.at(row, col) / 255.0;
+  };
+  const int u0 = static_cast<int>(std::floor(u)), v0 = static_cast<int>(std::floor(v));
+  const double fu = u - u0, fv = v - v0;
+  return static_cast<float>((1 - fv) * ((1 - fu) * sample(v0, u0) + fu * sample(v0, u0 + 1)) +
+                            fv * ((1 - fu) * sample(v0 + 1, u0) + fu * sample(v0 + 1, u0 + 1)));
+}
+
+TEST(CartesianTest, BrightBinLandsOnTheSdkPixelOddWidth) {
+  // W = 5, 1 m/px: pixel coordinates −2..2, sensor at the centre pixel (2, 2).
+  // res 0.8 m: the pixel 2 m ahead has u = (2 − 0.4)/0.8 = 2, i.e. exactly bin 2.
+  CartesianGeometry g{5, 1.0};
+  PolarScan scan = MakeEmptyScan(4, 8, 0.8);
+  scan.row(0)[2] = 255;  // θ = 0: ahead → row 0, column 2 (top centre)
+  scan.row(1)[2] = 255;  // θ = π/2: right → row 2, column 4
+  PolarToCartesian p2c(g, 4, 8, 0.8);
+  const std::vector<float> img = p2c.Convert(scan);
+  EXPECT_FLOAT_EQ(img[0 * 5 + 2], 1.0f);
+  EXPECT_FLOAT_EQ(img[2 * 5 + 4], 1.0f);
+  EXPECT_FLOAT_EQ(img[4 * 5 + 2], 0.0f);  // behind: row 2 (θ = π) is dark
+  EXPECT_FLOAT_EQ(img[2 * 5 + 0], 0.0f);  // left: row 3 (θ = 3π/2) is dark
+  EXPECT_FLOAT_EQ(img[2 * 5 + 2], 0.0f);  // centre: u clipped to 0, bin 0 of row 0 is dark
+
+  // The centre pixel has r = 0 → u clipped to 0. Its x is the SDK's −coords[2] = −0.0,
+  // and atan2(+0, −0) = π, so it samples bin 0 of the row at θ = π (row 2), not row 0.
+  scan.row(0)[0] = 17;
+  scan.row(2)[0] = 51;
+  EXPECT_FLOAT_EQ(p2c.Convert(scan)[2 * 5 + 2], 51 / 255.0f);
+}
+
+TEST(CartesianTest, EvenWidthUsesHalfPixelCentres) {
+  // W = 4, 1 m/px: coordinates −1.5, −0.5, 0.5, 1.5 (no pixel at the sensor).
+  CartesianGeometry g{4, 1.0};
+  EXPECT_DOUBLE_EQ(g.HalfExtentM(), 1.5);
+  // Pixel (0, 2): x = 1.5, y = 0.5 → r = √2.5, θ = atan2(0.5, 1.5).
+  const double r = std::sqrt(2.5), theta = std::atan2(0.5, 1.5);
+  const int a_count = 64;
+  const double res = 0.1;
+  const int bin = static_cast<int>(std::lround((r - res / 2) / res));
+  const int az = static_cast<int>(std::lround(theta / (2 * M_PI / a_count)));
+  PolarScan scan = MakeEmptyScan(a_count, 32, res);
+  scan.row(az)[bin] = 255;
+  const std::vector<float> img = PolarToCartesian(g, a_count, 32, res).Convert(scan);
+  int best = 0;
+  for (int p = 1; p < 16; ++p) if (img[p] > img[best]) best = p;
+  EXPECT_EQ(best, 0 * 4 + 2);
+  EXPECT_GT(img[best], 0.3f);
+  EXPECT_NEAR(img[best], ReferencePixel(scan, g, 0, 2), 0.03);
+}
+
+TEST(CartesianTest, MatchesSdkFormulaOnRandomScan) {
+  std::mt19937 rng(3);
+  PolarScan scan = MakeEmptyScan(400, 400, 0.0432 * 4);
+  for (auto& p : scan.power) p = static_cast<uint8_t>(rng());
+  for (const CartesianGeometry g : {CartesianGeometry{64, 1.0}, CartesianGeometry{65, 0.9}}) {
+    PolarToCartesian p2c = PolarToCartesian::ForScan(g, scan);
+    const std::vector<float> img = p2c.Convert(scan);
+    ASSERT_EQ(img.size(), static_cast<size_t>(g.width * g.width));
+    double worst = 0;
+    for (int i = 0; i < g.width; ++i) {
+      for (int j = 0; j < g.width; ++j) {
+        worst = std::max<double>(worst, std::abs(img[i * g.width + j] - ReferencePixel(scan, g, i, j)));
+      }
+    }
+    // 1/64 pixel of rounding on each axis over neighbours that differ by at most 1.
+    EXPECT_LT(worst, 2.0 / 64 + 1e-4) << "W=" << g.width;
+  }
+}
+
+TEST(CartesianTest, ReproducesRemapQuantisationToOneThirtySecond) {
+  // Power equal to the bin index makes the image value u/255 exactly, so the stored
+  // value reveals the sampled u: cv::remap rounds it to a multiple of 1/32.
+  PolarScan scan = MakeEmptyScan(16, 200, 0.25);
+  for (int a = 0; a < 16; ++a) for (int b = 0; b < 200; ++b) scan.row(a)[b] = b;
+  CartesianGeometry g{33, 0.37};
+  const std::vector<float> img = PolarToCartesian(g, 16, 200, 0.25).Convert(scan);
+  for (float value : img) {
+    const double u32 = value * 255.0 * 32;
+    ASSERT_NEAR(u32, std::round(u32), 2e-3) << value;
+  }
+}
+
+TEST(CartesianTest, WrapsBetweenLastAndFirstAzimuth) {
+  // Only row 0 is bright. A pixel halfway between the last azimuth (A−1)·Δθ and 2π
+  // samples half of row A−1 and half of row 0 through the SDK's wrapped extra row.
+  const int a_count = 8;
+  PolarScan scan = MakeEmptyScan(a_count, 64, 1.0);
+  for (int b = 0; b < 64; ++b) scan.row(0)[b] = 255;
+  CartesianGeometry g{101, 1.0};  // coordinates −50..50 m
+  const std::vector<float> img = PolarToCartesian(g, a_count, 64, 1.0).Convert(scan);
+  // θ = 2π − Δθ/2 = 337.5°: find the pixel at radius ~40 m closest to that bearing.
+  const double theta = 2 * M_PI - M_PI / a_count;
+  const int i = 50 - static_cast<int>(std::lround(40 * std::cos(theta)));
+  const int j = 50 + static_cast<int>(std::lround(40 * std::sin(theta)));
+  EXPECT_NEAR(img[i * 101 + j], 0.5f, 0.05f);
+  EXPECT_NEAR(img[i * 101 + j], ReferencePixel(scan, g, i, j), 1.0 / 32);
+}
+
+TEST(CartesianTest, CroppingToBinsNeededChangesNothing) {
+  std::mt19937 rng(5);
+  PolarScan scan = MakeEmptyScan(400, 3768, 0.0432);
+  for (auto& p : scan.power) p = static_cast<uint8_t>(rng());
+  CartesianGeometry g{128, 1.0};
+  const int needed = g.BinsNeeded(0.0432);
+  ASSERT_LT(needed, 3768);
+  EXPECT_GE(needed, static_cast<int>(std::sqrt(2.0) * 63.5 / 0.0432));
+  PolarScan cropped = MakeEmptyScan(400, needed, 0.0432);
+  for (int a = 0; a < 400; ++a) std::copy(scan.row(a), scan.row(a) + needed, cropped.row(a));
+  const std::vector<float> full = PolarToCartesian(g, 400, 3768, 0.0432).Convert(scan);
+  const std::vector<float> crop = PolarToCartesian(g, 400, needed, 0.0432).Convert(cropped);
+  EXPECT_EQ(full, crop);
+  // A table for the full scan also accepts the cropped one (missing bins read as 0).
+  EXPECT_EQ(PolarToCartesian(g, 400, 3768, 0.0432).Convert(cropped), full);
+}
+
+TEST(CartesianTest, FirstAzimuthOffsetShiftsTheImage) {
+  // Azimuths starting at encoder count 7 (half a step): ForScan takes θ0 from the scan.
+  PolarScan scan = MakeEmptyScan(400, 100, 1.0);
+  for (int a = 0; a < 400; ++a) scan.azimuths_rad[a] = (a * 14 + 7) / 5600.0 * 2 * M_PI;
+  std::mt19937 rng(9);
+  for (auto& p : scan.power) p = static_cast<uint8_t>(rng());
+  CartesianGeometry g{40, 2.0};
+  const std::vector<float> img = PolarToCartesian::ForScan(g, scan).Convert(scan);
+  double worst = 0;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j)
+      worst = std::max<double>(worst, std::abs(img[i * 40 + j] - ReferencePixel(scan, g, i, j)));
+  EXPECT_LT(worst, 2.0 / 64 + 1e-4);
+}
+
+TEST(CartesianTest, CheckCompatibleRejectsWrongAzimuthCount) {
+  PolarToCartesian p2c(CartesianGeometry{16, 1.0}, 400, 100, 0.5);
+  EXPECT_TRUE(p2c.CheckCompatible(MakeEmptyScan(400, 50, 0.5)).ok());
+  absl::Status wrong = p2c.CheckCompatible(MakeEmptyScan(399, 100, 0.5));
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.message().find("399"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace radarplace::radar
