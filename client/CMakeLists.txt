@@ -1,1 +1,17 @@
-# Filled in by the client module.
+# The fleet client: a thin library (gRPC + lib/radar; no libtorch, no FAISS) and the
+# radarplace-client tool.
+radarplace_library(radarplace_client
+  SOURCES connection.cc shard_map.cc scan_preparation.cc localize_session.cc
+          radarplace_client.cc foray_places.cc latency_recorder.cc recall_summary.cc
+          load_test.cc
+  DEPS PUBLIC radarplace_proto radarplace_radar absl::status absl::statusor absl::strings
+              absl::str_format
+       PRIVATE nlohmann_json::nlohmann_json)
+
+add_executable(radarplace-client
+  cli/main.cc cli/client_flags.cc cli/teach_command.cc cli/localize_command.cc
+  cli/routes_command.cc cli/loadtest_command.cc)
+target_compile_options(radarplace-client PRIVATE ${RADARPLACE_WARNINGS})
+target_link_libraries(radarplace-client PRIVATE radarplace_client radarplace_common
+                      nlohmann_json::nlohmann_json)
+install(TARGETS radarplace-client RUNTIME DESTINATION bin)

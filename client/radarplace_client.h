@@ -1,0 +1,114 @@
+// The fleet client: what a vehicle or an operator uses to talk to radarplace.
+//
+// It holds one Connection per map shard (and one to an embedding server for
+// GetModelInfo) and sends every route call to the shard that owns the route
+// (ShardMap). Calls retry on UNAVAILABLE with exponential backoff; every other
+// status is returned as the server gave it, with the call, route and target added
+// to the message. No libtorch, no FAISS: only gRPC, protobuf and lib/radar.
+//
+// Thread-safe: all methods may be called concurrently.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "client/connection.h"
+#include "client/localize_session.h"
+#include "client/shard_map.h"
+#include "radarplace/v1/embedding.pb.h"
+#include "radarplace/v1/map.pb.h"
+
+namespace radarplace::client {
+
+struct ClientOptions {
+  // Map shards, each a gRPC target ("host:port", "dns:///name:port"). One is the
+  // common case; with several, routes are spread over them (ShardMap).
+  std::vector<std::string> map_targets;
+  // Optional placement file pinning routes to shards (see shard_map.h).
+  std::string placement_path;
+  // Where GetModelInfo goes; empty = the first map target (one binary serving both).
+  std::string embedding_target;
+  ConnectionOptions connection;
+};
+
+// Teach places, read one at a time so an upload never holds the whole run in memory.
+// Read may be called again from index 0 when an upload is retried.
+class TeachPlaceSource {
+ public:
+  virtual ~TeachPlaceSource() = default;
+  virtual size_t size() const = 0;
+  virtual absl::Status Read(size_t index, v1::TeachPlace* place) = 0;
+};
+
+struct UploadProgress {
+  size_t places_sent = 0;
+  size_t places_total = 0;
+  uint64_t bytes_sent = 0;
+  int attempt = 1;
+};
+using UploadProgressFn = std::function<void(const UploadProgress&)>;
+
+struct RouteOnShard {
+  std::string shard;
+  v1::RouteInfo route;
+};
+
+struct RouteListing {
+  std::vector<RouteOnShard> routes;    // from every shard that answered, sorted by id
+  std::vector<absl::Status> failures;  // one per shard that did not answer
+};
+
+class RadarplaceClient {
+ public:
+  // Errors: no targets, duplicated targets, a bad placement file.
+  static absl::StatusOr<std::unique_ptr<RadarplaceClient>> Create(const ClientOptions& options);
+
+  const ShardMap& shards() const { return shard_map_; }
+  // The connection to the shard owning `route_id`.
+  const Connection& ShardFor(const std::string& route_id) const;
+
+  absl::StatusOr<v1::ModelInfo> GetModelInfo() const;
+
+  // One query; request.route_id picks the shard. `request_bytes`/`response_bytes`,
+  // when given, receive the serialised sizes.
+  absl::StatusOr<v1::LocalizeResponse> LocalizeScan(const v1::LocalizeRequest& request,
+                                                    size_t* request_bytes = nullptr,
+                                                    size_t* response_bytes = nullptr) const;
+
+  // A streaming session to the route's shard (see localize_session.h).
+  std::unique_ptr<LocalizeSession> OpenLocalizeSession(const std::string& route_id, int window,
+                                                       uint32_t top_k = 5,
+                                                       uint32_t samples = 0) const;
+
+  // Streams `header` then every place of `source` to the route's shard. The route
+  // changes only if the whole stream succeeds. Retried from the start on UNAVAILABLE.
+  absl::StatusOr<v1::UploadTeachRunResponse> UploadTeachRun(
+      const v1::TeachRunHeader& header, TeachPlaceSource& source,
+      const UploadProgressFn& progress = nullptr) const;
+
+  // Routes from every shard; shards that fail are listed in `failures`.
+  RouteListing ListRoutes() const;
+  absl::StatusOr<v1::RouteInfo> GetRoute(const std::string& route_id) const;
+  // True if the route existed.
+  absl::StatusOr<bool> DeleteRoute(const std::string& route_id) const;
+
+ private:
+  RadarplaceClient(ShardMap shard_map, std::vector<std::unique_ptr<Connection>> shards,
+                   std::unique_ptr<Connection> embedding);
+  grpc::Status UploadAttempt(grpc::ClientContext* context, const Connection& shard,
+                             const v1::TeachRunHeader& header, TeachPlaceSource& source,
+                             const UploadProgressFn& progress, int attempt,
+                             v1::UploadTeachRunResponse* response,
+                             absl::Status* source_error) const;
+
+  ShardMap shard_map_;
+  std::vector<std::unique_ptr<Connection>> shards_;  // parallel to shard_map_.shards()
+  std::unique_ptr<Connection> embedding_;
+};
+
+}  // namespace radarplace::client
