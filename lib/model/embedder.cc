@@ -1,0 +1,188 @@
+// Embedder implementations: the native C++ network (model.json runtime "native") and a
+// scripted TorchScript module exposing trunk() and head() (runtime "torchscript").
+#include "lib/model/embedder.h"
+
+#include <algorithm>
+#include <cstring>
+#include <thread>
+
+#include <torch/script.h>
+
+#include "absl/strings/str_cat.h"
+#include "lib/model/model_folder.h"
+#include "lib/model/model_manifest.h"
+
+namespace radarplace::model {
+namespace {
+
+// Images per trunk call: bounds activation memory (VGG-19 at W=256 needs ~40 MB/image).
+constexpr int kChunk = 16;
+
+absl::StatusOr<torch::Device> ParseDevice(const std::string& device) {
+  if (device == "cpu") return torch::Device(torch::kCPU);
+  if (device == "cuda") {
+    if (!torch::cuda::is_available()) {
+      return absl::FailedPreconditionError(
+          "device cuda requested but this libtorch has no CUDA device available");
+    }
+    return torch::Device(torch::kCUDA);
+  }
+  return absl::InvalidArgumentError(absl::StrCat("device: expected cpu or cuda, got '", device, "'"));
+}
+
+void ApplyThreads(int threads) {
+  const int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (torch::get_num_threads() != n) torch::set_num_threads(n);
+}
+
+void CopyRow(const torch::Tensor& matrix, int64_t row, std::vector<float>* out) {
+  const auto r = matrix[row].contiguous();
+  out->assign(r.data_ptr<float>(), r.data_ptr<float>() + r.numel());
+}
+
+// Shared MC-dropout bookkeeping: given a way to compute the trunk features, the
+// deterministic embedding and T stochastic samples of a chunk, fill the families.
+class EmbedderBase : public Embedder {
+ public:
+  EmbedderBase(ModelInfo info, torch::Device device) : info_(std::move(info)), device_(device) {}
+  const ModelInfo& info() const override { return info_; }
+
+  absl::StatusOr<std::vector<EmbeddingFamily>> Embed(const float* images, int n,
+                                                     const EmbedOptions& options) override {
+    if (n < 0) return absl::InvalidArgumentError(absl::StrCat("Embed: n must be >= 0, got ", n));
+    if (n > 0 && images == nullptr) return absl::InvalidArgumentError("Embed: images is null");
+    const int samples = options.samples > 0 ? options.samples : info_.default_samples;
+    const int w = info_.width;
+    std::vector<EmbeddingFamily> families(n);
+    std::optional<at::Generator> generator;
+    if (options.seed != 0) generator = at::make_generator<at::CPUGeneratorImpl>(options.seed);
+    try {
+      c10::InferenceMode inference;
+      for (int start = 0; start < n; start += kChunk) {
+        const int count = std::min(kChunk, n - start);
+        auto x = torch::from_blob(const_cast<float*>(images) + static_cast<size_t>(start) * w * w,
+                                  {count, 1, w, w}, torch::kFloat32)
+                     .to(device_);
+        torch::Tensor det, stoch;
+        Run(x, options.deterministic_only ? 0 : samples, generator, &det, &stoch);
+        det = det.to(torch::kCPU).contiguous();
+        torch::Tensor mean, var;
+        if (stoch.defined()) {
+          stoch = stoch.to(torch::kCPU).view({count, samples, -1});
+          mean = stoch.mean(1).contiguous();
+          var = stoch.var(1, /*unbiased=*/false).contiguous();
+        }
+        for (int i = 0; i < count; ++i) {
+          auto& f = families[start + i];
+          CopyRow(det, i, &f.deterministic);
+          if (mean.defined()) {
+            CopyRow(mean, i, &f.mean);
+            CopyRow(var, i, &f.variance);
+            f.samples = samples;
+          }
+        }
+      }
+    } catch (const c10::Error& e) {
+      return absl::InternalError(absl::StrCat("Embed failed: ", e.what_without_backtrace()));
+    }
+    return families;
+  }
+
+ protected:
+  // det: [n, d] deterministic embeddings; stoch (when samples > 0): [n·T, d], sample t of
+  // image i at row i·T + t. Both L2-normalised.
+  virtual void Run(const torch::Tensor& x, int samples, std::optional<at::Generator> generator,
+                   torch::Tensor* det, torch::Tensor* stoch) = 0;
+
+  ModelInfo info_;
+  torch::Device device_;
+};
+
+class NativeEmbedder : public EmbedderBase {
+ public:
+  NativeEmbedder(ModelInfo info, torch::Device device, EmbeddingNet net)
+      : EmbedderBase(std::move(info), device), net_(std::move(net)) {
+    net_->to(device_);
+    net_->eval();
+  }
+
+ protected:
+  void Run(const torch::Tensor& x, int samples, std::optional<at::Generator> generator,
+           torch::Tensor* det, torch::Tensor* stoch) override {
+    // fc6 sits before the first dropout, so it is shared by all T samples too.
+    const auto hidden = net_->HeadPre(net_->Trunk(x));
+    *det = net_->HeadPost(hidden, false);
+    if (samples > 0) {
+      *stoch = net_->HeadPost(hidden.repeat_interleave(samples, 0), true, generator);
+    }
+  }
+
+ private:
+  EmbeddingNet net_;
+};
+
+// Convention (docs/model-format.md): trunk(x: Tensor[n,1,W,W]) -> Tensor[n,F];
+// head(features: Tensor[n,F], stochastic: bool) -> Tensor[n,d]. Outputs are
+// L2-normalised here whether or not the module already does it. The seed of
+// EmbedOptions is not applied (the module draws masks from libtorch's global RNG).
+class ScriptedEmbedder : public EmbedderBase {
+ public:
+  ScriptedEmbedder(ModelInfo info, torch::Device device, torch::jit::Module module)
+      : EmbedderBase(std::move(info), device), module_(std::move(module)) {
+    module_.to(device_);
+    module_.eval();
+  }
+
+ protected:
+  void Run(const torch::Tensor& x, int samples, std::optional<at::Generator>,
+           torch::Tensor* det, torch::Tensor* stoch) override {
+    const auto features = module_.get_method("trunk")({x}).toTensor();
+    auto head = module_.get_method("head");
+    *det = Normalise(head({features, false}).toTensor());
+    if (samples > 0) {
+      *stoch = Normalise(head({features.repeat_interleave(samples, 0), true}).toTensor());
+    }
+  }
+
+ private:
+  static torch::Tensor Normalise(const torch::Tensor& x) {
+    return x / x.norm(2, {1}, true).clamp_min(1e-12);
+  }
+  torch::jit::Module module_;
+};
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<Embedder>> LoadEmbedder(const std::string& model_dir,
+                                                       const RuntimeOptions& options) {
+  auto manifest = ReadManifest(model_dir);
+  if (!manifest.ok()) return manifest.status();
+  auto device = ParseDevice(options.device);
+  if (!device.ok()) return device.status();
+  ApplyThreads(options.threads);
+  if (manifest->runtime == "native") {
+    auto net = LoadNativeNetwork(model_dir, *manifest);
+    if (!net.ok()) return net.status();
+    return std::unique_ptr<Embedder>(
+        new NativeEmbedder(manifest->info, *device, std::move(*net)));
+  }
+  const std::string path = model_dir + "/" + manifest->torchscript_file;
+  torch::jit::Module module;
+  try {
+    module = torch::jit::load(path);
+  } catch (const c10::Error& e) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ": cannot load TorchScript: ", e.what_without_backtrace()));
+  }
+  for (const char* method : {"trunk", "head"}) {
+    if (!module.find_method(method)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, ": TorchScript module lacks method '", method,
+          "' (expected trunk(x) and head(features, stochastic); see docs/model-format.md)"));
+    }
+  }
+  return std::unique_ptr<Embedder>(
+      new ScriptedEmbedder(manifest->info, *device, std::move(module)));
+}
+
+}  // namespace radarplace::model

@@ -1,0 +1,148 @@
+#include "lib/model/model_folder.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+
+namespace radarplace::model {
+
+c10::Dict<std::string, torch::Tensor> StateDict(EmbeddingNetImpl& net) {
+  c10::Dict<std::string, torch::Tensor> dict;
+  torch::NoGradGuard no_grad;
+  for (const auto& item : net.named_parameters()) {
+    dict.insert(item.key(), item.value().detach().to(torch::kCPU).contiguous());
+  }
+  for (const auto& item : net.named_buffers()) {
+    dict.insert(item.key(), item.value().detach().to(torch::kCPU).contiguous());
+  }
+  return dict;
+}
+
+absl::Status SaveWeights(EmbeddingNetImpl& net, const std::string& path) {
+  std::vector<char> bytes;
+  try {
+    bytes = torch::pickle_save(torch::IValue(StateDict(net)));
+  } catch (const c10::Error& e) {
+    return absl::InternalError(absl::StrCat(path, ": pickling weights failed: ", e.what()));
+  }
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    if (!out) return absl::InternalError(absl::StrCat(tmp, ": write failed"));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    return absl::InternalError(absl::StrCat("rename ", tmp, " -> ", path, " failed"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status LoadWeights(EmbeddingNetImpl& net, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat(path, ": cannot open weights"));
+  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  c10::impl::GenericDict dict(c10::StringType::get(), c10::TensorType::get());
+  try {
+    auto value = torch::pickle_load(bytes);
+    if (!value.isGenericDict()) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ": expected a pickled dict"));
+    }
+    dict = value.toGenericDict();
+  } catch (const c10::Error& e) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": unreadable weights: ", e.what()));
+  }
+  torch::NoGradGuard no_grad;
+  auto copy_into = [&](const std::string& name, torch::Tensor target) -> absl::Status {
+    auto it = dict.find(name);
+    if (it == dict.end()) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ": missing tensor '", name, "'"));
+    }
+    if (!it->value().isTensor()) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ": '", name, "' is not a tensor"));
+    }
+    const auto source = it->value().toTensor();
+    if (source.sizes() != target.sizes()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, ": '", name, "' expected shape ", c10::str(target.sizes()), ", got ",
+          c10::str(source.sizes())));
+    }
+    target.copy_(source);
+    return absl::OkStatus();
+  };
+  for (auto& item : net.named_parameters()) {
+    if (auto s = copy_into(item.key(), item.value()); !s.ok()) return s;
+  }
+  for (auto& item : net.named_buffers()) {
+    if (auto s = copy_into(item.key(), item.value()); !s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
+
+std::string WeightsHash(EmbeddingNetImpl& net) {
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* data, size_t n) {
+    const auto* p = static_cast<const uint8_t*>(data);
+    for (size_t i = 0; i < n; ++i) {
+      h ^= p[i];
+      h *= 1099511628211ull;
+    }
+  };
+  const auto dict = StateDict(net);
+  std::vector<std::string> names;
+  for (const auto& entry : dict) names.push_back(entry.key());
+  std::sort(names.begin(), names.end());
+  for (const auto& name : names) {
+    mix(name.data(), name.size());
+    const auto t = dict.at(name);
+    for (int64_t s : t.sizes()) mix(&s, sizeof(s));
+    mix(t.data_ptr(), t.numel() * t.element_size());
+  }
+  return absl::StrFormat("%016x", h);
+}
+
+NetworkConfig ConfigFromInfo(const ModelInfo& info) {
+  NetworkConfig config;
+  config.backbone = info.backbone;
+  config.width = info.width;
+  config.metres_per_pixel = info.metres_per_pixel;
+  config.dim = info.dim;
+  config.dropout = info.dropout;
+  return config;
+}
+
+absl::StatusOr<ModelManifest> SaveModelFolder(const std::string& dir, EmbeddingNetImpl& net,
+                                              ModelManifest manifest) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return absl::InternalError(absl::StrCat(dir, ": cannot create: ", ec.message()));
+  const auto& c = net.config();
+  manifest.runtime = "native";
+  manifest.weights_file = kWeightsFile;
+  manifest.info.backbone = c.backbone;
+  manifest.info.width = c.width;
+  manifest.info.metres_per_pixel = c.metres_per_pixel;
+  manifest.info.dim = c.dim;
+  manifest.info.dropout = c.dropout;
+  manifest.info.model_id = WeightsHash(net);
+  if (auto s = SaveWeights(net, dir + "/" + kWeightsFile); !s.ok()) return s;
+  if (auto s = WriteManifest(dir, manifest); !s.ok()) return s;
+  return manifest;
+}
+
+absl::StatusOr<EmbeddingNet> LoadNativeNetwork(const std::string& dir,
+                                               const ModelManifest& manifest) {
+  const NetworkConfig config = ConfigFromInfo(manifest.info);
+  if (auto s = config.Validate(); !s.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(dir, "/", kManifestFile, ": ", s.message()));
+  }
+  EmbeddingNet net(config);
+  if (auto s = LoadWeights(*net, dir + "/" + manifest.weights_file); !s.ok()) return s;
+  net->eval();
+  return net;
+}
+
+}  // namespace radarplace::model

@@ -1,0 +1,124 @@
+#include "lib/model/model_manifest.h"
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/str_cat.h"
+
+namespace radarplace::model {
+namespace {
+
+using nlohmann::json;
+
+template <typename T>
+absl::Status Field(const json& j, const char* name, const std::string& path, T* out,
+                   bool required = true) {
+  auto it = j.find(name);
+  if (it == j.end()) {
+    if (!required) return absl::OkStatus();
+    return absl::InvalidArgumentError(absl::StrCat(path, ": missing field '", name, "'"));
+  }
+  try {
+    *out = it->get<T>();
+  } catch (const json::exception& e) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ": field '", name, "' has the wrong type (", e.what(), ")"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status WriteManifest(const std::string& dir, const ModelManifest& m) {
+  json j;
+  j["format"] = "radarplace-model";
+  j["format_version"] = kManifestVersion;
+  j["runtime"] = m.runtime;
+  if (!m.weights_file.empty()) j["weights"] = m.weights_file;
+  if (!m.torchscript_file.empty()) j["torchscript"] = m.torchscript_file;
+  j["model_id"] = m.info.model_id;
+  j["backbone"] = m.info.backbone;
+  j["width"] = m.info.width;
+  j["metres_per_pixel"] = m.info.metres_per_pixel;
+  j["dim"] = m.info.dim;
+  j["dropout"] = m.info.dropout;
+  j["default_samples"] = m.info.default_samples;
+  j["strategy"] = m.info.strategy;
+  j["input"] = {{"channels", 1}, {"layout", "NCHW"}, {"range", {0.0, 1.0}},
+                {"cartesian", "Oxford SDK radar_polar_to_cartesian, row 0 = ahead"}};
+  try {
+    j["training"] = json::parse(m.training_json.empty() ? "{}" : m.training_json);
+  } catch (const json::exception& e) {
+    return absl::InvalidArgumentError(absl::StrCat("training_json is not JSON: ", e.what()));
+  }
+  const std::string path = dir + "/" + kManifestFile;
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << j.dump(2) << "\n";
+    if (!out) return absl::InternalError(absl::StrCat(tmp, ": write failed"));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    return absl::InternalError(absl::StrCat("rename ", tmp, " -> ", path, " failed"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {
+  const std::string path = dir + "/" + kManifestFile;
+  std::ifstream in(path);
+  if (!in) return absl::NotFoundError(absl::StrCat(path, ": cannot open (not a model folder?)"));
+  std::stringstream text;
+  text << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(text.str());
+  } catch (const json::exception& e) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": not valid JSON: ", e.what()));
+  }
+  if (!j.is_object()) return absl::InvalidArgumentError(absl::StrCat(path, ": expected an object"));
+  ModelManifest m;
+  int version = 0;
+  if (auto s = Field(j, "format_version", path, &version); !s.ok()) return s;
+  if (version != kManifestVersion) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": format_version expected ",
+                                                   kManifestVersion, ", got ", version));
+  }
+  m.weights_file.clear();
+  if (auto s = Field(j, "runtime", path, &m.runtime); !s.ok()) return s;
+  if (auto s = Field(j, "weights", path, &m.weights_file, false); !s.ok()) return s;
+  if (auto s = Field(j, "torchscript", path, &m.torchscript_file, false); !s.ok()) return s;
+  if (auto s = Field(j, "model_id", path, &m.info.model_id); !s.ok()) return s;
+  if (auto s = Field(j, "backbone", path, &m.info.backbone); !s.ok()) return s;
+  if (auto s = Field(j, "width", path, &m.info.width); !s.ok()) return s;
+  if (auto s = Field(j, "metres_per_pixel", path, &m.info.metres_per_pixel); !s.ok()) return s;
+  if (auto s = Field(j, "dim", path, &m.info.dim); !s.ok()) return s;
+  if (auto s = Field(j, "dropout", path, &m.info.dropout); !s.ok()) return s;
+  if (auto s = Field(j, "default_samples", path, &m.info.default_samples, false); !s.ok()) {
+    return s;
+  }
+  if (auto s = Field(j, "strategy", path, &m.info.strategy, false); !s.ok()) return s;
+  if (m.runtime == "native" && m.weights_file.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": runtime native needs 'weights'"));
+  }
+  if (m.runtime == "torchscript" && m.torchscript_file.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ": runtime torchscript needs 'torchscript'"));
+  }
+  if (m.runtime != "native" && m.runtime != "torchscript") {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": runtime expected native or torchscript, got '", m.runtime, "'"));
+  }
+  if (m.info.width < 1 || m.info.dim < 1 || !(m.info.metres_per_pixel > 0) ||
+      m.info.default_samples < 1) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": width, dim, default_samples must be >= 1 and metres_per_pixel > 0"));
+  }
+  if (auto it = j.find("training"); it != j.end()) m.training_json = it->dump();
+  return m;
+}
+
+}  // namespace radarplace::model

@@ -1,0 +1,170 @@
+#include "lib/model/networks.h"
+
+#include <stdexcept>
+#include <string>
+
+namespace radarplace::model {
+namespace {
+
+namespace nn = torch::nn;
+
+// torchvision's VGG-19 configuration "E": channel counts, 0 = 2×2 max-pool.
+constexpr int kVgg19Layers[] = {64,  64,  0,   128, 128, 0,   256, 256, 256, 256, 0,
+                                512, 512, 512, 512, 0,   512, 512, 512, 512, 0};
+constexpr int kLiteLayers[] = {16, 0, 32, 0, 64, 0, 128, 0, 128, 0};
+
+template <size_t N>
+nn::Sequential MakeVggFeatures(const int (&layers)[N], int* out_channels) {
+  nn::Sequential seq;
+  int in = 1;
+  for (int c : layers) {
+    if (c == 0) {
+      seq->push_back(nn::MaxPool2d(nn::MaxPool2dOptions(2).stride(2)));
+    } else {
+      auto conv = nn::Conv2d(nn::Conv2dOptions(in, c, 3).padding(1));
+      // torchvision's VGG init: He (fan-out) for convolutions, zero bias.
+      nn::init::kaiming_normal_(conv->weight, 0.0, torch::kFanOut, torch::kReLU);
+      nn::init::zeros_(conv->bias);
+      seq->push_back(conv);
+      seq->push_back(nn::ReLU(nn::ReLUOptions(true)));
+      in = c;
+    }
+  }
+  *out_channels = in;
+  return seq;
+}
+
+nn::Conv2d ResNetConv(int in, int out, int kernel, int stride) {
+  auto conv = nn::Conv2d(
+      nn::Conv2dOptions(in, out, kernel).stride(stride).padding(kernel / 2).bias(false));
+  nn::init::kaiming_normal_(conv->weight, 0.0, torch::kFanOut, torch::kReLU);
+  return conv;
+}
+
+// torchvision's Bottleneck (ResNet v1.5: the stride sits on the 3×3 convolution).
+class BottleneckImpl : public nn::Module {
+ public:
+  BottleneckImpl(int in, int planes, int stride) {
+    conv1_ = register_module("conv1", ResNetConv(in, planes, 1, 1));
+    bn1_ = register_module("bn1", nn::BatchNorm2d(planes));
+    conv2_ = register_module("conv2", ResNetConv(planes, planes, 3, stride));
+    bn2_ = register_module("bn2", nn::BatchNorm2d(planes));
+    conv3_ = register_module("conv3", ResNetConv(planes, planes * 4, 1, 1));
+    bn3_ = register_module("bn3", nn::BatchNorm2d(planes * 4));
+    if (stride != 1 || in != planes * 4) {
+      downsample_ = register_module(
+          "downsample", nn::Sequential(ResNetConv(in, planes * 4, 1, stride),
+                                       nn::BatchNorm2d(planes * 4)));
+    }
+  }
+  torch::Tensor forward(const torch::Tensor& x) {
+    auto y = torch::relu(bn1_(conv1_(x)));
+    y = torch::relu(bn2_(conv2_(y)));
+    y = bn3_(conv3_(y));
+    return torch::relu(y + (downsample_ ? downsample_->forward(x) : x));
+  }
+
+ private:
+  nn::Conv2d conv1_{nullptr}, conv2_{nullptr}, conv3_{nullptr};
+  nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr}, bn3_{nullptr};
+  nn::Sequential downsample_{nullptr};
+};
+TORCH_MODULE(Bottleneck);
+
+}  // namespace
+
+torch::Tensor FunctionalDropout(const torch::Tensor& x, double p, bool active,
+                                std::optional<at::Generator> generator) {
+  if (!active || p <= 0) return x;
+  auto mask = torch::empty_like(x);
+  if (generator.has_value()) {
+    mask.bernoulli_(1.0 - p, *generator);
+  } else {
+    mask.bernoulli_(1.0 - p);
+  }
+  return x * mask * (1.0 / (1.0 - p));
+}
+
+EmbeddingNetImpl::EmbeddingNetImpl(const NetworkConfig& config) : config_(config) {
+  const auto valid = config.Validate();
+  if (!valid.ok()) throw std::invalid_argument(std::string(valid.message()));
+  if (config.backbone == "vgg19" || config.backbone == "lite") {
+    const bool vgg = config.backbone == "vgg19";
+    int channels = 0;
+    features_ = register_module("features", vgg ? MakeVggFeatures(kVgg19Layers, &channels)
+                                                : MakeVggFeatures(kLiteLayers, &channels));
+    const int pooled = vgg ? 7 : 4;
+    avgpool_ = register_module("avgpool", nn::AdaptiveAvgPool2d(pooled));
+    feature_dim_ = static_cast<int64_t>(channels) * pooled * pooled;
+  } else {  // resnet152: blocks [3, 8, 36, 3]
+    conv1_ = register_module("conv1", nn::Conv2d(nn::Conv2dOptions(1, 64, 7)
+                                                     .stride(2).padding(3).bias(false)));
+    nn::init::kaiming_normal_(conv1_->weight, 0.0, torch::kFanOut, torch::kReLU);
+    bn1_ = register_module("bn1", nn::BatchNorm2d(64));
+    const int blocks[4] = {3, 8, 36, 3};
+    int in = 64;
+    for (int l = 0; l < 4; ++l) {
+      const int planes = 64 << l;
+      nn::Sequential layer;
+      for (int b = 0; b < blocks[l]; ++b) {
+        layer->push_back(Bottleneck(in, planes, (b == 0 && l > 0) ? 2 : 1));
+        in = planes * 4;
+      }
+      layers_[l] = register_module("layer" + std::to_string(l + 1), layer);
+    }
+    avgpool_ = register_module("avgpool", nn::AdaptiveAvgPool2d(1));
+    feature_dim_ = in;
+  }
+  fc6_ = nn::Linear(feature_dim_, config.dim);
+  fc7_ = nn::Linear(config.dim, config.dim);
+  // The ReLU/Dropout entries keep torchvision's indices (fc7 at 3); forward calls the
+  // layers one by one so that dropout follows the explicit `stochastic` flag.
+  classifier_ = register_module(
+      "classifier",
+      nn::Sequential(fc6_, nn::ReLU(), nn::Dropout(config.dropout), fc7_, nn::ReLU(),
+                     nn::Dropout(config.dropout)));
+}
+
+torch::Tensor EmbeddingNetImpl::Trunk(const torch::Tensor& images) {
+  torch::Tensor x;
+  if (features_) {
+    x = avgpool_(features_->forward(images));
+  } else {
+    x = torch::relu(bn1_(conv1_(images)));
+    x = torch::max_pool2d(x, 3, 2, 1);
+    for (auto& layer : layers_) x = layer->forward(x);
+    x = avgpool_(x);
+  }
+  return x.flatten(1);
+}
+
+torch::Tensor EmbeddingNetImpl::HeadPre(const torch::Tensor& features) {
+  return torch::relu(fc6_(features));
+}
+
+torch::Tensor EmbeddingNetImpl::HeadPost(const torch::Tensor& hidden, bool stochastic,
+                                         std::optional<at::Generator> generator) {
+  auto x = FunctionalDropout(hidden, config_.dropout, stochastic, generator);
+  x = torch::relu(fc7_(x));
+  x = FunctionalDropout(x, config_.dropout, stochastic, generator);
+  return x / x.norm(2, {1}, true).clamp_min(1e-12);
+}
+
+torch::Tensor EmbeddingNetImpl::Head(const torch::Tensor& features, bool stochastic,
+                                     std::optional<at::Generator> generator) {
+  return HeadPost(HeadPre(features), stochastic, generator);
+}
+
+torch::Tensor EmbeddingNetImpl::forward(const torch::Tensor& images, bool stochastic) {
+  return Head(Trunk(images), stochastic);
+}
+
+int64_t TrunkParameterCount(EmbeddingNetImpl& net) {
+  int64_t count = 0;
+  for (const auto& item : net.named_parameters()) {
+    if (item.key().rfind("classifier.", 0) != 0) count += item.value().numel();
+  }
+  return count;
+}
+
+}  // namespace radarplace::model

@@ -1,0 +1,75 @@
+// INTERNAL (includes libtorch; only lib/model, lib/train and their tests/benches may
+// include it). The embedding network: a convolutional trunk and a dropout head.
+//
+//   vgg19:     torchvision's VGG-19 `features` (first conv takes 1 channel) and
+//              `avgpool` (7×7), flattened to 25088.
+//   resnet152: torchvision's ResNet-152 up to `avgpool` (conv1 takes 1 channel), 2048.
+//   lite:      five conv3×3(+ReLU)+maxpool2 stages 16-32-64-128-128, adaptive 4×4 pool, 2048.
+//   head:      `classifier` = fc6 → ReLU → Dropout → fc7 → ReLU → Dropout (the shape of
+//              torchvision's VGG classifier without its last layer), both fc layers d wide,
+//              then L2 normalisation.
+// Parameter and buffer names are torchvision's ("features.0.weight", "layer1.0.bn1.
+// running_mean", "classifier.0.weight") so that state dicts travel to Python unchanged.
+//
+// Dropout is applied functionally with an explicit `stochastic` flag (never through the
+// module's train/eval state), so MC-dropout inference from many threads is safe.
+// Thread-safety: const use (Trunk/Head under NoGradGuard, module in eval mode) is safe
+// from many threads; training is single-threaded.
+#pragma once
+
+#include <optional>
+
+#include <torch/torch.h>
+
+#include "lib/model/network_config.h"
+
+namespace radarplace::model {
+
+class EmbeddingNetImpl : public torch::nn::Module {
+ public:
+  explicit EmbeddingNetImpl(const NetworkConfig& config);
+
+  const NetworkConfig& config() const { return config_; }
+  // Length of the trunk's flattened output (input of fc6).
+  int64_t feature_dim() const { return feature_dim_; }
+
+  // [n, 1, W, W] → [n, feature_dim]. BatchNorm (resnet152) follows the module's mode.
+  torch::Tensor Trunk(const torch::Tensor& images);
+  // fc6 → ReLU: the deterministic part of the head (dropout comes after it).
+  torch::Tensor HeadPre(const torch::Tensor& features);
+  // Dropout → fc7 → ReLU → Dropout → L2 normalise. Dropout is active iff `stochastic`;
+  // masks come from `generator` when given (reproducible), else the global RNG.
+  torch::Tensor HeadPost(const torch::Tensor& hidden, bool stochastic,
+                         std::optional<at::Generator> generator = std::nullopt);
+  // The whole head: HeadPost(HeadPre(features)).
+  torch::Tensor Head(const torch::Tensor& features, bool stochastic,
+                     std::optional<at::Generator> generator = std::nullopt);
+  // Trunk then head.
+  torch::Tensor forward(const torch::Tensor& images, bool stochastic);
+
+ private:
+  NetworkConfig config_;
+  int64_t feature_dim_ = 0;
+  // vgg19 / lite
+  torch::nn::Sequential features_{nullptr};
+  torch::nn::AdaptiveAvgPool2d avgpool_{nullptr};
+  // resnet152
+  torch::nn::Conv2d conv1_{nullptr};
+  torch::nn::BatchNorm2d bn1_{nullptr};
+  torch::nn::Sequential layers_[4] = {nullptr, nullptr, nullptr, nullptr};
+  // head: indices 0 (fc6) and 3 (fc7) hold parameters, as in torchvision.
+  torch::nn::Sequential classifier_{nullptr};
+  torch::nn::Linear fc6_{nullptr};
+  torch::nn::Linear fc7_{nullptr};
+};
+TORCH_MODULE(EmbeddingNet);
+
+// Dropout with its own mask RNG: x·mask/(1−p), mask ~ Bernoulli(1−p). Identity when
+// !active or p == 0. Differentiable (the mask is a constant).
+torch::Tensor FunctionalDropout(const torch::Tensor& x, double p, bool active,
+                                std::optional<at::Generator> generator);
+
+// Total number of elements in the trunk's parameters (the head excluded).
+int64_t TrunkParameterCount(EmbeddingNetImpl& net);
+
+}  // namespace radarplace::model

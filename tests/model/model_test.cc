@@ -1,0 +1,230 @@
+// Networks, model folders and the Embedder (lib/model). Tiny inputs keep it fast.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "lib/model/embedder.h"
+#include "lib/model/model_folder.h"
+#include "lib/model/model_manifest.h"
+#include "lib/model/networks.h"
+
+namespace radarplace::model {
+namespace {
+
+std::string TempDir(const std::string& name) {
+  const std::string dir = testing::TempDir() + "/model_test_" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+NetworkConfig Tiny(const std::string& backbone, int width = 32, int dim = 16) {
+  NetworkConfig c;
+  c.backbone = backbone;
+  c.width = width;
+  c.dim = dim;
+  return c;
+}
+
+std::vector<float> RandomImages(int n, int w, int seed) {
+  torch::manual_seed(seed);
+  auto t = torch::rand({n, w, w});
+  return std::vector<float>(t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+}
+
+TEST(NetworksTest, Vgg19TrunkMatchesTorchvisionCountsAndShapes) {
+  // torchvision.models.vgg19 with features[0] = Conv2d(1, 64, 3): 20,023,232 trunk
+  // parameters (20,024,384 with 3 channels), avgpool output 512×7×7.
+  EmbeddingNet net(Tiny("vgg19", 64, 8));
+  EXPECT_EQ(TrunkParameterCount(*net), 20023232);
+  EXPECT_EQ(net->feature_dim(), 25088);
+  auto params = net->named_parameters();
+  EXPECT_THAT(params["features.0.weight"].sizes(), testing::ElementsAre(64, 1, 3, 3));
+  EXPECT_THAT(params["features.34.weight"].sizes(), testing::ElementsAre(512, 512, 3, 3));
+  EXPECT_THAT(params["classifier.0.weight"].sizes(), testing::ElementsAre(8, 25088));
+  EXPECT_THAT(params["classifier.3.weight"].sizes(), testing::ElementsAre(8, 8));
+  torch::NoGradGuard no_grad;
+  EXPECT_THAT(net->Trunk(torch::rand({1, 1, 64, 64})).sizes(), testing::ElementsAre(1, 25088));
+}
+
+TEST(NetworksTest, ResNet152TrunkMatchesTorchvisionCounts) {
+  // torchvision.models.resnet152 with conv1 = Conv2d(1, 64, 7, 2, 3, bias=False):
+  // 58,137,536 parameters before fc; 465 buffers holding 151,579 numbers.
+  EmbeddingNet net(Tiny("resnet152", 64, 8));
+  EXPECT_EQ(TrunkParameterCount(*net), 58137536);
+  int64_t buffer_numbers = 0;
+  for (const auto& b : net->named_buffers()) buffer_numbers += b.value().numel();
+  EXPECT_EQ(net->named_buffers().size(), 465u);
+  EXPECT_EQ(buffer_numbers, 151579);
+  auto params = net->named_parameters();
+  EXPECT_TRUE(params.contains("layer3.35.conv2.weight"));
+  EXPECT_TRUE(params.contains("layer2.0.downsample.1.weight"));
+  EXPECT_TRUE(net->named_buffers().contains("layer4.2.bn3.num_batches_tracked"));
+  net->eval();
+  torch::NoGradGuard no_grad;
+  EXPECT_THAT(net->Trunk(torch::rand({1, 1, 64, 64})).sizes(), testing::ElementsAre(1, 2048));
+}
+
+TEST(NetworksTest, LiteOutputIsUnitLengthAndDropoutFollowsFlag) {
+  EmbeddingNet net(Tiny("lite", 128, 32));
+  EXPECT_EQ(net->feature_dim(), 2048);
+  torch::NoGradGuard no_grad;
+  auto x = torch::rand({3, 1, 128, 128});
+  auto det1 = net->forward(x, false);
+  auto det2 = net->forward(x, false);
+  EXPECT_THAT(det1.sizes(), testing::ElementsAre(3, 32));
+  EXPECT_TRUE(torch::allclose(det1.norm(2, {1}), torch::ones({3}), 1e-5, 1e-5));
+  EXPECT_TRUE(torch::equal(det1, det2));
+  auto stoch = net->forward(x, true);
+  EXPECT_FALSE(torch::allclose(det1, stoch));
+}
+
+TEST(NetworksTest, SeededDropoutIsReproducible) {
+  auto x = torch::ones({4, 100});
+  auto a = FunctionalDropout(x, 0.5, true, at::make_generator<at::CPUGeneratorImpl>(7));
+  auto b = FunctionalDropout(x, 0.5, true, at::make_generator<at::CPUGeneratorImpl>(7));
+  EXPECT_TRUE(torch::equal(a, b));
+  // Inverted dropout: kept entries scaled by 1/(1-p), roughly half kept.
+  EXPECT_TRUE(torch::all((a == 0) | (a == 2)).item<bool>());
+  const double kept = (a > 0).sum().item<double>() / 400.0;
+  EXPECT_GT(kept, 0.35);
+  EXPECT_LT(kept, 0.65);
+  EXPECT_TRUE(torch::equal(FunctionalDropout(x, 0.5, false, std::nullopt), x));
+}
+
+TEST(ModelFolderTest, SaveLoadGivesIdenticalDeterministicEmbeddings) {
+  const std::string dir = TempDir("roundtrip");
+  EmbeddingNet net(Tiny("lite", 32, 16));
+  ModelManifest manifest;
+  manifest.info.strategy = "vTR2";
+  manifest.training_json = R"({"forays": ["a"], "epochs": 1})";
+  auto saved = SaveModelFolder(dir, *net, manifest);
+  ASSERT_TRUE(saved.ok()) << saved.status();
+  EXPECT_EQ(saved->info.model_id.size(), 16u);
+
+  auto embedder = LoadEmbedder(dir, {.device = "cpu", .threads = 2});
+  ASSERT_TRUE(embedder.ok()) << embedder.status();
+  EXPECT_EQ((*embedder)->info().model_id, saved->info.model_id);
+  EXPECT_EQ((*embedder)->info().strategy, "vTR2");
+  EXPECT_EQ((*embedder)->info().dim, 16);
+
+  const auto images = RandomImages(5, 32, 3);
+  auto families = (*embedder)->Embed(images.data(), 5, {.samples = 6, .seed = 11});
+  ASSERT_TRUE(families.ok()) << families.status();
+  net->eval();
+  torch::NoGradGuard no_grad;
+  auto expected = net->forward(torch::from_blob(const_cast<float*>(images.data()),
+                                                {5, 1, 32, 32}), false);
+  for (int i = 0; i < 5; ++i) {
+    const auto& f = (*families)[i];
+    ASSERT_EQ(f.deterministic.size(), 16u);
+    ASSERT_EQ(f.mean.size(), 16u);
+    ASSERT_EQ(f.variance.size(), 16u);
+    EXPECT_EQ(f.samples, 6);
+    for (int k = 0; k < 16; ++k) {
+      EXPECT_EQ(f.deterministic[k], expected[i][k].item<float>());
+      EXPECT_GE(f.variance[k], 0.f);
+    }
+  }
+  // Re-saving the loaded weights hashes to the same id.
+  auto again = LoadNativeNetwork(dir, *ReadManifest(dir));
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(WeightsHash(**again), saved->info.model_id);
+}
+
+TEST(EmbedderTest, FamiliesAreSeededAndSpreadAndThreadSafe) {
+  const std::string dir = TempDir("family");
+  EmbeddingNet net(Tiny("lite", 32, 16));
+  ASSERT_TRUE(SaveModelFolder(dir, *net, {}).ok());
+  auto embedder = LoadEmbedder(dir, {.threads = 1});
+  ASSERT_TRUE(embedder.ok()) << embedder.status();
+  const auto images = RandomImages(3, 32, 5);
+  auto reference = (*embedder)->Embed(images.data(), 3, {.samples = 24, .seed = 9});
+  ASSERT_TRUE(reference.ok());
+  double total_variance = 0;
+  for (float v : (*reference)[0].variance) total_variance += v;
+  EXPECT_GT(total_variance, 1e-6);  // dropout really samples different embeddings
+
+  std::vector<std::thread> threads;
+  std::vector<std::vector<EmbeddingFamily>> results(4);
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      results[t] = *(*embedder)->Embed(images.data(), 3, {.samples = 24, .seed = 9});
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (const auto& r : results) {
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(r[i].mean, (*reference)[i].mean);
+      EXPECT_EQ(r[i].variance, (*reference)[i].variance);
+      EXPECT_EQ(r[i].deterministic, (*reference)[i].deterministic);
+    }
+  }
+  auto det_only = (*embedder)->Embed(images.data(), 3, {.deterministic_only = true});
+  ASSERT_TRUE(det_only.ok());
+  EXPECT_TRUE((*det_only)[1].mean.empty());
+  EXPECT_EQ((*det_only)[1].deterministic, (*reference)[1].deterministic);
+  EXPECT_FALSE((*embedder)->Embed(nullptr, 2, {}).ok());
+}
+
+TEST(ModelFolderTest, ErrorsNameTheFileAndField) {
+  const std::string dir = TempDir("errors");
+  auto missing = LoadEmbedder(dir);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_THAT(std::string(missing.status().message()), testing::HasSubstr("model.json"));
+
+  std::ofstream(dir + "/model.json") << R"({"format_version": 1, "runtime": "native",
+      "weights": "weights.pt", "model_id": "x", "backbone": "lite", "width": 32,
+      "metres_per_pixel": 1.0, "dropout": 0.5})";
+  auto no_dim = LoadEmbedder(dir);
+  ASSERT_FALSE(no_dim.ok());
+  EXPECT_THAT(std::string(no_dim.status().message()), testing::HasSubstr("'dim'"));
+
+  // A state dict of another architecture is refused, naming the tensor.
+  EmbeddingNet net(Tiny("lite", 32, 16));
+  ASSERT_TRUE(SaveModelFolder(dir, *net, {}).ok());
+  auto manifest = *ReadManifest(dir);
+  manifest.info.dim = 8;
+  ASSERT_TRUE(WriteManifest(dir, manifest).ok());
+  auto wrong = LoadEmbedder(dir);
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_THAT(std::string(wrong.status().message()), testing::HasSubstr("classifier.0.weight"));
+  EXPECT_FALSE(LoadEmbedder(dir, {.device = "tpu"}).ok());
+}
+
+// C++ → Python (torch.load of weights.pt, strict load_state_dict, torch.jit.script)
+// → C++ (TorchScript runtime): deterministic embeddings agree.
+TEST(PythonInteropTest, ScriptedExportRoundTrip) {
+  if (std::system("/usr/bin/python3 -c 'import torch, torchvision' 2>/dev/null") != 0) {
+    GTEST_SKIP() << "Debian python3-torch not available";
+  }
+  const std::string src = TempDir("py_src");
+  const std::string dst = TempDir("py_dst");
+  EmbeddingNet net(Tiny("lite", 32, 16));
+  ASSERT_TRUE(SaveModelFolder(src, *net, {}).ok());
+  const std::string cmd = std::string("/usr/bin/python3 ") + RADARPLACE_SOURCE_DIR +
+                          "/python/export_torchscript.py " + src + " " + dst + " >/dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  auto native = LoadEmbedder(src);
+  auto scripted = LoadEmbedder(dst);
+  ASSERT_TRUE(native.ok()) << native.status();
+  ASSERT_TRUE(scripted.ok()) << scripted.status();
+  const auto images = RandomImages(2, 32, 8);
+  auto a = (*native)->Embed(images.data(), 2, {.samples = 4});
+  auto b = (*scripted)->Embed(images.data(), 2, {.samples = 4});
+  ASSERT_TRUE(a.ok() && b.ok()) << b.status();
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_EQ((*b)[i].deterministic.size(), 16u);
+    ASSERT_EQ((*b)[i].mean.size(), 16u);
+    for (int k = 0; k < 16; ++k) {
+      EXPECT_NEAR((*a)[i].deterministic[k], (*b)[i].deterministic[k], 1e-5);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace radarplace::model
