@@ -1,0 +1,74 @@
+#include "server/calibration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "absl/strings/str_cat.h"
+
+namespace radarplace::server {
+
+namespace {
+
+// Linear-interpolated quantile of unsorted values (q in [0, 1]).
+double Quantile(std::vector<double> values, double q) {
+  std::sort(values.begin(), values.end());
+  double at = std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1);
+  size_t lo = static_cast<size_t>(std::floor(at));
+  size_t hi = std::min(values.size() - 1, lo + 1);
+  double frac = at - static_cast<double>(lo);
+  return values[lo] * (1.0 - frac) + values[hi] * frac;
+}
+
+}  // namespace
+
+double MeanVariance(const std::vector<float>& variance) {
+  if (variance.empty()) return 0.0;
+  double sum = 0;
+  for (float v : variance) sum += v;
+  return sum / static_cast<double>(variance.size());
+}
+
+absl::StatusOr<Calibration> CalibrateFromRun(const std::vector<place::Place>& places, int dim,
+                                             const CalibrationOptions& options) {
+  place::RouteIndex index(dim);
+  if (absl::Status s = index.AddBatch(places); !s.ok()) return s;
+  const int n = static_cast<int>(places.size());
+  const int held_out = std::min(n, std::max(1, options.max_held_out));
+  place::SearchOptions search;
+  search.num_candidates = std::min(n, std::max(2, options.candidates));
+  search.top_k = search.num_candidates;
+  search.rerank = place::Rerank::kKl;
+
+  std::vector<double> nearest_other;
+  for (int k = 0; k < held_out; ++k) {
+    const int i = static_cast<int>(static_cast<int64_t>(k) * n / held_out);
+    const place::Place& p = places[i];
+    auto found = index.Search(p.mean.data(), p.variance.data(), search);
+    if (!found.ok()) return found.status();
+    for (const place::Candidate& c : *found) {
+      if (c.place_id == i) continue;
+      if (std::llabs(c.timestamp_us - p.timestamp_us) <= options.exclusion_us) continue;
+      nearest_other.push_back(c.kl);
+      break;
+    }
+  }
+  if (nearest_other.size() < 3) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "header.calibrate: only ", nearest_other.size(), " of ", n,
+        " places have another place more than ", options.exclusion_us / 1e6,
+        " s away in time; send a longer run or explicit thresholds"));
+  }
+  std::vector<double> uncertainty;
+  uncertainty.reserve(places.size());
+  for (const place::Place& p : places) uncertainty.push_back(MeanVariance(p.variance));
+
+  Calibration out;
+  out.max_kl = Quantile(nearest_other, options.kl_quantile);
+  out.max_uncertainty =
+      Quantile(uncertainty, options.uncertainty_quantile) * options.uncertainty_margin;
+  out.held_out = static_cast<int>(nearest_other.size());
+  return out;
+}
+
+}  // namespace radarplace::server

@@ -1,0 +1,47 @@
+// Acceptance thresholds calibrated from a teach run (see docs/services.md).
+//
+// max_kl: every place of the run is held out in turn and searched against the run's
+// other places, ignoring those within `exclusion_us` of it in time (its temporal
+// neighbours show the same place). The KL to the best remaining place is how close two
+// DIFFERENT places of this route look; max_kl is the `kl_quantile` quantile of those
+// values, so a match is accepted only when it is closer than (1 − q) of distinct-place
+// pairs are.
+// max_uncertainty: the `uncertainty_quantile` quantile of the places' mean variance,
+// times `uncertainty_margin`: a query more spread out than nearly every teach scan is
+// not trusted.
+//
+// Thread-safe (pure function).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "lib/place/route_index.h"
+
+namespace radarplace::server {
+
+struct CalibrationOptions {
+  int64_t exclusion_us = 10'000'000;
+  double kl_quantile = 0.05;
+  double uncertainty_quantile = 0.99;
+  double uncertainty_margin = 1.5;
+  int max_held_out = 1000;  // evenly spaced places held out, bounding the cost
+  int candidates = 256;     // FAISS candidates per held-out place
+};
+
+struct Calibration {
+  double max_kl = 0;
+  double max_uncertainty = 0;
+  int held_out = 0;  // places that had a non-neighbour to compare with
+};
+
+// Mean of a family's per-dimension variances (the query_uncertainty of the API).
+double MeanVariance(const std::vector<float>& variance);
+
+// FAILED_PRECONDITION when fewer than 3 places have a place outside their exclusion
+// window (a run too short to calibrate from).
+absl::StatusOr<Calibration> CalibrateFromRun(const std::vector<place::Place>& places, int dim,
+                                             const CalibrationOptions& options);
+
+}  // namespace radarplace::server

@@ -1,0 +1,70 @@
+#include "server/embedding_core.h"
+
+#include "absl/strings/str_cat.h"
+#include "lib/radar/polar_scan.h"
+
+namespace radarplace::server {
+
+v1::ModelInfo ToProto(const model::ModelInfo& info, int bins_needed_oxford) {
+  v1::ModelInfo out;
+  out.set_model_id(info.model_id);
+  out.set_backbone(info.backbone);
+  out.set_width(info.width);
+  out.set_metres_per_pixel(info.metres_per_pixel);
+  out.set_dim(info.dim);
+  out.set_default_samples(info.default_samples);
+  out.set_dropout(info.dropout);
+  out.set_strategy(info.strategy);
+  out.set_bins_needed_oxford(bins_needed_oxford);
+  return out;
+}
+
+EmbeddingCore::EmbeddingCore(std::shared_ptr<model::Embedder> embedder,
+                             const BatchingOptions& batching, int max_scans_per_request,
+                             ServerMetrics* metrics)
+    : embedder_(std::move(embedder)),
+      decoder_(embedder_->info().width, embedder_->info().metres_per_pixel),
+      max_scans_per_request_(max_scans_per_request),
+      batcher_(std::make_unique<EmbedBatcher>(embedder_, batching, metrics)) {
+  info_ = ToProto(embedder_->info(), decoder_.BinsNeeded(radar::kOxfordRangeResolutionM));
+}
+
+absl::StatusOr<v1::EmbedResponse> EmbeddingCore::Embed(const v1::EmbedRequest& request,
+                                                       absl::Time deadline) const {
+  const int n = request.scans_size();
+  if (n == 0) return absl::InvalidArgumentError("scans: empty (send 1 or more)");
+  if (n > max_scans_per_request_) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("scans: at most ", max_scans_per_request_, " per request, got ", n));
+  }
+  if (request.samples() > kMaxSamples) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("samples: expected 0..", kMaxSamples, ", got ", request.samples()));
+  }
+  const size_t pixels = static_cast<size_t>(decoder_.width()) * decoder_.width();
+  std::vector<float> images(pixels * n);
+  for (int i = 0; i < n; ++i) {
+    absl::Status s =
+        decoder_.Decode(request.scans(i), absl::StrCat("scans[", i, "]"), images.data() + pixels * i);
+    if (!s.ok()) return s;
+  }
+  model::EmbedOptions options;
+  options.samples = static_cast<int>(request.samples());
+  options.deterministic_only = request.deterministic_only();
+  auto families = batcher_->Embed(std::move(images), n, options, deadline);
+  if (!families.ok()) return families.status();
+  v1::EmbedResponse response;
+  for (int i = 0; i < n; ++i) {
+    model::EmbeddingFamily& family = (*families)[i];
+    v1::Embedding* e = response.add_embeddings();
+    e->set_model_id(info_.model_id());
+    e->set_samples(family.samples);
+    e->mutable_mean()->Assign(family.mean.begin(), family.mean.end());
+    e->mutable_variance()->Assign(family.variance.begin(), family.variance.end());
+    e->mutable_deterministic()->Assign(family.deterministic.begin(), family.deterministic.end());
+    e->set_timestamp_us(ScanDecoder::Timestamp(request.scans(i)));
+  }
+  return response;
+}
+
+}  // namespace radarplace::server

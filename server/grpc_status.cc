@@ -1,0 +1,20 @@
+#include "server/grpc_status.h"
+
+#include <string>
+
+namespace radarplace::server {
+
+// Both enums follow google.rpc.Code, so the numeric values coincide.
+grpc::Status ToGrpcStatus(const absl::Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()),
+                      std::string(status.message()));
+}
+
+absl::Status FromGrpcStatus(const grpc::Status& status) {
+  if (status.ok()) return absl::OkStatus();
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()),
+                      status.error_message());
+}
+
+}  // namespace radarplace::server

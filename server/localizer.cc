@@ -1,0 +1,101 @@
+#include "server/localizer.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "server/calibration.h"
+
+namespace radarplace::server {
+
+absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& model_id, int dim,
+                            const std::string& field) {
+  if (embedding.model_id().empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ".model_id: empty"));
+  }
+  if (embedding.model_id() != model_id) {
+    return absl::FailedPreconditionError(absl::StrCat(field, ".model_id: route uses model \"",
+                                                      model_id, "\", got \"",
+                                                      embedding.model_id(), "\""));
+  }
+  if (embedding.mean_size() != dim) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ".mean: expected ", dim,
+                                                   " floats, got ", embedding.mean_size()));
+  }
+  if (embedding.variance_size() != dim) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".variance: expected ", dim, " floats, got ",
+                     embedding.variance_size(), " (a family is needed for KL ranking)"));
+  }
+  bool any_nonzero = false;
+  for (int i = 0; i < dim; ++i) {
+    float m = embedding.mean(i);
+    if (!std::isfinite(m)) {
+      return absl::InvalidArgumentError(absl::StrCat(field, ".mean[", i, "]: not finite (", m, ")"));
+    }
+    any_nonzero = any_nonzero || m != 0.0f;
+    float v = embedding.variance(i);
+    if (!std::isfinite(v) || v < 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ".variance[", i, "]: expected a finite value >= 0, got ", v));
+    }
+  }
+  if (!any_nonzero) return absl::InvalidArgumentError(absl::StrCat(field, ".mean: all zero"));
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
+                                                    const v1::Embedding& query, uint32_t top_k,
+                                                    int num_candidates,
+                                                    const DefaultThresholds& defaults) {
+  if (top_k == 0) top_k = kDefaultTopK;
+  if (top_k > kMaxTopK) {
+    return absl::InvalidArgumentError(absl::StrCat("top_k: expected 0..", kMaxTopK, ", got ", top_k));
+  }
+  place::SearchOptions search;
+  search.top_k = static_cast<int>(top_k);
+  search.num_candidates = std::max(num_candidates, search.top_k);
+  search.rerank = place::Rerank::kKl;
+  auto found = route.index->Search(query.mean().data(), query.variance().data(), search);
+  if (!found.ok()) return found.status();
+
+  v1::LocalizeResponse response;
+  response.set_route_id(route.info.route_id());
+  response.set_query_timestamp_us(query.timestamp_us());
+  response.set_model_id(route.info.model_id());
+  const std::vector<float> variance(query.variance().begin(), query.variance().end());
+  const double uncertainty = MeanVariance(variance);
+  response.set_query_uncertainty(uncertainty);
+  for (size_t r = 0; r < found->size(); ++r) {
+    const place::Candidate& c = (*found)[r];
+    v1::Candidate* out = response.add_candidates();
+    out->set_rank(static_cast<uint32_t>(r));
+    out->set_place_index(static_cast<uint64_t>(c.place_id));
+    out->set_run_name(c.run);
+    out->set_timestamp_us(c.timestamp_us);
+    out->mutable_pose()->set_x_m(c.pose.x);
+    out->mutable_pose()->set_y_m(c.pose.y);
+    out->mutable_pose()->set_yaw_rad(c.pose.yaw);
+    out->set_kl_divergence(c.kl);
+    out->set_cosine_distance(c.cosine_distance);
+  }
+
+  const v1::AcceptanceThresholds& own = route.info.thresholds();
+  const double max_kl = own.max_kl() > 0 ? own.max_kl() : defaults.max_kl;
+  const double max_uncertainty =
+      own.max_uncertainty() > 0 ? own.max_uncertainty() : defaults.max_uncertainty;
+  std::string reason;
+  if (found->empty()) {
+    reason = "route has no places";
+  } else if (max_kl > 0 && found->front().kl > max_kl) {
+    reason = absl::StrFormat("kl %.4g > max_kl %.4g", found->front().kl, max_kl);
+  } else if (max_uncertainty > 0 && uncertainty > max_uncertainty) {
+    reason = absl::StrFormat("uncertainty %.4g > max_uncertainty %.4g", uncertainty, max_uncertainty);
+  }
+  response.set_accepted(reason.empty());
+  response.set_reason(reason);
+  return response;
+}
+
+}  // namespace radarplace::server

@@ -1,0 +1,36 @@
+// One localization against a route snapshot: validates the query family, searches the
+// route (FAISS over means, KL re-rank) and applies the acceptance rule.
+//
+// Acceptance (docs/services.md): accepted ⇔ there is a best candidate, its
+// KL(query ‖ place) ≤ max_kl, and the query's mean variance ≤ max_uncertainty, where
+// each limit is the route's (calibrated or uploaded) value, else the server default,
+// and 0 means no limit.
+//
+// Thread-safe (pure functions over immutable snapshots).
+#pragma once
+
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "radarplace/v1/map.pb.h"
+#include "server/route_store.h"
+#include "server/server.h"
+
+namespace radarplace::server {
+
+inline constexpr uint32_t kDefaultTopK = 5;
+inline constexpr uint32_t kMaxTopK = 100;
+
+// INVALID_ARGUMENT naming `field` for a family that cannot be searched against a
+// route of `dim` (wrong length, NaN/Inf, negative variance, missing variance);
+// FAILED_PRECONDITION when model_id differs from `model_id`.
+absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& model_id, int dim,
+                            const std::string& field);
+
+// Searches `route` with a validated family. top_k 0 → kDefaultTopK.
+absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
+                                                    const v1::Embedding& query, uint32_t top_k,
+                                                    int num_candidates,
+                                                    const DefaultThresholds& defaults);
+
+}  // namespace radarplace::server

@@ -1,0 +1,162 @@
+// radarplace-server: EmbeddingService and/or MapService in one process.
+//
+//   radarplace-server --model-dir models/lite --data-dir /var/lib/radarplace
+//   radarplace-server --services map --embedding-target embed:50051 --data-dir ...
+//                     --listen 0.0.0.0:50052 --tokens-file tokens.txt --tls-cert ... --tls-key ...
+//
+// SIGTERM/SIGINT: stop accepting calls, let in-flight calls finish (--grace-s), exit 0.
+#include <signal.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "absl/strings/str_split.h"
+#include "lib/common/arg_parser.h"
+#include "server/server.h"
+#include "spdlog/spdlog.h"
+
+namespace {
+
+using radarplace::ArgParser;
+using radarplace::server::ServerOptions;
+
+ArgParser MakeParser() {
+  ArgParser p("radarplace-server",
+              "Serves radar place recognition over gRPC: EmbeddingService (scans -> MC-dropout "
+              "embedding families) and MapService (per-route teach runs and localization).");
+  p.Option("listen", "HOST:PORT", "gRPC listen address (port 0 = any free port)", "127.0.0.1:50051")
+      .Option("services", "LIST", "comma-separated: embedding, map", "embedding,map")
+      .Option("model-dir", "DIR", "model folder written by `radarplace train`")
+      .Option("device", "DEV", "libtorch device: cpu or cuda", "cpu")
+      .Option("torch-threads", "N", "intra-op threads per network call (0 = all cores)", "0")
+      .Option("data-dir", "DIR", "where routes persist (required for the map service)")
+      .Option("embedding-target", "HOST:PORT",
+              "remote EmbeddingService for raw scans (default: the model in this process)")
+      .Option("embedding-target-token", "TOKEN", "bearer token for --embedding-target")
+      .Option("embedding-target-ca", "PEM", "root certificate: TLS to --embedding-target")
+      .Option("threads", "N", "gRPC request threads (0 = gRPC's default)", "0")
+      .Option("max-batch", "N", "images per network call (1 disables dynamic batching)", "16")
+      .Option("max-queue-delay-us", "US", "longest a queued image waits for a batch to fill", "2000")
+      .Option("max-queue", "N", "queued images beyond this are refused (RESOURCE_EXHAUSTED)", "512")
+      .Option("embed-workers", "N", "threads running the network", "1")
+      .Option("max-scans-per-request", "N", "scans per EmbedRequest", "64")
+      .Option("max-message-bytes", "BYTES", "largest gRPC message (a polar scan is ~1.5 MB)",
+              "8388608")
+      .Option("localize-candidates", "K", "FAISS candidates re-ranked by KL", "50")
+      .Option("max-kl", "X", "default acceptance limit on the best KL (0 = none)", "0")
+      .Option("max-uncertainty", "X", "default limit on the query's mean variance (0 = none)", "0")
+      .Option("calibration-exclusion-s", "S",
+              "calibration ignores places this close in time to the held-out one", "10")
+      .Option("tls-cert", "PEM", "server certificate chain (with --tls-key: TLS)")
+      .Option("tls-key", "PEM", "server private key")
+      .Option("tokens-file", "FILE",
+              "bearer tokens, one \"<token> <vehicle|operator> [name]\" per line; without it "
+              "only loopback plaintext is allowed")
+      .Option("metrics-address", "HOST:PORT", "Prometheus /metrics endpoint (empty = off)")
+      .Option("log-level", "LEVEL", "trace, debug, info, warn, error", "info")
+      .Option("grace-s", "S", "how long in-flight calls may finish after SIGTERM", "10");
+  return p;
+}
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "radarplace-server: %s\n", message.c_str());
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ArgParser parser = MakeParser();
+  if (absl::Status s = parser.Parse(argc, argv); !s.ok()) {
+    std::cerr << s.message() << "\n\n" << parser.Usage();
+    return 2;
+  }
+  if (parser.help_requested()) {
+    std::cout << parser.Usage();
+    return 0;
+  }
+  auto level = spdlog::level::from_str(parser.Get("log-level"));
+  if (level == spdlog::level::off && parser.Get("log-level") != "off") {
+    return Fail("--log-level: expected trace, debug, info, warn, error or off, got " +
+                parser.Get("log-level"));
+  }
+  spdlog::set_level(level);
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+
+  ServerOptions o;
+  o.listen_address = parser.Get("listen");
+  o.embedding_service = false;
+  o.map_service = false;
+  for (absl::string_view service : absl::StrSplit(parser.Get("services"), ',', absl::SkipEmpty())) {
+    if (service == "embedding") {
+      o.embedding_service = true;
+    } else if (service == "map") {
+      o.map_service = true;
+    } else {
+      return Fail("--services: unknown service \"" + std::string(service) + "\" (embedding, map)");
+    }
+  }
+  o.model_dir = parser.Get("model-dir");
+  o.device = parser.Get("device");
+  o.data_dir = parser.Get("data-dir");
+  o.embedding_target = parser.Get("embedding-target");
+  o.embedding_target_token = parser.Get("embedding-target-token");
+  o.embedding_target_ca = parser.Get("embedding-target-ca");
+  o.tls_cert_file = parser.Get("tls-cert");
+  o.tls_key_file = parser.Get("tls-key");
+  o.tokens_file = parser.Get("tokens-file");
+  o.metrics_address = parser.Get("metrics-address");
+
+  struct IntFlag {
+    const char* name;
+    int64_t* out64;
+    int* out;
+  };
+  int64_t queue_delay = 0;
+  const IntFlag ints[] = {
+      {"torch-threads", nullptr, &o.torch_threads},
+      {"threads", nullptr, &o.threads},
+      {"max-batch", nullptr, &o.batching.max_batch},
+      {"max-queue-delay-us", &queue_delay, nullptr},
+      {"max-queue", nullptr, &o.batching.max_queue},
+      {"embed-workers", nullptr, &o.batching.workers},
+      {"max-scans-per-request", nullptr, &o.max_scans_per_request},
+      {"max-message-bytes", nullptr, &o.max_message_bytes},
+      {"localize-candidates", nullptr, &o.localize_candidates},
+  };
+  for (const IntFlag& flag : ints) {
+    auto value = parser.GetInt(flag.name);
+    if (!value.ok()) return Fail(std::string(value.status().message()));
+    if (flag.out64) *flag.out64 = *value;
+    if (flag.out) *flag.out = static_cast<int>(*value);
+  }
+  o.batching.max_queue_delay_us = queue_delay;
+  auto max_kl = parser.GetDouble("max-kl");
+  auto max_uncertainty = parser.GetDouble("max-uncertainty");
+  auto exclusion = parser.GetDouble("calibration-exclusion-s");
+  auto grace = parser.GetDouble("grace-s");
+  for (const auto* v : {&max_kl, &max_uncertainty, &exclusion, &grace}) {
+    if (!v->ok()) return Fail(std::string(v->status().message()));
+  }
+  o.default_thresholds.max_kl = *max_kl;
+  o.default_thresholds.max_uncertainty = *max_uncertainty;
+  o.calibration_exclusion_us = static_cast<int64_t>(*exclusion * 1e6);
+
+  // Signals are taken synchronously by this thread (sigwait), never by gRPC's threads.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  auto server = radarplace::server::StartServer(std::move(o));
+  if (!server.ok()) {
+    spdlog::error("start failed: {}", std::string(server.status().message()));
+    return 1;
+  }
+  int signal_number = 0;
+  sigwait(&signals, &signal_number);
+  spdlog::info("signal {}: graceful shutdown", signal_number == SIGTERM ? "SIGTERM" : "SIGINT");
+  (*server)->Shutdown(absl::Milliseconds(static_cast<int64_t>(*grace * 1000)));
+  return 0;
+}

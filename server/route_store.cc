@@ -1,0 +1,365 @@
+#include "server/route_store.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <system_error>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/escaping.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "server/durable_file.h"
+#include "server/metrics.h"
+#include "spdlog/spdlog.h"
+
+namespace fs = std::filesystem;
+
+namespace radarplace::server {
+
+namespace {
+
+constexpr char kCurrent[] = "CURRENT";
+constexpr char kIndexFile[] = "index.bin";
+constexpr char kManifestFile[] = "manifest.json";
+constexpr char kTempPrefix[] = ".tmp-";
+constexpr char kDeletedPrefix[] = ".deleted-";
+
+int64_t NowUnixMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string VersionDirName(uint64_t version) { return absl::StrFormat("v%08d", version); }
+
+v1::TeachRunInfo DescribeRun(const std::string& name, const std::vector<place::Place>& places) {
+  v1::TeachRunInfo run;
+  run.set_name(name);
+  run.set_num_places(places.size());
+  if (!places.empty()) {
+    run.set_first_timestamp_us(places.front().timestamp_us);
+    run.set_last_timestamp_us(places.back().timestamp_us);
+  }
+  double length = 0;
+  for (size_t i = 1; i < places.size(); ++i) {
+    length += std::hypot(places[i].pose.x - places[i - 1].pose.x,
+                         places[i].pose.y - places[i - 1].pose.y);
+  }
+  run.set_length_m(length);
+  return run;
+}
+
+// A deep copy of an index (snapshots are immutable, so a new version starts from one).
+absl::StatusOr<place::RouteIndex> CopyIndex(const place::RouteIndex& index) {
+  return place::RouteIndex::Deserialize(index.Serialize(), index.options());
+}
+
+}  // namespace
+
+absl::Status ValidateName(const std::string& value, const std::string& field) {
+  if (value.empty() || value.size() > 128) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ": expected 1..128 characters, got ", value.size()));
+  }
+  if (value[0] == '.') {
+    return absl::InvalidArgumentError(absl::StrCat(field, ": must not start with '.'"));
+  }
+  for (char c : value) {
+    if (!absl::ascii_isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '_' && c != '-') {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ": only [A-Za-z0-9._-] allowed, got \"", absl::CEscape(value), "\""));
+    }
+  }
+  return absl::OkStatus();
+}
+
+RouteStore::RouteStore(std::string data_dir, RouteStoreOptions options, ServerMetrics* metrics)
+    : data_dir_(std::move(data_dir)),
+      routes_dir_((fs::path(data_dir_) / "routes").string()),
+      options_(std::move(options)),
+      metrics_(metrics) {}
+
+absl::StatusOr<std::unique_ptr<RouteStore>> RouteStore::Open(const std::string& data_dir,
+                                                             const RouteStoreOptions& options,
+                                                             ServerMetrics* metrics) {
+  if (data_dir.empty()) return absl::InvalidArgumentError("--data-dir: required for the map service");
+  std::unique_ptr<RouteStore> store(new RouteStore(data_dir, options, metrics));
+  std::error_code ec;
+  fs::create_directories(store->routes_dir_, ec);
+  if (ec) {
+    return absl::InternalError(absl::StrCat("--data-dir ", store->routes_dir_, ": ", ec.message()));
+  }
+  if (absl::Status s = store->LoadAll(); !s.ok()) return s;
+  store->UpdateGauges();
+  return store;
+}
+
+std::string RouteStore::RouteDir(const std::string& route_id) const {
+  return (fs::path(routes_dir_) / route_id).string();
+}
+
+absl::Status RouteStore::LoadAll() {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(routes_dir_, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (absl::StartsWith(name, kDeletedPrefix) || absl::StartsWith(name, kTempPrefix)) {
+      fs::remove_all(entry.path(), ec);  // an interrupted delete
+      continue;
+    }
+    if (!entry.is_directory() || !ValidateName(name, "route").ok()) {
+      spdlog::warn("route store: ignoring {}", entry.path().string());
+      continue;
+    }
+    auto snapshot = LoadRoute(name);
+    if (!snapshot.ok()) return snapshot.status();
+    if (*snapshot == nullptr) continue;  // never committed
+    routes_[name] = *snapshot;
+    spdlog::info("route store: loaded route {} version {} ({} places)", name,
+                 (*snapshot)->info.version(), (*snapshot)->info.num_places());
+  }
+  if (ec) return absl::InternalError(absl::StrCat(routes_dir_, ": ", ec.message()));
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::LoadRoute(
+    const std::string& route_id) {
+  const fs::path dir = RouteDir(route_id);
+  std::string current;
+  absl::Status read = ReadFile((dir / kCurrent).string(), &current);
+  std::error_code ec;
+  if (absl::IsNotFound(read)) {
+    // The first version of this route never committed: nothing to keep.
+    spdlog::warn("route store: {} has no {}; removing an interrupted first upload",
+                 dir.string(), kCurrent);
+    fs::remove_all(dir, ec);
+    return std::shared_ptr<const RouteSnapshot>();
+  }
+  if (!read.ok()) return read;
+  const std::string version_dir_name(absl::StripAsciiWhitespace(current));
+  const fs::path version_dir = dir / version_dir_name;
+  std::string manifest;
+  if (absl::Status s = ReadFile((version_dir / kManifestFile).string(), &manifest); !s.ok()) {
+    return absl::DataLossError(absl::StrCat("route ", route_id, ": ", s.message()));
+  }
+  auto snapshot = std::make_shared<RouteSnapshot>();
+  auto parsed = google::protobuf::util::JsonStringToMessage(manifest, &snapshot->info);
+  if (!parsed.ok()) {
+    return absl::DataLossError(absl::StrCat((version_dir / kManifestFile).string(), ": ",
+                                            parsed.ToString()));
+  }
+  auto index = place::RouteIndex::Load((version_dir / kIndexFile).string());
+  if (!index.ok()) {
+    return absl::DataLossError(absl::StrCat("route ", route_id, ": ", index.status().message()));
+  }
+  if (index->size() != snapshot->info.num_places() ||
+      static_cast<uint32_t>(index->dim()) != snapshot->info.dim()) {
+    return absl::DataLossError(absl::StrCat(
+        (version_dir / kIndexFile).string(), ": holds ", index->size(), " places of dim ",
+        index->dim(), ", manifest says ", snapshot->info.num_places(), " of dim ",
+        snapshot->info.dim()));
+  }
+  snapshot->index = std::make_shared<const place::RouteIndex>(std::move(*index));
+  // Versions other than the live one are leftovers of interrupted or superseded writes.
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name != kCurrent && name != version_dir_name) fs::remove_all(entry.path(), ec);
+  }
+  return std::shared_ptr<const RouteSnapshot>(std::move(snapshot));
+}
+
+absl::Status RouteStore::Persist(const RouteSnapshot& snapshot) {
+  const std::string& route_id = snapshot.info.route_id();
+  const fs::path dir = RouteDir(route_id);
+  const std::string version_name = VersionDirName(snapshot.info.version());
+  const fs::path temp = dir / (kTempPrefix + version_name);
+  const fs::path final_dir = dir / version_name;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return absl::InternalError(absl::StrCat(dir.string(), ": ", ec.message()));
+  fs::remove_all(temp, ec);
+  fs::create_directory(temp, ec);
+  if (ec) return absl::InternalError(absl::StrCat(temp.string(), ": ", ec.message()));
+
+  if (absl::Status s = WriteFileSynced((temp / kIndexFile).string(), snapshot.index->Serialize());
+      !s.ok()) {
+    return s;
+  }
+  std::string manifest;
+  google::protobuf::util::JsonPrintOptions json;
+  json.add_whitespace = true;
+  json.preserve_proto_field_names = true;
+  auto printed = google::protobuf::util::MessageToJsonString(snapshot.info, &manifest, json);
+  if (!printed.ok()) return absl::InternalError(printed.ToString());
+  if (absl::Status s = WriteFileSynced((temp / kManifestFile).string(), manifest); !s.ok()) return s;
+  if (absl::Status s = FsyncPath(temp.string()); !s.ok()) return s;
+  fs::remove_all(final_dir, ec);
+  fs::rename(temp, final_dir, ec);
+  if (ec) return absl::InternalError(absl::StrCat("rename ", temp.string(), ": ", ec.message()));
+  if (absl::Status s = FsyncPath(dir.string()); !s.ok()) return s;
+  // The commit point: CURRENT now names the new version.
+  if (absl::Status s = WriteFileAtomically((dir / kCurrent).string(), version_name + "\n");
+      !s.ok()) {
+    return s;
+  }
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name != kCurrent && name != version_name) fs::remove_all(entry.path(), ec);
+  }
+  return absl::OkStatus();
+}
+
+std::shared_ptr<const RouteSnapshot> RouteStore::Get(const std::string& route_id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = routes_.find(route_id);
+  return it == routes_.end() ? nullptr : it->second;
+}
+
+std::vector<std::shared_ptr<const RouteSnapshot>> RouteStore::List() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::shared_ptr<const RouteSnapshot>> out;
+  for (const auto& [id, snapshot] : routes_) out.push_back(snapshot);
+  return out;
+}
+
+std::shared_ptr<std::mutex> RouteStore::WriterLock(const std::string& route_id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto& slot = writer_locks_[route_id];
+  if (!slot) slot = std::make_shared<std::mutex>();
+  return slot;
+}
+
+absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::Commit(TeachRun run) {
+  const v1::TeachRunHeader& header = run.header;
+  const std::string& route_id = header.route_id();
+  if (absl::Status s = ValidateName(route_id, "header.route_id"); !s.ok()) return s;
+  if (absl::Status s = ValidateName(header.run_name(), "header.run_name"); !s.ok()) return s;
+  if (run.places.empty()) return absl::InvalidArgumentError("places: the teach run has none");
+  if (run.dim <= 0) return absl::InvalidArgumentError("places: embedding dimension unknown");
+
+  auto writer = WriterLock(route_id);
+  std::lock_guard<std::mutex> write_lock(*writer);
+  std::shared_ptr<const RouteSnapshot> old = header.replace() ? nullptr : Get(route_id);
+  std::shared_ptr<const RouteSnapshot> previous = Get(route_id);
+
+  auto next = std::make_shared<RouteSnapshot>();
+  const int64_t now = NowUnixMs();
+  if (old) {
+    if (old->info.model_id() != run.model_id) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "model_id: route \"", route_id, "\" was built with model \"", old->info.model_id(),
+          "\", this run's embeddings come from \"", run.model_id, "\" (send replace=true to rebuild)"));
+    }
+    if (static_cast<int>(old->info.dim()) != run.dim) {
+      return absl::FailedPreconditionError(absl::StrCat("embedding dim: route \"", route_id,
+                                                        "\" has ", old->info.dim(), ", run has ",
+                                                        run.dim));
+    }
+    for (const auto& existing : old->info.runs()) {
+      if (existing.name() == header.run_name()) {
+        return absl::AlreadyExistsError(absl::StrCat("header.run_name: route \"", route_id,
+                                                     "\" already has a run \"", header.run_name(),
+                                                     "\""));
+      }
+    }
+    next->info = old->info;
+  } else {
+    next->info.set_route_id(route_id);
+    next->info.set_model_id(run.model_id);
+    next->info.set_dim(run.dim);
+    next->info.set_created_unix_ms(now);
+  }
+  next->info.set_version(previous ? previous->info.version() + 1 : 1);
+  next->info.set_updated_unix_ms(now);
+  *next->info.add_runs() = DescribeRun(header.run_name(), run.places);
+
+  if (header.calibrate()) {
+    auto calibration = CalibrateFromRun(run.places, run.dim, options_.calibration);
+    if (!calibration.ok()) return calibration.status();
+    next->info.mutable_thresholds()->set_max_kl(calibration->max_kl);
+    next->info.mutable_thresholds()->set_max_uncertainty(calibration->max_uncertainty);
+    spdlog::info("route {}: calibrated from run {} ({} held out): max_kl {:.4g}, max_uncertainty {:.4g}",
+                 route_id, header.run_name(), calibration->held_out, calibration->max_kl,
+                 calibration->max_uncertainty);
+  } else if (header.thresholds().max_kl() != 0 || header.thresholds().max_uncertainty() != 0) {
+    if (!(header.thresholds().max_kl() >= 0) || !(header.thresholds().max_uncertainty() >= 0) ||
+        !std::isfinite(header.thresholds().max_kl()) ||
+        !std::isfinite(header.thresholds().max_uncertainty())) {
+      return absl::InvalidArgumentError("header.thresholds: expected finite values >= 0");
+    }
+    *next->info.mutable_thresholds() = header.thresholds();
+  }
+
+  absl::StatusOr<place::RouteIndex> index =
+      old ? CopyIndex(*old->index) : absl::StatusOr<place::RouteIndex>(place::RouteIndex(run.dim));
+  if (!index.ok()) return index.status();
+  const size_t added = run.places.size();
+  if (absl::Status s = index->AddBatch(std::move(run.places)); !s.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("places: ", s.message()));
+  }
+  next->info.set_num_places(index->size());
+  next->index = std::make_shared<const place::RouteIndex>(std::move(*index));
+
+  if (absl::Status s = Persist(*next); !s.ok()) {
+    spdlog::error("route {}: persisting version {} failed, keeping version {}: {}", route_id,
+                  next->info.version(), previous ? previous->info.version() : 0, std::string(s.message()));
+    return s;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    routes_[route_id] = next;
+  }
+  UpdateGauges();
+  spdlog::info("route {}: committed version {} (+{} places from run {}, {} total)", route_id,
+               next->info.version(), added, header.run_name(), next->info.num_places());
+  return std::shared_ptr<const RouteSnapshot>(next);
+}
+
+absl::StatusOr<bool> RouteStore::Delete(const std::string& route_id) {
+  if (absl::Status s = ValidateName(route_id, "route_id"); !s.ok()) return s;
+  auto writer = WriterLock(route_id);
+  std::lock_guard<std::mutex> write_lock(*writer);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (routes_.erase(route_id) == 0) return false;
+  }
+  // Rename first (atomic), then remove at leisure: a crash mid-removal leaves a
+  // ".deleted-" folder that Open cleans up, never a half-deleted live route.
+  const fs::path dir = RouteDir(route_id);
+  const fs::path graveyard =
+      fs::path(routes_dir_) / absl::StrCat(kDeletedPrefix, route_id, "-", NowUnixMs());
+  std::error_code ec;
+  fs::rename(dir, graveyard, ec);
+  if (ec) {
+    spdlog::error("route {}: rename for delete failed: {}", route_id, ec.message());
+  } else {
+    FsyncPath(routes_dir_).IgnoreError();
+    fs::remove_all(graveyard, ec);
+  }
+  UpdateGauges();
+  spdlog::info("route {}: deleted", route_id);
+  return true;
+}
+
+int RouteStore::num_routes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return static_cast<int>(routes_.size());
+}
+
+int64_t RouteStore::num_places() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  int64_t total = 0;
+  for (const auto& [id, snapshot] : routes_) total += snapshot->info.num_places();
+  return total;
+}
+
+void RouteStore::UpdateGauges() const {
+  if (metrics_) metrics_->SetRoutes(num_routes(), num_places());
+}
+
+}  // namespace radarplace::server

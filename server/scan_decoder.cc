@@ -1,0 +1,173 @@
+#include "server/scan_decoder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "absl/strings/str_cat.h"
+
+namespace radarplace::server {
+
+namespace {
+
+constexpr double kTwoPi = 6.283185307179586;
+
+absl::Status Bad(const std::string& field, const std::string& what) {
+  return absl::InvalidArgumentError(absl::StrCat(field, ".", what));
+}
+
+}  // namespace
+
+ScanDecoder::ScanDecoder(int width, double metres_per_pixel, size_t max_cached_tables)
+    : max_cached_tables_(std::max<size_t>(1, max_cached_tables)) {
+  geometry_.width = width;
+  geometry_.metres_per_pixel = metres_per_pixel;
+}
+
+int ScanDecoder::BinsNeeded(double range_resolution_m) const {
+  return geometry_.BinsNeeded(range_resolution_m);
+}
+
+int64_t ScanDecoder::Timestamp(const v1::Scan& scan) {
+  if (scan.has_polar()) return scan.polar().timestamp_us();
+  if (scan.has_cartesian()) return scan.cartesian().timestamp_us();
+  return 0;
+}
+
+size_t ScanDecoder::cached_tables() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return tables_.size();
+}
+
+absl::Status ScanDecoder::Decode(const v1::Scan& scan, const std::string& field,
+                                 float* out) const {
+  switch (scan.input_case()) {
+    case v1::Scan::kPolar: return DecodePolar(scan.polar(), field + ".polar", out);
+    case v1::Scan::kCartesian: return DecodeCartesian(scan.cartesian(), field + ".cartesian", out);
+    default:
+      return absl::InvalidArgumentError(absl::StrCat(field, ": empty scan (set polar or cartesian)"));
+  }
+}
+
+absl::Status ScanDecoder::DecodePolar(const v1::PolarScan& scan, const std::string& field,
+                                      float* out) const {
+  const int64_t a = scan.num_azimuths();
+  const int64_t b = scan.num_bins();
+  if (a < 2 || a > kMaxAzimuths) {
+    return Bad(field, absl::StrCat("num_azimuths: expected 2..", kMaxAzimuths, ", got ", a));
+  }
+  if (b < 1 || b > kMaxBins) {
+    return Bad(field, absl::StrCat("num_bins: expected 1..", kMaxBins, ", got ", b));
+  }
+  const double res = scan.range_resolution_m();
+  if (!std::isfinite(res) || res <= 0 || res > 100) {
+    return Bad(field, absl::StrCat("range_resolution_m: expected (0, 100] metres, got ", res));
+  }
+  if (scan.power().empty()) return Bad(field, "power: empty");
+  if (static_cast<int64_t>(scan.power().size()) != a * b) {
+    return Bad(field, absl::StrCat("power: expected num_azimuths*num_bins = ", a, "*", b, " = ",
+                                   a * b, " bytes, got ", scan.power().size()));
+  }
+  double first = 0.0;
+  double step = kTwoPi / static_cast<double>(a);
+  if (scan.azimuths_rad_size() != 0) {
+    if (scan.azimuths_rad_size() != a) {
+      return Bad(field, absl::StrCat("azimuths_rad: expected ", a, " angles (or none), got ",
+                                     scan.azimuths_rad_size()));
+    }
+    for (int i = 0; i < a; ++i) {
+      double angle = scan.azimuths_rad(i);
+      if (!std::isfinite(angle) || angle < 0 || angle >= kTwoPi + 1e-9) {
+        return Bad(field, absl::StrCat("azimuths_rad[", i, "]: expected [0, 2*pi), got ", angle));
+      }
+      if (i > 0 && angle <= scan.azimuths_rad(i - 1)) {
+        return Bad(field, absl::StrCat("azimuths_rad[", i, "]: not increasing (", angle,
+                                       " after ", scan.azimuths_rad(i - 1), ")"));
+      }
+    }
+    first = scan.azimuths_rad(0);
+    step = scan.azimuths_rad(1) - scan.azimuths_rad(0);  // the SDK takes Δθ from rows 0 and 1
+  }
+  if (scan.azimuth_timestamps_us_size() != 0 && scan.azimuth_timestamps_us_size() != a) {
+    return Bad(field, absl::StrCat("azimuth_timestamps_us: expected ", a, " (or none), got ",
+                                   scan.azimuth_timestamps_us_size()));
+  }
+  if (!scan.valid().empty() && static_cast<int64_t>(scan.valid().size()) != a) {
+    return Bad(field,
+               absl::StrCat("valid: expected ", a, " bytes (or none), got ", scan.valid().size()));
+  }
+  const int bins_used = static_cast<int>(std::min<int64_t>(b, BinsNeeded(res)));
+  // Angles are rounded into the key so float noise does not defeat the cache.
+  auto quantise = [](double v) { return std::round(v * 1e9) / 1e9; };
+  Key key{static_cast<int>(a), bins_used, quantise(res), quantise(first), quantise(step)};
+  auto table = Table(key);
+  table->Convert(reinterpret_cast<const uint8_t*>(scan.power().data()), static_cast<int>(b), out);
+  return absl::OkStatus();
+}
+
+absl::Status ScanDecoder::DecodeCartesian(const v1::CartesianImage& image,
+                                          const std::string& field, float* out) const {
+  const int w = geometry_.width;
+  if (static_cast<int>(image.width()) != w) {
+    return Bad(field, absl::StrCat("width: the model takes ", w, " pixels, got ", image.width()));
+  }
+  if (!(std::fabs(image.metres_per_pixel() - geometry_.metres_per_pixel) <= 1e-6)) {
+    return Bad(field, absl::StrCat("metres_per_pixel: the model takes ",
+                                   geometry_.metres_per_pixel, ", got ", image.metres_per_pixel()));
+  }
+  const size_t pixels = static_cast<size_t>(w) * w;
+  const std::string& data = image.pixels();
+  switch (image.encoding()) {
+    case v1::PIXEL_ENCODING_UNSPECIFIED:
+    case v1::PIXEL_ENCODING_UINT8: {
+      if (data.size() != pixels) {
+        return Bad(field, absl::StrCat("pixels: expected ", pixels, " uint8 bytes, got ", data.size()));
+      }
+      for (size_t i = 0; i < pixels; ++i) out[i] = static_cast<uint8_t>(data[i]) / 255.0f;
+      return absl::OkStatus();
+    }
+    case v1::PIXEL_ENCODING_FLOAT32: {
+      if (data.size() != pixels * 4) {
+        return Bad(field, absl::StrCat("pixels: expected ", pixels * 4, " bytes (float32), got ",
+                                       data.size()));
+      }
+      std::memcpy(out, data.data(), pixels * 4);  // little-endian hosts only (x86, arm64)
+      for (size_t i = 0; i < pixels; ++i) {
+        if (!std::isfinite(out[i]) || out[i] < 0.0f || out[i] > 1.0f) {
+          return Bad(field, absl::StrCat("pixels[", i, "]: expected a float in [0, 1], got ", out[i]));
+        }
+      }
+      return absl::OkStatus();
+    }
+    default:
+      return Bad(field, absl::StrCat("encoding: unknown value ", static_cast<int>(image.encoding())));
+  }
+}
+
+std::shared_ptr<const radar::PolarToCartesian> ScanDecoder::Table(const Key& key) const {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = tables_.find(key);
+    if (it != tables_.end()) {
+      lru_.erase(std::find(lru_.begin(), lru_.end(), key));
+      lru_.push_back(key);
+      return it->second;
+    }
+  }
+  // Built outside the lock: other geometries keep converting meanwhile.
+  auto table = std::make_shared<const radar::PolarToCartesian>(
+      geometry_, std::get<0>(key), std::get<1>(key), std::get<2>(key), std::get<3>(key),
+      std::get<4>(key));
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto [it, inserted] = tables_.emplace(key, table);
+  if (inserted) {
+    lru_.push_back(key);
+    while (tables_.size() > max_cached_tables_) {
+      tables_.erase(lru_.front());
+      lru_.erase(lru_.begin());
+    }
+  }
+  return it->second;
+}
+
+}  // namespace radarplace::server

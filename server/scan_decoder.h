@@ -1,0 +1,63 @@
+// Wire scans → the model's input images.
+//
+// Polar scans are validated field by field and converted server-side with the
+// Oxford-SDK conversion (lib/radar/cartesian.h) at the model's geometry. Building a
+// conversion table costs far more than converting one scan, so tables are cached per
+// scan geometry (azimuth count, bins used, range resolution, first angle and step).
+// Only the bins the model's image can reach are read, so a client may crop scans to
+// ModelInfo.bins_needed_oxford. Cartesian images are checked against the model's
+// width and resolution and decoded from uint8 or float32.
+//
+// Thread-safe: Decode may be called concurrently; the cache has its own lock.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "lib/radar/cartesian.h"
+#include "radarplace/v1/scan.pb.h"
+
+namespace radarplace::server {
+
+// Limits on what a polar scan may declare (the .proto documents the same ranges).
+inline constexpr int kMaxAzimuths = 4096;
+inline constexpr int kMaxBins = 8192;
+
+class ScanDecoder {
+ public:
+  // Images are width × width at metres_per_pixel.
+  ScanDecoder(int width, double metres_per_pixel, size_t max_cached_tables = 16);
+
+  int width() const { return geometry_.width; }
+  double metres_per_pixel() const { return geometry_.metres_per_pixel; }
+  // Range bins the conversion reads at `range_resolution_m`.
+  int BinsNeeded(double range_resolution_m) const;
+
+  // Writes width² floats in [0, 1] to `out`. INVALID_ARGUMENT names `field` (e.g.
+  // "scans[2]") and the bad member, with expected and actual values.
+  absl::Status Decode(const v1::Scan& scan, const std::string& field, float* out) const;
+  // The scan's timestamp (polar or Cartesian), 0 when unset.
+  static int64_t Timestamp(const v1::Scan& scan);
+
+  size_t cached_tables() const;
+
+ private:
+  absl::Status DecodePolar(const v1::PolarScan& scan, const std::string& field, float* out) const;
+  absl::Status DecodeCartesian(const v1::CartesianImage& image, const std::string& field,
+                               float* out) const;
+  using Key = std::tuple<int, int, double, double, double>;  // A, bins used, res, θ0, Δθ
+  std::shared_ptr<const radar::PolarToCartesian> Table(const Key& key) const;
+
+  radar::CartesianGeometry geometry_;
+  size_t max_cached_tables_;
+  mutable std::mutex mutex_;
+  mutable std::map<Key, std::shared_ptr<const radar::PolarToCartesian>> tables_;
+  mutable std::vector<Key> lru_;  // least recently used first
+};
+
+}  // namespace radarplace::server
