@@ -1,0 +1,138 @@
+#include "lib/train/batch_loader.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
+#include "absl/strings/str_cat.h"
+#include "lib/radar/azimuth_roll.h"
+
+namespace radarplace::train {
+
+uint64_t StepSeed(uint64_t seed, int64_t step) {
+  uint64_t z = seed + 0x9e3779b97f4a7c15ull * (static_cast<uint64_t>(step) + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+std::shared_ptr<const radar::PolarToCartesian> ImageRenderer::ConverterFor(
+    const radar::PolarScan& scan, int bins) {
+  // The SDK derives θ0 and Δθ from each scan's own azimuths; scans of one sensor share
+  // them, so tables are built once per distinct (A, bins, θ0, θ1, resolution).
+  const float theta0 = static_cast<float>(scan.azimuths_rad[0]);
+  const float theta1 = static_cast<float>(scan.azimuths_rad[1]);
+  const auto key = std::make_tuple(scan.num_azimuths(), bins, theta0, theta1,
+                                   scan.range_resolution_m);
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = converters_.find(key);
+  if (it != converters_.end()) return it->second;
+  auto converter = std::make_shared<const radar::PolarToCartesian>(
+      geometry_, scan.num_azimuths(), bins, scan.range_resolution_m, theta0,
+      static_cast<double>(theta1) - static_cast<double>(theta0));
+  converters_.emplace(key, converter);
+  return converter;
+}
+
+absl::Status ImageRenderer::Render(const radar::PolarScan& scan, int roll, float* out) {
+  if (auto s = scan.Validate(); !s.ok()) return s;
+  const int a_count = scan.num_azimuths();
+  const int bins = std::min(scan.num_bins, geometry_.BinsNeeded(scan.range_resolution_m));
+  // Crop to the bins the image can reach, then roll: far cheaper than rolling 3768 bins.
+  std::vector<uint8_t> polar(static_cast<size_t>(a_count) * bins);
+  for (int a = 0; a < a_count; ++a) std::memcpy(&polar[static_cast<size_t>(a) * bins], scan.row(a), bins);
+  const int r = ((roll % a_count) + a_count) % a_count;
+  if (r != 0) radar::RollAzimuthRows(polar.data(), a_count, bins, r);
+  ConverterFor(scan, bins)->Convert(polar.data(), bins, out);
+  return absl::OkStatus();
+}
+
+BatchLoader::BatchLoader(const std::vector<radar::Foray>& forays, const BatchSampler& sampler,
+                         radar::CartesianGeometry geometry, uint64_t seed, int64_t first_step,
+                         int64_t end_step, int threads, int capacity)
+    : forays_(forays),
+      sampler_(sampler),
+      renderer_(geometry),
+      seed_(seed),
+      end_step_(end_step),
+      capacity_(std::max(1, capacity)),
+      next_step_(first_step),
+      consumed_step_(first_step) {
+  for (int t = 0; t < std::max(1, threads); ++t) workers_.emplace_back([this] { Work(); });
+}
+
+BatchLoader::~BatchLoader() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  space_cv_.notify_all();
+  ready_cv_.notify_all();
+  for (auto& w : workers_) w.join();
+}
+
+void BatchLoader::Work() {
+  while (true) {
+    int64_t step;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      space_cv_.wait(lock, [this] {
+        return stop_ || next_step_ >= end_step_ || next_step_ < consumed_step_ + capacity_;
+      });
+      if (stop_ || next_step_ >= end_step_) return;
+      step = next_step_++;
+    }
+    auto batch = Prepare(step);
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      ready_.emplace(step, std::move(batch));
+    }
+    ready_cv_.notify_all();
+  }
+}
+
+absl::StatusOr<PreparedBatch> BatchLoader::Next() {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (consumed_step_ >= end_step_) {
+    return absl::OutOfRangeError(absl::StrCat("no batch after step ", end_step_ - 1));
+  }
+  const auto start = std::chrono::steady_clock::now();
+  ready_cv_.wait(lock, [this] { return ready_.count(consumed_step_) > 0; });
+  wait_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  auto node = ready_.extract(consumed_step_);
+  ++consumed_step_;
+  lock.unlock();
+  space_cv_.notify_all();
+  return std::move(node.mapped());
+}
+
+absl::StatusOr<PreparedBatch> BatchLoader::Prepare(int64_t step) {
+  PreparedBatch batch;
+  batch.step = step;
+  batch.plan = sampler_.Sample(StepSeed(seed_, step));
+  std::vector<ImageSpec> specs = batch.plan.anchors;
+  specs.insert(specs.end(), batch.plan.positives.begin(), batch.plan.positives.end());
+  batch.count = static_cast<int>(specs.size());
+  const int w = renderer_.geometry().width;
+  batch.images.resize(static_cast<size_t>(batch.count) * w * w);
+  // Each distinct scan is decoded once per batch (vR uses a scan twice).
+  std::map<std::pair<int, int>, radar::PolarScan> decoded;
+  for (int i = 0; i < batch.count; ++i) {
+    const auto key = std::make_pair(specs[i].foray, specs[i].scan);
+    auto it = decoded.find(key);
+    if (it == decoded.end()) {
+      auto scan = forays_[key.first].ReadScan(key.second);
+      if (!scan.ok()) return scan.status();
+      it = decoded.emplace(key, *std::move(scan)).first;
+    }
+    auto s = renderer_.Render(it->second, specs[i].roll,
+                              batch.images.data() + static_cast<size_t>(i) * w * w);
+    if (!s.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(forays_[key.first].scan_path(key.second), ": ", s.message()));
+    }
+  }
+  return batch;
+}
+
+}  // namespace radarplace::train

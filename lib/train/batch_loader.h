@@ -1,0 +1,96 @@
+// Background preparation of training batches: decode each scan's PNG, crop it to the
+// range bins the Cartesian image needs, roll its azimuth rows (the paper's rotation,
+// in the polar domain) and remap it to the W×W Cartesian image.
+//
+// Batch k's plan comes from the sampler seeded by (seed, k) alone, so the images a step
+// sees do not depend on thread timing, and a resumed run sees what an uninterrupted one
+// would. Worker threads run at most `capacity` steps ahead of the consumer (a bounded
+// prefetch queue), so memory stays at capacity × 2m × W² floats.
+//
+// Thread-safety: Next() from one consumer thread; the workers are internal.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "lib/radar/cartesian.h"
+#include "lib/radar/foray.h"
+#include "lib/train/batch_sampler.h"
+
+namespace radarplace::train {
+
+struct PreparedBatch {
+  int64_t step = 0;
+  BatchPlan plan;
+  int count = 0;              // images: 2m (anchors then positives)
+  std::vector<float> images;  // count × W × W, row-major, values in [0, 1]
+};
+
+// The per-step sampler seed (a SplitMix64 mix of seed and step).
+uint64_t StepSeed(uint64_t seed, int64_t step);
+
+// Renders single images; shared by the loader and by tools that need the exact
+// training-time image of a scan. Thread-safe.
+class ImageRenderer {
+ public:
+  explicit ImageRenderer(radar::CartesianGeometry geometry) : geometry_(geometry) {}
+  const radar::CartesianGeometry& geometry() const { return geometry_; }
+  // Writes W×W floats of `scan` rolled by `roll` rows into `out`.
+  absl::Status Render(const radar::PolarScan& scan, int roll, float* out);
+
+ private:
+  std::shared_ptr<const radar::PolarToCartesian> ConverterFor(const radar::PolarScan& scan,
+                                                              int bins);
+  radar::CartesianGeometry geometry_;
+  std::mutex mu_;
+  std::map<std::tuple<int, int, float, float, double>,
+           std::shared_ptr<const radar::PolarToCartesian>>
+      converters_;
+};
+
+class BatchLoader {
+ public:
+  // Prepares steps [first_step, end_step). `forays` and `sampler` must outlive the loader.
+  BatchLoader(const std::vector<radar::Foray>& forays, const BatchSampler& sampler,
+              radar::CartesianGeometry geometry, uint64_t seed, int64_t first_step,
+              int64_t end_step, int threads, int capacity);
+  ~BatchLoader();
+  BatchLoader(const BatchLoader&) = delete;
+  BatchLoader& operator=(const BatchLoader&) = delete;
+
+  // The next step's batch, in step order; blocks until it is ready. Errors: a scan that
+  // cannot be read (naming its file); OutOfRange after the last step.
+  absl::StatusOr<PreparedBatch> Next();
+  // Seconds Next() spent waiting for workers so far (0 when prefetching keeps up).
+  double wait_seconds() const { return wait_seconds_; }
+
+ private:
+  void Work();
+  absl::StatusOr<PreparedBatch> Prepare(int64_t step);
+
+  const std::vector<radar::Foray>& forays_;
+  const BatchSampler& sampler_;
+  ImageRenderer renderer_;
+  const uint64_t seed_;
+  const int64_t end_step_;
+  const int capacity_;
+
+  std::mutex mu_;
+  std::condition_variable ready_cv_;
+  std::condition_variable space_cv_;
+  int64_t next_step_;      // next step a worker will take
+  int64_t consumed_step_;  // next step Next() returns
+  bool stop_ = false;
+  std::map<int64_t, absl::StatusOr<PreparedBatch>> ready_;
+  std::vector<std::thread> workers_;
+  double wait_seconds_ = 0;
+};
+
+}  // namespace radarplace::train

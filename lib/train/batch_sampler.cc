@@ -1,0 +1,178 @@
+#include "lib/train/batch_sampler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <random>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+
+namespace radarplace::train {
+
+absl::StatusOr<Strategy> ParseStrategy(const std::string& name) {
+  if (name == "vR") return Strategy::kVR;
+  if (name == "vT") return Strategy::kVT;
+  if (name == "vTR") return Strategy::kVTR;
+  if (name == "vTR2") return Strategy::kVTR2;
+  return absl::InvalidArgumentError(
+      absl::StrCat("strategy: expected vR, vT, vTR or vTR2, got '", name, "'"));
+}
+
+const char* StrategyName(Strategy strategy) {
+  switch (strategy) {
+    case Strategy::kVR: return "vR";
+    case Strategy::kVT: return "vT";
+    case Strategy::kVTR: return "vTR";
+    case Strategy::kVTR2: return "vTR2";
+  }
+  return "?";
+}
+
+absl::StatusOr<BatchSampler> BatchSampler::Create(Strategy strategy, SamplingWindows windows,
+                                                  std::vector<std::vector<int64_t>> timestamps_us,
+                                                  int num_azimuths, int batch) {
+  if (!(windows.d_min_s > 0) || !(windows.d_max_s >= windows.d_min_s)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "windows: expected 0 < d_min <= d_max, got d_min=%g s, d_max=%g s", windows.d_min_s,
+        windows.d_max_s));
+  }
+  if (batch < 2) {
+    return absl::InvalidArgumentError(absl::StrCat("batch: expected >= 2 instances, got ", batch));
+  }
+  if (num_azimuths < 1) {
+    return absl::InvalidArgumentError(absl::StrCat("num_azimuths: expected >= 1, got ", num_azimuths));
+  }
+  if (timestamps_us.empty()) return absl::InvalidArgumentError("no training foray given");
+  for (size_t f = 0; f < timestamps_us.size(); ++f) {
+    const auto& t = timestamps_us[f];
+    for (size_t i = 1; i < t.size(); ++i) {
+      if (t[i] <= t[i - 1]) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "foray ", f, ": timestamps not strictly increasing at scan ", i));
+      }
+    }
+  }
+  BatchSampler s;
+  s.strategy_ = strategy;
+  s.windows_ = windows;
+  s.timestamps_us_ = std::move(timestamps_us);
+  s.num_azimuths_ = num_azimuths;
+  s.batch_ = batch;
+  for (int f = 0; f < static_cast<int>(s.timestamps_us_.size()); ++f) {
+    for (int i = 0; i < static_cast<int>(s.timestamps_us_[f].size()); ++i) {
+      bool ok = true;
+      if (s.UsesVideo()) {
+        const auto w = s.PositiveWindow(f, i);
+        ok = w.first < w.second;
+      }
+      if (ok && strategy == Strategy::kVTR2) ok = !s.PartnerCandidates(f, i).empty();
+      if (ok) s.anchors_.emplace_back(f, i);
+    }
+  }
+  if (s.anchors_.empty()) {
+    std::vector<std::string> durations;
+    for (const auto& t : s.timestamps_us_) {
+      durations.push_back(t.empty() ? "empty"
+                                    : absl::StrFormat("%d scans over %.2f s", t.size(),
+                                                      (t.back() - t.front()) * 1e-6));
+    }
+    std::string need = "at least one scan";
+    if (strategy == Strategy::kVT || strategy == Strategy::kVTR) {
+      need = absl::StrFormat("a scan with a later scan at most d_min=%g s after it",
+                             windows.d_min_s);
+    } else if (strategy == Strategy::kVTR2) {
+      need = absl::StrFormat(
+          "a scan with a later scan within d_min=%g s and a partner %g..%g s away (itself "
+          "with a later scan within %g s)",
+          windows.d_min_s, windows.d_min_s, windows.d_max_s, windows.d_min_s);
+    }
+    return absl::InvalidArgumentError(absl::StrCat(
+        "forays too short for strategy ", StrategyName(strategy), ": it needs ", need,
+        "; got ", absl::StrJoin(durations, ", ")));
+  }
+  return s;
+}
+
+std::pair<int, int> BatchSampler::PositiveWindow(int foray, int scan) const {
+  const auto& t = timestamps_us_[foray];
+  const int64_t limit = t[scan] + std::llround(windows_.d_min_s * 1e6);
+  const int last = static_cast<int>(std::upper_bound(t.begin() + scan, t.end(), limit) - t.begin());
+  return {scan + 1, std::max(scan + 1, last)};
+}
+
+std::vector<int> BatchSampler::PartnerCandidates(int foray, int scan) const {
+  const auto& t = timestamps_us_[foray];
+  const int64_t lo = std::llround(windows_.d_min_s * 1e6);
+  const int64_t hi = std::llround(windows_.d_max_s * 1e6);
+  std::vector<int> out;
+  // Earlier partners: t_j ∈ [t_i − hi, t_i − lo]; later: [t_i + lo, t_i + hi].
+  for (int sign : {-1, 1}) {
+    const int64_t a = sign < 0 ? t[scan] - hi : t[scan] + lo;
+    const int64_t b = sign < 0 ? t[scan] - lo : t[scan] + hi;
+    auto first = std::lower_bound(t.begin(), t.end(), a);
+    auto last = std::upper_bound(t.begin(), t.end(), b);
+    for (auto it = first; it < last; ++it) {
+      const int j = static_cast<int>(it - t.begin());
+      const auto w = PositiveWindow(foray, j);
+      if (j != scan && w.first < w.second) out.push_back(j);
+    }
+  }
+  return out;
+}
+
+BatchPlan BatchSampler::Sample(uint64_t seed) const {
+  std::mt19937_64 rng(seed);
+  auto uniform = [&rng](int n) { return static_cast<int>(rng() % static_cast<uint64_t>(n)); };
+  const int64_t spacing = std::llround(windows_.d_min_s * 1e6);
+  BatchPlan plan;
+  std::vector<ImageSpec> chosen;
+
+  // A random instance, kept ≥ d_min from those already chosen in its foray (32 tries).
+  auto draw_instance = [&]() {
+    std::pair<int, int> pick = anchors_[uniform(static_cast<int>(anchors_.size()))];
+    for (int attempt = 0; attempt < 32; ++attempt) {
+      bool clash = false;
+      for (const auto& c : chosen) {
+        if (c.foray == pick.first &&
+            std::llabs(timestamps_us_[c.foray][c.scan] - timestamps_us_[pick.first][pick.second]) <
+                spacing) {
+          clash = true;
+          break;
+        }
+      }
+      if (!clash) break;
+      pick = anchors_[uniform(static_cast<int>(anchors_.size()))];
+    }
+    return ImageSpec{pick.first, pick.second, 0};
+  };
+  // The positive of an instance under the strategy (vTR2 uses vTR's).
+  auto positive_of = [&](const ImageSpec& x) {
+    ImageSpec p = x;
+    if (UsesVideo()) {
+      const auto w = PositiveWindow(x.foray, x.scan);
+      p.scan = w.first + uniform(w.second - w.first);
+    }
+    if (UsesRoll()) p.roll = uniform(num_azimuths_);
+    return p;
+  };
+  auto add = [&](const ImageSpec& x) {
+    chosen.push_back(x);
+    plan.anchors.push_back(x);
+    plan.positives.push_back(positive_of(x));
+  };
+
+  if (strategy_ == Strategy::kVTR2) {
+    while (static_cast<int>(plan.anchors.size()) + 2 <= batch_) {
+      const ImageSpec x = draw_instance();
+      const auto partners = PartnerCandidates(x.foray, x.scan);
+      add(x);
+      add(ImageSpec{x.foray, partners[uniform(static_cast<int>(partners.size()))], 0});
+    }
+  }
+  while (static_cast<int>(plan.anchors.size()) < batch_) add(draw_instance());
+  return plan;
+}
+
+}  // namespace radarplace::train

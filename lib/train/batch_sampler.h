@@ -1,0 +1,88 @@
+// The paper's batch strategies (DESIGN.md §1): which scans and rotations make up the
+// 2m images of one training batch. Torch-free; sampling works on timestamps only.
+//
+//   vR    x̂_i = R(x_i, r)                    spin augmenting
+//   vT    x̂_i = x_{i+k}, 0 < Δt ≤ d_min       video sampling, no rotation
+//   vTR   x̂_i = R(x_{i+k}, r)                video + spin
+//   vTR2  half the instances random, each with a partner x_j at d_min ≤ |Δt| ≤ d_max
+//         (a near but distinct place: a hard negative); every instance gets its own
+//         vTR positive.
+// r is uniform over all A azimuth rows. Windows are in seconds of scan time, so a
+// stopped vehicle or a dropped scan does not change what counts as "near in time".
+// Random instances of one batch are kept at least d_min apart in time within a foray
+// where possible, so two instances are rarely views of the same moment.
+//
+// Thread-safe: Sample() is const and deterministic in its seed.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/status/statusor.h"
+
+namespace radarplace::train {
+
+enum class Strategy { kVR, kVT, kVTR, kVTR2 };
+absl::StatusOr<Strategy> ParseStrategy(const std::string& name);
+const char* StrategyName(Strategy strategy);
+
+struct SamplingWindows {
+  double d_min_s = 2.0;
+  double d_max_s = 6.0;
+};
+
+// One image of a batch: scan `scan` of foray `foray`, rolled by `roll` azimuth rows.
+struct ImageSpec {
+  int foray = 0;
+  int scan = 0;
+  int roll = 0;
+  bool operator==(const ImageSpec& o) const {
+    return foray == o.foray && scan == o.scan && roll == o.roll;
+  }
+};
+
+// Images anchors[i] and positives[i] form instance i's pair; the network sees
+// [anchors; positives] (2m rows). For vTR2, instances 2q and 2q+1 are a partner pair.
+struct BatchPlan {
+  std::vector<ImageSpec> anchors;
+  std::vector<ImageSpec> positives;
+};
+
+class BatchSampler {
+ public:
+  // `timestamps_us[f]` are foray f's scan times (strictly increasing). Errors: unknown
+  // windows (d_min ≤ 0, d_max < d_min), batch < 2 (vTR2: < 2 as well), no foray, or no
+  // scan that can serve as an anchor under the strategy (a foray too short or too sparse
+  // for the windows) — the message names the strategy, the windows and the durations.
+  static absl::StatusOr<BatchSampler> Create(Strategy strategy, SamplingWindows windows,
+                                             std::vector<std::vector<int64_t>> timestamps_us,
+                                             int num_azimuths, int batch);
+
+  Strategy strategy() const { return strategy_; }
+  int batch() const { return batch_; }
+  // The plan for one batch; the same seed gives the same plan.
+  BatchPlan Sample(uint64_t seed) const;
+
+  // Scans j > i of foray f with 0 < t_j − t_i ≤ d_min: [first, last).
+  std::pair<int, int> PositiveWindow(int foray, int scan) const;
+  // Scans j of foray f with d_min ≤ |t_j − t_i| ≤ d_max that have a positive window.
+  std::vector<int> PartnerCandidates(int foray, int scan) const;
+  // Number of (foray, scan) pairs that may start an instance.
+  size_t anchor_count() const { return anchors_.size(); }
+
+ private:
+  BatchSampler() = default;
+  bool UsesVideo() const { return strategy_ != Strategy::kVR; }
+  bool UsesRoll() const { return strategy_ != Strategy::kVT; }
+
+  Strategy strategy_ = Strategy::kVR;
+  SamplingWindows windows_;
+  std::vector<std::vector<int64_t>> timestamps_us_;
+  int num_azimuths_ = 400;
+  int batch_ = 12;
+  std::vector<std::pair<int, int>> anchors_;  // (foray, scan)
+};
+
+}  // namespace radarplace::train

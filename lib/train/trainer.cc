@@ -1,0 +1,367 @@
+#include "lib/train/trainer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+#include <torch/torch.h>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "lib/common/progress.h"
+#include "lib/model/model_folder.h"
+#include "lib/model/networks.h"
+#include "lib/radar/foray.h"
+#include "lib/train/batch_loader.h"
+#include "lib/train/batch_sampler.h"
+#include "lib/train/instance_loss.h"
+#include "lib/train/loss_curve.h"
+
+namespace radarplace::train {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+struct Setup {
+  model::NetworkConfig config;
+  Strategy strategy = Strategy::kVTR2;
+  std::vector<radar::Foray> forays;
+  std::unique_ptr<BatchSampler> sampler;
+  int steps_per_epoch = 0;
+  size_t total_scans = 0;
+};
+
+struct StepRow {
+  int epoch = 0;
+  int64_t step = 0;
+  double loss = 0;
+  double images_per_s = 0;
+};
+
+absl::StatusOr<model::NetworkConfig> ResolveConfig(const TrainOptions& o) {
+  auto config = model::PresetConfig(o.preset);
+  if (!config.ok()) return config.status();
+  if (!o.backbone.empty()) config->backbone = o.backbone;
+  if (o.width > 0) config->width = o.width;
+  if (o.metres_per_pixel > 0) config->metres_per_pixel = o.metres_per_pixel;
+  if (o.dim > 0) config->dim = o.dim;
+  config->dropout = o.dropout;
+  if (auto s = config->Validate(); !s.ok()) return s;
+  return config;
+}
+
+absl::Status CheckDevice(const std::string& device) {
+  if (device == "cpu") return absl::OkStatus();
+  if (device == "cuda") {
+    if (!torch::cuda::is_available()) {
+      return absl::FailedPreconditionError(
+          "device: cuda requested but this libtorch build sees no CUDA device");
+    }
+    return absl::OkStatus();
+  }
+  return absl::InvalidArgumentError(absl::StrCat("device: expected cpu or cuda, got '", device, "'"));
+}
+
+absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
+  Setup setup;
+  auto strategy = ParseStrategy(o.strategy);
+  if (!strategy.ok()) return strategy.status();
+  setup.strategy = *strategy;
+  auto config = ResolveConfig(o);
+  if (!config.ok()) return config.status();
+  setup.config = *config;
+  if (o.out_dir.empty()) return absl::InvalidArgumentError("out: an output folder is required");
+  if (o.train_forays.empty()) return absl::InvalidArgumentError("train: at least one foray is required");
+  if (o.epochs < 1) return absl::InvalidArgumentError(absl::StrCat("epochs: expected >= 1, got ", o.epochs));
+  if (o.steps_per_epoch < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("steps: expected >= 0, got ", o.steps_per_epoch));
+  }
+  if (o.batch < 2) return absl::InvalidArgumentError(absl::StrCat("batch: expected >= 2, got ", o.batch));
+  if (!(o.learning_rate > 0)) {
+    return absl::InvalidArgumentError(absl::StrCat("lr: expected > 0, got ", o.learning_rate));
+  }
+  if (!(o.temperature > 0)) {
+    return absl::InvalidArgumentError(absl::StrCat("temperature: expected > 0, got ", o.temperature));
+  }
+  if (o.threads < 0 || o.loader_threads < 1 || o.prefetch_batches < 1) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "threads >= 0, loader_threads >= 1 and prefetch_batches >= 1 expected, got ", o.threads,
+        ", ", o.loader_threads, ", ", o.prefetch_batches));
+  }
+  if (auto s = CheckDevice(o.device); !s.ok()) return s;
+  std::vector<std::vector<int64_t>> timestamps;
+  int num_azimuths = 0;
+  for (const auto& dir : o.train_forays) {
+    auto foray = radar::Foray::Open(dir);
+    if (!foray.ok()) return foray.status();
+    if (foray->size() == 0) return absl::InvalidArgumentError(absl::StrCat(dir, ": foray has no scans"));
+    if (num_azimuths == 0) {
+      // Decode one scan now: an unreadable foray fails before training starts.
+      auto scan = foray->ReadScan(0);
+      if (!scan.ok()) return scan.status();
+      num_azimuths = scan->num_azimuths();
+    }
+    setup.total_scans += foray->size();
+    timestamps.push_back(foray->timestamps_us());
+    setup.forays.push_back(*std::move(foray));
+  }
+  auto sampler = BatchSampler::Create(setup.strategy, {o.d_min_s, o.d_max_s}, std::move(timestamps),
+                                      num_azimuths, o.batch);
+  if (!sampler.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        sampler.status().message(), " (forays: ", absl::StrJoin(o.train_forays, ", "), ")"));
+  }
+  setup.sampler = std::make_unique<BatchSampler>(*std::move(sampler));
+  setup.steps_per_epoch = o.steps_per_epoch > 0
+                              ? o.steps_per_epoch
+                              : static_cast<int>((setup.total_scans + o.batch - 1) / o.batch);
+  return setup;
+}
+
+json ConfigJson(const TrainOptions& o, const Setup& s) {
+  return {{"backbone", s.config.backbone},   {"width", s.config.width},
+          {"metres_per_pixel", s.config.metres_per_pixel}, {"dim", s.config.dim},
+          {"dropout", s.config.dropout},     {"strategy", StrategyName(s.strategy)},
+          {"batch", o.batch},                {"steps_per_epoch", s.steps_per_epoch},
+          {"learning_rate", o.learning_rate}, {"temperature", o.temperature},
+          {"d_min_s", o.d_min_s},            {"d_max_s", o.d_max_s},
+          {"seed", o.seed},                  {"forays", o.train_forays}};
+}
+
+absl::Status WriteText(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) return absl::InternalError(absl::StrCat(tmp, ": write failed"));
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) return absl::InternalError(absl::StrCat("rename ", tmp, ": ", ec.message()));
+  return absl::OkStatus();
+}
+
+std::string CsvHeader() { return "epoch,step,loss,images_per_s\n"; }
+std::string CsvRow(const StepRow& r) {
+  return absl::StrFormat("%d,%d,%.6f,%.2f\n", r.epoch, r.step, r.loss, r.images_per_s);
+}
+
+class Checkpoint {
+ public:
+  explicit Checkpoint(const std::string& out_dir) : dir_(out_dir + "/checkpoint") {}
+  bool exists() const { return fs::exists(dir_ + "/state.json"); }
+
+  absl::Status Save(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer, const json& config,
+                    int epochs_done, const std::vector<double>& epoch_losses,
+                    const std::vector<StepRow>& rows) {
+    std::error_code ec;
+    fs::create_directories(dir_, ec);
+    if (ec) return absl::InternalError(absl::StrCat(dir_, ": ", ec.message()));
+    if (auto s = model::SaveWeights(net, dir_ + "/weights.pt"); !s.ok()) return s;
+    try {
+      torch::save(optimizer, dir_ + "/optimizer.pt");
+    } catch (const c10::Error& e) {
+      return absl::InternalError(absl::StrCat(dir_, "/optimizer.pt: ", e.what_without_backtrace()));
+    }
+    json j = {{"config", config}, {"epochs_done", epochs_done}, {"epoch_losses", epoch_losses}};
+    json r = json::array();
+    for (const auto& row : rows) r.push_back({row.epoch, row.step, row.loss, row.images_per_s});
+    j["steps"] = r;
+    return WriteText(dir_ + "/state.json", j.dump() + "\n");  // written last: marks completeness
+  }
+
+  absl::Status Load(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer, const json& config,
+                    int* epochs_done, std::vector<double>* epoch_losses, std::vector<StepRow>* rows) {
+    const std::string path = dir_ + "/state.json";
+    std::ifstream in(path);
+    json j;
+    try {
+      j = json::parse(in);
+      if (j.at("config") != config) {
+        return absl::FailedPreconditionError(absl::StrCat(
+            path, ": checkpoint was made with different settings; expected ", config.dump(),
+            ", found ", j.at("config").dump()));
+      }
+      *epochs_done = j.at("epochs_done").get<int>();
+      *epoch_losses = j.at("epoch_losses").get<std::vector<double>>();
+      rows->clear();
+      for (const auto& r : j.at("steps")) {
+        rows->push_back({r.at(0).get<int>(), r.at(1).get<int64_t>(), r.at(2).get<double>(),
+                         r.at(3).get<double>()});
+      }
+    } catch (const json::exception& e) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ": unreadable checkpoint state: ", e.what()));
+    }
+    if (auto s = model::LoadWeights(net, dir_ + "/weights.pt"); !s.ok()) return s;
+    try {
+      torch::load(optimizer, dir_ + "/optimizer.pt");
+    } catch (const c10::Error& e) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(dir_, "/optimizer.pt: ", e.what_without_backtrace()));
+    }
+    return absl::OkStatus();
+  }
+
+ private:
+  std::string dir_;
+};
+
+}  // namespace
+
+absl::Status ValidateTrainOptions(const TrainOptions& options) {
+  return PrepareSetup(options).status();
+}
+
+absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto setup_or = PrepareSetup(o);
+  if (!setup_or.ok()) return setup_or.status();
+  Setup& setup = *setup_or;
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) return absl::InternalError(absl::StrCat(o.out_dir, ": cannot create: ", ec.message()));
+
+  const int threads = o.threads > 0 ? o.threads
+                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  torch::set_num_threads(threads);
+  const torch::Device device(o.device == "cuda" ? torch::kCUDA : torch::kCPU);
+  torch::manual_seed(o.seed);  // initial weights
+  model::EmbeddingNet net(setup.config);
+  net->to(device);
+  net->train();
+  torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate));
+
+  const json config = ConfigJson(o, setup);
+  Checkpoint checkpoint(o.out_dir);
+  int epochs_done = 0;
+  std::vector<double> epoch_losses;
+  std::vector<StepRow> rows;
+  if (o.resume && checkpoint.exists()) {
+    if (auto s = checkpoint.Load(*net, optimizer, config, &epochs_done, &epoch_losses, &rows);
+        !s.ok()) {
+      return s;
+    }
+  }
+  const int64_t spe = setup.steps_per_epoch;
+  const int64_t first_step = static_cast<int64_t>(epochs_done) * spe;
+  const int64_t end_step = static_cast<int64_t>(o.epochs) * spe;
+
+  const std::string csv_path = o.out_dir + "/train_log.csv";
+  {
+    std::string text = CsvHeader();
+    for (const auto& r : rows) text += CsvRow(r);
+    if (auto s = WriteText(csv_path, text); !s.ok()) return s;
+  }
+  std::ofstream csv(csv_path, std::ios::app);
+
+  TrainResult result;
+  result.model_dir = o.out_dir;
+  const int images_per_step = 2 * o.batch;
+  const int w = setup.config.width;
+  double train_seconds = 0;
+  int64_t steps_run = 0;
+  if (first_step < end_step) {
+    BatchLoader loader(setup.forays, *setup.sampler, {w, setup.config.metres_per_pixel}, o.seed,
+                       first_step, end_step, o.loader_threads, o.prefetch_batches);
+    std::unique_ptr<Progress> progress;
+    if (o.show_progress) {
+      progress = std::make_unique<Progress>(absl::StrCat("train ", StrategyName(setup.strategy)),
+                                            end_step - first_step, "steps");
+    }
+    double epoch_sum = 0;
+    int epoch_count = 0;
+    for (int64_t step = first_step; step < end_step; ++step) {
+      auto batch = loader.Next();
+      if (!batch.ok()) return batch.status();
+      const auto t0 = std::chrono::steady_clock::now();
+      torch::manual_seed(StepSeed(o.seed ^ 0x5eedull, step));  // dropout masks of this step
+      auto x = torch::from_blob(batch->images.data(), {batch->count, 1, w, w}, torch::kFloat32)
+                   .to(device);
+      auto embeddings = net->forward(x, /*stochastic=*/true);
+      auto loss = InstanceLoss(embeddings, o.temperature);
+      optimizer.zero_grad();
+      loss.backward();
+      optimizer.step();
+      const double value = loss.item<double>();
+      const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      train_seconds += dt;
+      ++steps_run;
+      if (!std::isfinite(value)) {
+        return absl::InternalError(absl::StrCat("loss became ", value, " at step ", step));
+      }
+      const int epoch = static_cast<int>(step / spe);
+      rows.push_back({epoch, step, value, images_per_step / std::max(dt, 1e-9)});
+      csv << CsvRow(rows.back());
+      csv.flush();
+      epoch_sum += value;
+      ++epoch_count;
+      if (o.on_step) o.on_step(epoch, step, value);
+      if (progress) {
+        progress->Update(step - first_step + 1,
+                         absl::StrFormat("epoch %d/%d loss %.4f %.1f img/s", epoch + 1, o.epochs,
+                                         value, images_per_step * steps_run / train_seconds));
+      }
+      if ((step + 1) % spe == 0) {  // end of an epoch: checkpoint
+        epoch_losses.push_back(epoch_sum / epoch_count);
+        if (result.first_loss == 0) result.first_loss = epoch_losses.back();
+        epoch_sum = 0;
+        epoch_count = 0;
+        epochs_done = epoch + 1;
+        if (auto s = checkpoint.Save(*net, optimizer, config, epochs_done, epoch_losses, rows);
+            !s.ok()) {
+          return s;
+        }
+      }
+    }
+    if (progress) {
+      progress->Finish(absl::StrFormat("loss %.4f, %.1f img/s, loader waited %.1fs", rows.back().loss,
+                                       images_per_step * steps_run / train_seconds,
+                                       loader.wait_seconds()));
+    }
+  }
+
+  // The model folder: weights, model.json, loss curve.
+  net->eval();
+  net->to(torch::kCPU);
+  model::ModelManifest manifest;
+  manifest.info.strategy = StrategyName(setup.strategy);
+  json training = config;
+  training["epochs"] = epochs_done;
+  training["steps"] = static_cast<int64_t>(rows.size());
+  training["epoch_losses"] = epoch_losses;
+  training["device"] = o.device;
+  manifest.training_json = training.dump();
+  auto saved = model::SaveModelFolder(o.out_dir, *net, manifest);
+  if (!saved.ok()) return saved.status();
+  std::vector<double> step_losses;
+  for (const auto& r : rows) step_losses.push_back(r.loss);
+  if (!step_losses.empty()) {
+    const auto title = absl::StrFormat("%s  %s  W=%d  d=%d  batch %d  lr %g",
+                                       StrategyName(setup.strategy), setup.config.backbone, w,
+                                       setup.config.dim, o.batch, o.learning_rate);
+    if (auto s = DrawLossCurve(step_losses, static_cast<int>(spe), title,
+                               o.out_dir + "/loss_curve.png");
+        !s.ok()) {
+      return s;
+    }
+  }
+  result.model_id = saved->info.model_id;
+  result.epochs_done = epochs_done;
+  result.steps_done = static_cast<int64_t>(rows.size());
+  result.epoch_losses = epoch_losses;
+  if (result.first_loss == 0 && !epoch_losses.empty()) result.first_loss = epoch_losses.front();
+  result.final_loss = epoch_losses.empty() ? 0 : epoch_losses.back();
+  result.scans_per_second = train_seconds > 0 ? images_per_step * steps_run / train_seconds : 0;
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return result;
+}
+
+}  // namespace radarplace::train

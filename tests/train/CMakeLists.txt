@@ -1,0 +1,3 @@
+radarplace_test(train_test
+  SOURCES instance_loss_test.cc batch_sampler_test.cc trainer_test.cc tiny_foray.cc
+  DEPS radarplace_train radarplace_model radarplace_radar LABELS unit)

@@ -1,0 +1,152 @@
+// Batch strategies vR / vT / vTR / vTR2 on forays with known timestamps.
+#include "lib/train/batch_sampler.h"
+
+#include <cstdlib>
+#include <set>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace radarplace::train {
+namespace {
+
+constexpr int64_t kSecond = 1000000;
+
+// 0..5 s at 4 Hz (21 scans, indices 0..20), 5.125..8 s at 8 Hz (a slow crawl or a stop:
+// the radar keeps spinning, indices 21..44), no scans from 8 s to 11 s (dropped), then
+// 11..12 s at 4 Hz (indices 45..49).
+std::vector<int64_t> KnownTimestamps() {
+  std::vector<int64_t> t;
+  for (int i = 0; i <= 20; ++i) t.push_back(i * kSecond / 4);
+  for (int i = 1; i <= 24; ++i) t.push_back(5 * kSecond + i * kSecond / 8);
+  for (int i = 0; i <= 4; ++i) t.push_back(11 * kSecond + i * kSecond / 4);
+  return t;
+}
+
+double Seconds(const std::vector<int64_t>& t, int i) { return t[i] * 1e-6; }
+
+BatchSampler Make(Strategy s, std::vector<std::vector<int64_t>> t, int batch = 12) {
+  auto sampler = BatchSampler::Create(s, {2.0, 6.0}, std::move(t), 400, batch);
+  EXPECT_TRUE(sampler.ok()) << sampler.status();
+  return *std::move(sampler);
+}
+
+TEST(BatchSamplerTest, PositiveWindowIsTimeNotScanCount) {
+  const auto t = KnownTimestamps();
+  auto s = Make(Strategy::kVT, {t});
+  EXPECT_EQ(s.PositiveWindow(0, 0), std::make_pair(1, 9));   // 0.25..2.0 s: 8 scans
+  // From 5.0 s (index 20) the 8 Hz stretch gives 16 scans within the same 2 s.
+  EXPECT_EQ(s.PositiveWindow(0, 20), std::make_pair(21, 37));
+  EXPECT_DOUBLE_EQ(Seconds(t, 36), 7.0);
+  // The last scan before the 3 s gap has no later scan within 2 s.
+  EXPECT_EQ(Seconds(t, 44), 8.0);
+  auto w = s.PositiveWindow(0, 44);
+  EXPECT_EQ(w.first, w.second);
+  EXPECT_EQ(s.anchor_count(), t.size() - 2);  // index 44 and the last scan cannot anchor
+}
+
+TEST(BatchSamplerTest, PartnersLieBetweenDminAndDmax) {
+  const auto t = KnownTimestamps();
+  auto s = Make(Strategy::kVTR2, {t});
+  const auto partners = s.PartnerCandidates(0, 0);
+  // 2.0..5.0 s at 4 Hz (13 scans) and 5.125..6.0 s at 8 Hz (8 scans).
+  EXPECT_EQ(partners.size(), 21u);
+  for (int j : partners) {
+    EXPECT_GE(Seconds(t, j), 2.0);
+    EXPECT_LE(Seconds(t, j), 6.0);
+  }
+  // At 11 s: partners 5..9 s back, but only those with a positive window (≤ 7.875 s
+  // scans; 8.0 s has none), and nothing later (the foray ends at 12 s).
+  for (int j : s.PartnerCandidates(0, 45)) {
+    EXPECT_GE(11.0 - Seconds(t, j), 2.0);
+    EXPECT_LE(11.0 - Seconds(t, j), 6.0);
+    EXPECT_NE(j, 44);
+  }
+}
+
+TEST(BatchSamplerTest, EachStrategyPairsAsSpecified) {
+  const auto t = KnownTimestamps();
+  for (Strategy strategy : {Strategy::kVR, Strategy::kVT, Strategy::kVTR, Strategy::kVTR2}) {
+    SCOPED_TRACE(StrategyName(strategy));
+    auto s = Make(strategy, {t, t});
+    bool any_roll = false;
+    for (uint64_t seed = 1; seed <= 20; ++seed) {
+      const auto plan = s.Sample(seed);
+      ASSERT_EQ(plan.anchors.size(), 12u);
+      ASSERT_EQ(plan.positives.size(), 12u);
+      for (int i = 0; i < 12; ++i) {
+        const auto& a = plan.anchors[i];
+        const auto& p = plan.positives[i];
+        EXPECT_EQ(a.roll, 0);
+        EXPECT_EQ(a.foray, p.foray);
+        EXPECT_GE(p.roll, 0);
+        EXPECT_LT(p.roll, 400);
+        any_roll |= p.roll != 0;
+        const double dt = Seconds(t, p.scan) - Seconds(t, a.scan);
+        if (strategy == Strategy::kVR) {
+          EXPECT_EQ(p.scan, a.scan);
+        } else {
+          EXPECT_GT(dt, 0.0);
+          EXPECT_LE(dt, 2.0);
+        }
+        if (strategy == Strategy::kVT) {
+          EXPECT_EQ(p.roll, 0);
+        }
+      }
+      if (strategy == Strategy::kVTR2) {
+        for (int q = 0; q < 6; ++q) {
+          const auto& x = plan.anchors[2 * q];
+          const auto& y = plan.anchors[2 * q + 1];
+          EXPECT_EQ(x.foray, y.foray);
+          const double gap = std::abs(Seconds(t, x.scan) - Seconds(t, y.scan));
+          EXPECT_GE(gap, 2.0);
+          EXPECT_LE(gap, 6.0);
+        }
+      }
+    }
+    EXPECT_EQ(any_roll, strategy != Strategy::kVT);
+  }
+}
+
+TEST(BatchSamplerTest, SeededAndRandomInstancesKeptApart) {
+  std::vector<int64_t> long_foray;
+  for (int i = 0; i < 800; ++i) long_foray.push_back(i * kSecond / 4);  // 200 s
+  auto s = Make(Strategy::kVTR, {long_foray});
+  const auto a = s.Sample(42);
+  const auto b = s.Sample(42);
+  const auto c = s.Sample(43);
+  EXPECT_EQ(a.anchors, b.anchors);
+  EXPECT_EQ(a.positives, b.positives);
+  EXPECT_NE(a.anchors, c.anchors);
+  for (size_t i = 0; i < a.anchors.size(); ++i) {
+    for (size_t j = i + 1; j < a.anchors.size(); ++j) {
+      EXPECT_GE(std::abs(a.anchors[i].scan - a.anchors[j].scan), 8) << i << " " << j;
+    }
+  }
+}
+
+TEST(BatchSamplerTest, ShortOrEmptyForaysAreClearErrors) {
+  std::vector<int64_t> short_foray;
+  for (int i = 0; i < 7; ++i) short_foray.push_back(i * kSecond / 4);  // 1.5 s
+  EXPECT_TRUE(BatchSampler::Create(Strategy::kVT, {2, 6}, {short_foray}, 400, 12).ok());
+  auto vtr2 = BatchSampler::Create(Strategy::kVTR2, {2, 6}, {short_foray}, 400, 12);
+  ASSERT_FALSE(vtr2.ok());
+  EXPECT_THAT(std::string(vtr2.status().message()),
+              testing::AllOf(testing::HasSubstr("too short"), testing::HasSubstr("vTR2"),
+                             testing::HasSubstr("1.50 s")));
+  // Scans 3 s apart: no positive within d_min = 2 s.
+  auto sparse = BatchSampler::Create(Strategy::kVTR, {2, 6}, {{0, 3 * kSecond, 6 * kSecond}},
+                                     400, 12);
+  EXPECT_FALSE(sparse.ok());
+  EXPECT_TRUE(BatchSampler::Create(Strategy::kVR, {2, 6}, {{0, 3 * kSecond}}, 400, 12).ok());
+  EXPECT_FALSE(BatchSampler::Create(Strategy::kVR, {2, 6}, {{}}, 400, 12).ok());
+  EXPECT_FALSE(BatchSampler::Create(Strategy::kVR, {2, 6}, {}, 400, 12).ok());
+  EXPECT_FALSE(BatchSampler::Create(Strategy::kVR, {3, 2}, {short_foray}, 400, 12).ok());
+  EXPECT_FALSE(BatchSampler::Create(Strategy::kVR, {2, 6}, {short_foray}, 400, 1).ok());
+  EXPECT_FALSE(BatchSampler::Create(Strategy::kVR, {2, 6}, {{5, 5}}, 400, 12).ok());
+  EXPECT_FALSE(ParseStrategy("vX").ok());
+  EXPECT_EQ(*ParseStrategy("vTR2"), Strategy::kVTR2);
+}
+
+}  // namespace
+}  // namespace radarplace::train

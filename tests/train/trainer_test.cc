@@ -1,0 +1,157 @@
+// The trainer through its torch-free API, on tiny hand-made forays.
+#include "lib/train/trainer.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "lib/model/embedder.h"
+#include "tests/train/tiny_foray.h"
+
+namespace radarplace::train {
+namespace {
+
+namespace fs = std::filesystem;
+using testing_util::EvenTimes;
+using testing_util::WriteTinyForay;
+
+std::string Fresh(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/trainer_test_" + name;
+  fs::remove_all(dir);
+  return dir;
+}
+
+const std::string& TinyForay() {
+  static const std::string dir = [] {
+    const std::string d = Fresh("foray");
+    WriteTinyForay(d, EvenTimes(48));  // 12 s at 4 Hz
+    return d;
+  }();
+  return dir;
+}
+
+TrainOptions Tiny(const std::string& out, const std::string& strategy = "vTR2") {
+  TrainOptions o;
+  o.train_forays = {TinyForay()};
+  o.out_dir = out;
+  o.strategy = strategy;
+  o.width = 32;
+  o.dim = 16;
+  o.epochs = 2;
+  o.steps_per_epoch = 3;
+  o.batch = 4;
+  o.threads = 1;
+  o.loader_threads = 2;
+  o.seed = 5;
+  o.show_progress = false;
+  return o;
+}
+
+TEST(TrainerTest, WritesModelFolderLogCurveAndCheckpoint) {
+  const std::string out = Fresh("run");
+  int calls = 0;
+  auto o = Tiny(out);
+  o.on_step = [&](int, int64_t, double loss) {
+    ++calls;
+    EXPECT_GT(loss, 0.0);
+  };
+  auto result = Train(o);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(calls, 6);
+  EXPECT_EQ(result->steps_done, 6);
+  EXPECT_EQ(result->epochs_done, 2);
+  EXPECT_EQ(result->epoch_losses.size(), 2u);
+  EXPECT_GT(result->scans_per_second, 0);
+  for (const char* f : {"model.json", "weights.pt", "train_log.csv", "loss_curve.png",
+                        "checkpoint/state.json", "checkpoint/optimizer.pt"}) {
+    EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+  }
+  std::ifstream csv(out + "/train_log.csv");
+  std::string line;
+  int lines = 0;
+  while (std::getline(csv, line)) ++lines;
+  EXPECT_EQ(lines, 7);  // header + 6 steps
+  auto embedder = model::LoadEmbedder(out, {.threads = 1});
+  ASSERT_TRUE(embedder.ok()) << embedder.status();
+  EXPECT_EQ((*embedder)->info().model_id, result->model_id);
+  EXPECT_EQ((*embedder)->info().strategy, "vTR2");
+  EXPECT_EQ((*embedder)->info().width, 32);
+}
+
+TEST(TrainerTest, SeededRunsAreReproducibleAndResumeMatchesOneRun) {
+  auto straight = Train(Tiny(Fresh("a")));
+  auto again = Train(Tiny(Fresh("b")));
+  ASSERT_TRUE(straight.ok() && again.ok());
+  EXPECT_EQ(straight->model_id, again->model_id);
+  EXPECT_EQ(straight->epoch_losses, again->epoch_losses);
+
+  const std::string out = Fresh("resumed");
+  auto first = Tiny(out);
+  first.epochs = 1;
+  ASSERT_TRUE(Train(first).ok());
+  auto second = Tiny(out);
+  second.resume = true;
+  auto resumed = Train(second);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  EXPECT_EQ(resumed->steps_done, 6);
+  EXPECT_EQ(resumed->model_id, straight->model_id);
+
+  auto other_seed = Tiny(Fresh("c"));
+  other_seed.seed = 6;
+  auto different = Train(other_seed);
+  ASSERT_TRUE(different.ok());
+  EXPECT_NE(different->model_id, straight->model_id);
+}
+
+TEST(TrainerTest, EveryStrategyTrains) {
+  for (const char* strategy : {"vR", "vT", "vTR"}) {
+    auto o = Tiny(Fresh(std::string("s_") + strategy), strategy);
+    o.epochs = 1;
+    o.steps_per_epoch = 2;
+    auto result = Train(o);
+    ASSERT_TRUE(result.ok()) << strategy << ": " << result.status();
+    EXPECT_EQ(result->steps_done, 2);
+  }
+}
+
+TEST(TrainerTest, BadOptionsFailBeforeTraining) {
+  auto bad_strategy = Tiny(Fresh("bad1"), "vQ");
+  EXPECT_THAT(std::string(ValidateTrainOptions(bad_strategy).message()),
+              testing::HasSubstr("strategy"));
+  auto no_foray = Tiny(Fresh("bad2"));
+  no_foray.train_forays = {Fresh("missing")};
+  EXPECT_FALSE(ValidateTrainOptions(no_foray).ok());
+
+  const std::string empty = Fresh("empty_foray");
+  fs::create_directories(empty + "/radar");
+  std::ofstream(empty + "/radar.timestamps").flush();
+  auto empty_foray = Tiny(Fresh("bad3"));
+  empty_foray.train_forays = {empty};
+  EXPECT_FALSE(ValidateTrainOptions(empty_foray).ok());
+
+  const std::string short_dir = Fresh("short_foray");
+  WriteTinyForay(short_dir, EvenTimes(6));  // 1.25 s: no partner 2..6 s away
+  auto too_short = Tiny(Fresh("bad4"));
+  too_short.train_forays = {short_dir};
+  const auto status = ValidateTrainOptions(too_short);
+  EXPECT_THAT(std::string(status.message()),
+              testing::AllOf(testing::HasSubstr("too short"), testing::HasSubstr(short_dir)));
+  too_short.strategy = "vR";
+  EXPECT_TRUE(ValidateTrainOptions(too_short).ok());
+
+  auto bad_device = Tiny(Fresh("bad5"));
+  bad_device.device = "gpu";
+  EXPECT_FALSE(ValidateTrainOptions(bad_device).ok());
+  auto bad_preset = Tiny(Fresh("bad6"));
+  bad_preset.preset = "huge";
+  EXPECT_FALSE(ValidateTrainOptions(bad_preset).ok());
+  auto bad_batch = Tiny(Fresh("bad7"));
+  bad_batch.batch = 1;
+  EXPECT_FALSE(ValidateTrainOptions(bad_batch).ok());
+  EXPECT_FALSE(fs::exists(Fresh("bad7")));
+}
+
+}  // namespace
+}  // namespace radarplace::train
