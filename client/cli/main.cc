@@ -35,17 +35,32 @@ void PrintUsage(FILE* out) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
+  // Connection flags may come before the command ("radarplace-client --target X teach
+  // ..."); they are handed to the command after its own arguments. Every such flag
+  // takes a value, as --name value or --name=value.
+  std::vector<std::string> global;
+  int i = 1;
+  while (i < argc && std::string(argv[i]).rfind("--", 0) == 0 && std::string(argv[i]) != "--help") {
+    const std::string flag = argv[i++];
+    global.push_back(flag);
+    if (flag.find('=') == std::string::npos && i < argc) global.push_back(argv[i++]);
+  }
+  if (i >= argc) {
     PrintUsage(stderr);
     return 2;
   }
-  const std::string name = argv[1];
+  const std::string name = argv[i];
   if (name == "--help" || name == "-h" || name == "help") {
     PrintUsage(stdout);
     return 0;
   }
   for (const auto& c : kCommands) {
-    if (name == c.name) return c.run(std::vector<std::string>(argv + 2, argv + argc));
+    if (name == c.name) {
+      std::vector<std::string> args(argv + i + 1, argv + argc);
+      // Appended, so `routes` still finds its action word first.
+      args.insert(args.end(), global.begin(), global.end());
+      return c.run(args);
+    }
   }
   std::fprintf(stderr, "radarplace-client: unknown command '%s'\n\n", name.c_str());
   PrintUsage(stderr);

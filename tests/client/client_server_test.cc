@@ -1,0 +1,176 @@
+// The client library against the real in-process server (FakeEmbedder model):
+// streamed teach uploads, streaming localization, client-side preparation, roles and
+// tokens, unknown routes, a server that comes up late, a server that goes away.
+#include <gtest/gtest.h>
+
+#include <future>
+#include <thread>
+
+#include "client/foray_places.h"
+#include "client/recall_summary.h"
+#include "client/scan_preparation.h"
+#include "lib/radar/foray.h"
+#include "tests/client/fake_map_service.h"
+#include "tests/client/server_fixture.h"
+
+namespace radarplace::client {
+namespace {
+
+using namespace testing;  // NOLINT: the fixture helpers
+
+absl::StatusOr<v1::UploadTeachRunResponse> Teach(const RadarplaceClient& client,
+                                                 const std::string& route,
+                                                 Preparation preparation, size_t every = 1) {
+  auto info = client.GetModelInfo();
+  if (!info.ok()) return info.status();
+  ScanPreparer preparer(preparation, *info);
+  auto source = ForayPlaceSource::Open(World().teach, preparer, every);
+  if (!source.ok()) return source.status();
+  v1::TeachRunHeader header;
+  header.set_route_id(route);
+  header.set_run_name("teach-1");
+  return client.UploadTeachRun(header, **source);
+}
+
+TEST(ClientServerTest, UploadsThenLocalizesAStreamInOrder) {
+  auto server = StartTestServer();
+  auto client = ClientFor({server->target()}, kOperatorToken);
+  size_t last_sent = 0;
+  auto info = client->GetModelInfo();
+  ASSERT_TRUE(info.ok()) << info.status();
+  ScanPreparer preparer(Preparation::kCropped, *info);
+  auto source = ForayPlaceSource::Open(World().teach, preparer);
+  ASSERT_TRUE(source.ok()) << source.status();
+  v1::TeachRunHeader header;
+  header.set_route_id("street");
+  header.set_run_name("teach-1");
+  auto uploaded = client->UploadTeachRun(header, **source,
+                                         [&](const UploadProgress& p) { last_sent = p.places_sent; });
+  ASSERT_TRUE(uploaded.ok()) << uploaded.status();
+  EXPECT_EQ(uploaded->places_added(), 40u);
+  EXPECT_EQ(last_sent, 40u);
+  auto route = client->GetRoute("street");
+  ASSERT_TRUE(route.ok()) << route.status();
+  EXPECT_EQ(route->num_places(), 40u);
+  EXPECT_EQ(route->runs_size(), 1);
+
+  auto query = radar::Foray::Open(World().query);
+  ASSERT_TRUE(query.ok());
+  auto session = client->OpenLocalizeSession("street", /*window=*/4);
+  std::vector<QueryOutcome> outcomes;
+  std::thread receiver([&] {
+    for (size_t k = 0; k < query->size(); ++k) {
+      auto result = session->Receive();
+      ASSERT_TRUE(result.ok()) << result.status();
+      EXPECT_EQ(result->sequence, k);
+      EXPECT_EQ(result->response.query_timestamp_us(), query->timestamps_us()[k]);
+      ASSERT_GT(result->response.candidates_size(), 0);
+      const auto& best = result->response.candidates(0).pose();
+      outcomes.push_back({query->poses()[k], radar::Pose2D{best.x_m(), best.y_m(), best.yaw_rad()},
+                          result->response.accepted()});
+    }
+  });
+  for (size_t k = 0; k < query->size(); ++k) {
+    auto scan = query->ReadScan(k);
+    ASSERT_TRUE(scan.ok());
+    auto wire = preparer.Prepare(*scan);
+    ASSERT_TRUE(wire.ok());
+    ASSERT_TRUE(session->Send(*wire).ok());
+  }
+  EXPECT_TRUE(session->Finish().ok());
+  receiver.join();
+  auto map = radar::Foray::Open(World().teach);
+  const RecallSummary recall = SummarizeRecall(outcomes, map->poses());
+  EXPECT_EQ(recall.all.eligible, 30u);
+  EXPECT_GE(recall.all.recall(), 0.8) << FormatRecall(recall);
+  EXPECT_EQ(recall.rev.eligible, 0u);
+}
+
+TEST(ClientServerTest, PreparedScansMatchLikeWholeScansWithFewerBytes) {
+  auto server = StartTestServer();
+  auto client = ClientFor({server->target()}, kOperatorToken);
+  ASSERT_TRUE(Teach(*client, "street", Preparation::kPolar, 2).ok());
+  auto info = client->GetModelInfo();
+  ASSERT_TRUE(info.ok());
+  auto query = radar::Foray::Open(World().query);
+  ASSERT_TRUE(query.ok());
+  size_t bytes[3] = {0, 0, 0};
+  const Preparation kinds[3] = {Preparation::kPolar, Preparation::kCropped, Preparation::kCartesian};
+  for (size_t k = 0; k < query->size(); k += 6) {
+    auto scan = query->ReadScan(k);
+    ASSERT_TRUE(scan.ok());
+    uint64_t best[3];
+    for (int m = 0; m < 3; ++m) {
+      ScanPreparer preparer(kinds[m], *info);
+      v1::LocalizeRequest request;
+      request.set_route_id("street");
+      *request.mutable_scan() = *preparer.Prepare(*scan);
+      size_t sent = 0;
+      auto response = client->LocalizeScan(request, &sent);
+      ASSERT_TRUE(response.ok()) << response.status();
+      ASSERT_GT(response->candidates_size(), 0);
+      best[m] = response->candidates(0).place_index();
+      bytes[m] = sent;
+    }
+    EXPECT_EQ(best[0], best[1]) << "scan " << k;  // cropping drops only unread bins
+    EXPECT_EQ(best[0], best[2]) << "scan " << k;  // 8-bit images: same match
+  }
+  EXPECT_LT(bytes[1], bytes[0]);
+  EXPECT_LT(bytes[2] * 10, bytes[1]);
+}
+
+TEST(ClientServerTest, TokensAndRolesAreEnforced) {
+  auto server = StartTestServer();
+  auto anonymous = ClientFor({server->target()}, "");
+  EXPECT_EQ(anonymous->GetRoute("street").status().code(), absl::StatusCode::kUnauthenticated);
+  auto wrong = ClientFor({server->target()}, "not-a-token");
+  EXPECT_EQ(wrong->ListRoutes().failures.at(0).code(), absl::StatusCode::kUnauthenticated);
+  auto vehicle = ClientFor({server->target()}, kVehicleToken);
+  EXPECT_EQ(Teach(*vehicle, "street", Preparation::kCropped, 4).status().code(),
+            absl::StatusCode::kPermissionDenied);
+  auto op = ClientFor({server->target()}, kOperatorToken);
+  ASSERT_TRUE(Teach(*op, "street", Preparation::kCropped, 4).ok());
+  EXPECT_TRUE(vehicle->GetRoute("street").ok());
+  EXPECT_EQ(vehicle->DeleteRoute("street").status().code(), absl::StatusCode::kPermissionDenied);
+  auto deleted = op->DeleteRoute("street");
+  ASSERT_TRUE(deleted.ok());
+  EXPECT_TRUE(*deleted);
+}
+
+TEST(ClientServerTest, UnknownRouteIsNotFound) {
+  auto server = StartTestServer();
+  auto client = ClientFor({server->target()}, kVehicleToken);
+  auto status = client->GetRoute("no-such-route").status();
+  EXPECT_EQ(status.code(), absl::StatusCode::kNotFound);
+  auto info = client->GetModelInfo();
+  ASSERT_TRUE(info.ok());
+  auto query = radar::Foray::Open(World().query);
+  ScanPreparer preparer(Preparation::kCartesian, *info);
+  v1::LocalizeRequest request;
+  request.set_route_id("no-such-route");
+  *request.mutable_scan() = *preparer.Prepare(*query->ReadScan(0));
+  EXPECT_EQ(client->LocalizeScan(request).status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST(ClientServerTest, RetriesReachAServerThatStartsLate) {
+  const int port = PickFreePort();
+  auto client = ClientFor({"127.0.0.1:" + std::to_string(port)}, kVehicleToken, /*attempts=*/10);
+  auto listing = std::async(std::launch::async, [&] { return client->ListRoutes(); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  ServerSpec spec;
+  spec.port = port;
+  auto server = StartTestServer(spec);
+  RouteListing result = listing.get();
+  EXPECT_TRUE(result.failures.empty()) << result.failures[0];
+}
+
+TEST(ClientServerTest, StoppedServerIsUnavailable) {
+  auto server = StartTestServer();
+  auto client = ClientFor({server->target()}, kVehicleToken, /*attempts=*/2);
+  ASSERT_TRUE(client->ListRoutes().failures.empty());
+  server->Shutdown(absl::Milliseconds(100));
+  EXPECT_EQ(client->GetRoute("street").status().code(), absl::StatusCode::kUnavailable);
+}
+
+}  // namespace
+}  // namespace radarplace::client
