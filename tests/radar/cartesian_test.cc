@@ -4,6 +4,8 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace radarplace::radar {
 namespace {
@@ -162,6 +164,95 @@ TEST(CartesianTest, CheckCompatibleRejectsWrongAzimuthCount) {
   absl::Status wrong = p2c.CheckCompatible(MakeEmptyScan(399, 100, 0.5));
   ASSERT_FALSE(wrong.ok());
   EXPECT_NE(wrong.message().find("399"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace radarplace::radar
+
+namespace radarplace::radar {
+namespace {
+
+// The SDK's pipeline run through OpenCV itself: float32 maps built as numpy builds them,
+// the scan padded with its wrapped rows, then cv::remap(INTER_LINEAR, zero border).
+// Our table walk must give the same floats.
+std::vector<float> SdkThroughOpenCv(const PolarScan& scan, const CartesianGeometry& g) {
+  const int w = g.width, a = scan.num_azimuths();
+  const double m = g.HalfExtentM();
+  std::vector<float> coords(w);
+  for (int k = 0; k < w; ++k) coords[k] = static_cast<float>(k * (2.0 * m / (w - 1)) - m);
+  coords[w - 1] = static_cast<float>(m);
+  const float res = static_cast<float>(scan.range_resolution_m);
+  const float az0 = static_cast<float>(scan.azimuths_rad[0]);
+  const float step = static_cast<float>(scan.azimuths_rad[1]) - az0;
+  cv::Mat map(w, w, CV_32FC2);
+  for (int i = 0; i < w; ++i) {
+    for (int j = 0; j < w; ++j) {
+      const float y = coords[j], x = -coords[i];
+      const float r = std::sqrt(y * y + x * x);
+      float th = std::atan2(y, x);
+      if (th < 0) th += static_cast<float>(2.0 * M_PI);
+      float u = (r - res / 2.0f) / res;
+      if (u < 0) u = 0;
+      map.at<cv::Vec2f>(i, j) = cv::Vec2f(u, (th - az0) / step + 1.0f);
+    }
+  }
+  cv::Mat padded(a + 2, scan.num_bins, CV_32F);
+  for (int p = 0; p < a + 2; ++p) {
+    const int row = p == 0 ? a - 1 : (p == a + 1 ? 0 : p - 1);
+    for (int b = 0; b < scan.num_bins; ++b)
+      padded.at<float>(p, b) = static_cast<float>(scan.at(row, b)) / 255.0f;
+  }
+  cv::Mat out;
+  cv::remap(padded, out, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+  return std::vector<float>(out.begin<float>(), out.end<float>());
+}
+
+TEST(CartesianTest, EqualsCvRemapOfTheSdkMaps) {
+  std::mt19937 rng(21);
+  PolarScan scan = MakeEmptyScan(400, 600, 0.0432 * 3);
+  for (int a = 0; a < 400; ++a) scan.azimuths_rad[a] = (a * 14 + 3) / 5600.0 * 2 * M_PI;
+  for (auto& p : scan.power) p = static_cast<uint8_t>(rng());
+  // Even and odd widths; the larger ones reach past the last bin (zero border).
+  for (const CartesianGeometry g : {CartesianGeometry{128, 0.5}, CartesianGeometry{101, 0.8},
+                                    CartesianGeometry{256, 0.5}}) {
+    const std::vector<float> ours = PolarToCartesian::ForScan(g, scan).Convert(scan);
+    const std::vector<float> sdk = SdkThroughOpenCv(scan, g);
+    ASSERT_EQ(ours.size(), sdk.size());
+    double worst = 0;
+    for (size_t p = 0; p < ours.size(); ++p) worst = std::max<double>(worst, std::abs(ours[p] - sdk[p]));
+    // Bitwise equal with Debian 12's OpenCV 4.6; the bound leaves room for a build whose
+    // remap kernel sums with FMA.
+    EXPECT_LT(worst, 1e-6) << "W=" << g.width;
+  }
+}
+
+}  // namespace
+}  // namespace radarplace::radar
+
+#include "lib/radar/cartesian_cache.h"
+
+namespace radarplace::radar {
+namespace {
+
+TEST(CartesianCacheTest, OneTableSetPerScanLayout) {
+  std::mt19937 rng(4);
+  PolarScan a = MakeEmptyScan(400, 200, 0.0432);
+  for (auto& p : a.power) p = static_cast<uint8_t>(rng());
+  PolarScan b = a;  // the encoder starts 7 counts later
+  for (int k = 0; k < 400; ++k) b.azimuths_rad[k] = (k * 14 + 7) / 5600.0 * 2 * M_PI;
+  const CartesianGeometry g{48, 1.0};
+  PolarToCartesianCache cache(g, 4);
+  std::vector<float> out_a(48 * 48), out_b(48 * 48);
+  ASSERT_TRUE(cache.Convert(a, out_a.data()).ok());
+  ASSERT_TRUE(cache.Convert(b, out_b.data()).ok());
+  ASSERT_TRUE(cache.Convert(a, out_a.data()).ok());
+  EXPECT_EQ(cache.tables_built(), 2u);
+  EXPECT_EQ(out_a, PolarToCartesian::ForScan(g, a).Convert(a));
+  EXPECT_EQ(out_b, PolarToCartesian::ForScan(g, b).Convert(b));
+  EXPECT_NE(out_a, out_b);
+  PolarScan bad = a;
+  bad.valid.clear();
+  EXPECT_FALSE(cache.Convert(bad, out_a.data()).ok());
 }
 
 }  // namespace
