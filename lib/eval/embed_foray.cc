@@ -1,0 +1,190 @@
+#include "lib/eval/embed_foray.h"
+
+#include <algorithm>
+#include <atomic>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <tuple>
+
+#include "absl/strings/str_cat.h"
+#include "lib/common/progress.h"
+#include "lib/radar/cartesian.h"
+
+namespace radarplace::eval {
+
+place::EmbeddingView ForayEmbeddings::View(place::Metric metric) const {
+  place::EmbeddingView v;
+  v.rows = rows;
+  v.dim = dim;
+  if (place::MetricUsesVariance(metric)) {
+    v.mean = mean.data();
+    v.variance = variance.empty() ? nullptr : variance.data();
+  } else {
+    v.mean = deterministic.data();
+  }
+  return v;
+}
+
+namespace {
+
+// Runs fn(i) for i in [0, n) on up to `threads` threads; returns the first error.
+absl::Status ParallelFor(int64_t n, int threads,
+                         const std::function<absl::Status(int64_t)>& fn) {
+  std::atomic<int64_t> next{0};
+  std::mutex mu;
+  absl::Status first = absl::OkStatus();
+  auto worker = [&] {
+    for (int64_t i = next++; i < n; i = next++) {
+      absl::Status s = fn(i);
+      if (!s.ok()) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (first.ok()) first = s;
+        next = n;  // stop handing out work
+      }
+    }
+  };
+  const int t = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(threads, n)));
+  std::vector<std::thread> pool;
+  for (int k = 1; k < t; ++k) pool.emplace_back(worker);
+  worker();
+  for (auto& th : pool) th.join();
+  return first;
+}
+
+// Remap tables by scan geometry: the SDK derives θ0 and Δθ from each scan, so scans
+// whose encoder angles differ get their own (cheap, W² entries) table.
+class ConverterCache {
+ public:
+  explicit ConverterCache(radar::CartesianGeometry g) : geometry_(g) {}
+  std::shared_ptr<const radar::PolarToCartesian> For(const radar::PolarScan& scan) {
+    const double theta0 = scan.azimuths_rad[0];
+    const double step = scan.num_azimuths() > 1 ? scan.azimuths_rad[1] - scan.azimuths_rad[0] : -1;
+    const Key key{scan.num_azimuths(), scan.num_bins, scan.range_resolution_m, theta0, step};
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = tables_.find(key);
+    if (it != tables_.end()) return it->second;
+    if (tables_.size() >= 64) tables_.clear();  // bounded: real forays jitter θ0 per scan
+    auto t = std::make_shared<const radar::PolarToCartesian>(
+        geometry_, scan.num_azimuths(), scan.num_bins, scan.range_resolution_m, theta0,
+        step > 0 ? step : -1.0);
+    tables_.emplace(key, t);
+    return t;
+  }
+
+ private:
+  using Key = std::tuple<int, int, double, double, double>;
+  radar::CartesianGeometry geometry_;
+  std::mutex mu_;
+  std::map<Key, std::shared_ptr<const radar::PolarToCartesian>> tables_;
+};
+
+}  // namespace
+
+absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Embedder& embedder,
+                                           const EmbedForayOptions& options) {
+  const model::ModelInfo& info = embedder.info();
+  const int w = info.width;
+  const int64_t n = static_cast<int64_t>(foray.size());
+  const int bs = std::max(1, options.batch_size);
+  radar::CartesianGeometry geometry;
+  geometry.width = w;
+  geometry.metres_per_pixel = info.metres_per_pixel;
+  ConverterCache converters(geometry);
+
+  auto prepare = [&](int64_t first, int count) -> absl::StatusOr<std::vector<float>> {
+    std::vector<float> images(static_cast<size_t>(count) * w * w);
+    absl::Status s = ParallelFor(count, options.threads, [&](int64_t k) -> absl::Status {
+      auto scan = foray.ReadScan(first + k);
+      if (!scan.ok()) return scan.status();
+      converters.For(*scan)->Convert(*scan, images.data() + k * w * w);
+      return absl::OkStatus();
+    });
+    if (!s.ok()) return s;
+    return images;
+  };
+
+  ForayEmbeddings out;
+  out.rows = n;
+  Progress progress(options.label, n, "scans");
+  model::EmbedOptions eo;
+  eo.samples = options.samples;
+  eo.deterministic_only = options.deterministic_only;
+  std::future<absl::StatusOr<std::vector<float>>> pending;
+  if (n > 0) pending = std::async(std::launch::async, prepare, 0, static_cast<int>(std::min<int64_t>(bs, n)));
+  for (int64_t first = 0; first < n; first += bs) {
+    const int count = static_cast<int>(std::min<int64_t>(bs, n - first));
+    auto images = pending.get();
+    if (!images.ok()) return images.status();
+    const int64_t next = first + bs;
+    if (next < n) {
+      pending = std::async(std::launch::async, prepare, next,
+                           static_cast<int>(std::min<int64_t>(bs, n - next)));
+    }
+    eo.seed = options.seed + static_cast<uint64_t>(first / bs);
+    auto families = embedder.Embed(images->data(), count, eo);
+    if (!families.ok()) {
+      if (pending.valid()) pending.wait();
+      return absl::Status(families.status().code(),
+                          absl::StrCat(foray.dir(), ": embedding scans ", first, "..",
+                                       first + count - 1, ": ", families.status().message()));
+    }
+    if (static_cast<int>(families->size()) != count) {
+      if (pending.valid()) pending.wait();
+      return absl::InternalError(absl::StrCat("embedder returned ", families->size(),
+                                              " families for ", count, " images"));
+    }
+    for (const model::EmbeddingFamily& f : *families) {
+      const int d = static_cast<int>(f.deterministic.empty() ? f.mean.size() : f.deterministic.size());
+      if (out.dim == 0) out.dim = d;
+      if (d != out.dim || (!f.mean.empty() && static_cast<int>(f.mean.size()) != out.dim) ||
+          (!f.variance.empty() && static_cast<int>(f.variance.size()) != out.dim)) {
+        if (pending.valid()) pending.wait();
+        return absl::InternalError(absl::StrCat("embedder returned inconsistent dims (", d,
+                                                " vs ", out.dim, ")"));
+      }
+      out.deterministic.insert(out.deterministic.end(), f.deterministic.begin(),
+                               f.deterministic.end());
+      out.mean.insert(out.mean.end(), f.mean.begin(), f.mean.end());
+      out.variance.insert(out.variance.end(), f.variance.begin(), f.variance.end());
+    }
+    if (options.show_progress) progress.Update(first + count);
+  }
+  if (options.show_progress) progress.Finish();
+  // A model that gave no deterministic output: fall back to the family means.
+  if (out.deterministic.empty()) out.deterministic = out.mean;
+  return out;
+}
+
+absl::StatusOr<std::vector<baseline::ScanContext>> ScanContextForay(
+    const radar::Foray& foray, const baseline::ScanContextOptions& options, int threads,
+    bool show_progress) {
+  const int64_t n = static_cast<int64_t>(foray.size());
+  std::vector<baseline::ScanContext> out(n);
+  std::atomic<int64_t> done{0};
+  Progress progress("scan context", n, "scans");
+  std::mutex progress_mu;
+  absl::Status s = ParallelFor(n, threads, [&](int64_t i) -> absl::Status {
+    auto scan = foray.ReadScan(i);
+    if (!scan.ok()) return scan.status();
+    auto sc = baseline::MakeScanContext(*scan, options);
+    if (!sc.ok()) {
+      return absl::Status(sc.status().code(),
+                          absl::StrCat(foray.scan_path(i), ": ", sc.status().message()));
+    }
+    out[i] = std::move(*sc);
+    const int64_t d = ++done;
+    if (show_progress && progress_mu.try_lock()) {
+      progress.Update(d);
+      progress_mu.unlock();
+    }
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  if (show_progress) progress.Finish();
+  return out;
+}
+
+}  // namespace radarplace::eval

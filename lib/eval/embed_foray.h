@@ -1,0 +1,54 @@
+// Turning a whole foray into per-scan descriptors for evaluation: MC-dropout embedding
+// families from a model, or Scan Context descriptors for the baseline.
+//
+// Scans are decoded and converted (radar::PolarToCartesian, the model's W and m/px) on
+// worker threads, one batch ahead of the model, so disk and remap overlap the network.
+// Thread-safety: each call is independent; the Embedder must be thread-safe (it is).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "lib/baseline/scan_context.h"
+#include "lib/model/embedder.h"
+#include "lib/place/distances.h"
+#include "lib/radar/foray.h"
+
+namespace radarplace::eval {
+
+// Row-major per-scan embeddings of one foray. `variance` is empty when only
+// deterministic embeddings were computed.
+struct ForayEmbeddings {
+  int dim = 0;
+  int64_t rows = 0;
+  std::vector<float> mean;
+  std::vector<float> variance;
+  std::vector<float> deterministic;
+  // The view a distance needs: families (mean, variance) for KL metrics, else the
+  // deterministic embeddings.
+  place::EmbeddingView View(place::Metric metric) const;
+};
+
+struct EmbedForayOptions {
+  int samples = 0;               // T; 0 = the model's default
+  bool deterministic_only = false;
+  int batch_size = 16;           // scans per Embed call
+  int threads = 2;               // decode/convert workers
+  uint64_t seed = 1;             // dropout masks: batch b uses seed + b (reproducible)
+  bool show_progress = true;
+  std::string label = "embed";   // progress-bar label
+};
+
+// Errors: a scan that cannot be read, a model error, or scans of differing shapes that
+// the model's input cannot take (errors name the scan file).
+absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Embedder& embedder,
+                                           const EmbedForayOptions& options = {});
+
+// Scan Context descriptors of every scan, computed on `threads` workers.
+absl::StatusOr<std::vector<baseline::ScanContext>> ScanContextForay(
+    const radar::Foray& foray, const baseline::ScanContextOptions& options, int threads = 2,
+    bool show_progress = true);
+
+}  // namespace radarplace::eval

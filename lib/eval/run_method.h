@@ -1,0 +1,41 @@
+// One evaluation, end to end: describe the map and query forays (model embeddings or
+// Scan Context), build the full query×map distance matrix, and score it.
+//
+// Both forays need ground truth (gps/ins.csv or global_pose.csv). Thread-compatible;
+// uses `threads` workers internally.
+#pragma once
+
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "lib/baseline/scan_context.h"
+#include "lib/eval/embed_foray.h"
+#include "lib/eval/metrics.h"
+#include "lib/eval/report.h"
+#include "lib/model/embedder.h"
+#include "lib/place/distances.h"
+#include "lib/radar/foray.h"
+
+namespace radarplace::eval {
+
+// Checks that both forays have ground truth; the error names the foray.
+absl::Status RequireGroundTruth(const radar::Foray& foray);
+
+// Scores precomputed embeddings with a distance metric (KL metrics use the families,
+// cosine/L2 the deterministic embeddings).
+absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
+                                                const radar::Foray& query,
+                                                const ForayEmbeddings& map_embeddings,
+                                                const ForayEmbeddings& query_embeddings,
+                                                place::Metric metric, const std::string& name,
+                                                const EvalOptions& options);
+
+// The Scan Context baseline (ring-key candidates, aligned distance; others +inf).
+absl::StatusOr<MethodResult> EvaluateScanContext(const radar::Foray& map,
+                                                 const radar::Foray& query,
+                                                 const baseline::ScanContextOptions& sc,
+                                                 const EvalOptions& options,
+                                                 const std::string& name = "SC",
+                                                 int threads = 2, bool show_progress = true);
+
+}  // namespace radarplace::eval

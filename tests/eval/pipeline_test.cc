@@ -1,0 +1,130 @@
+// End to end on hand-made forays: embed/describe, score, and write every output.
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "gtest/gtest.h"
+#include "lib/eval/run_method.h"
+#include "lib/radar/cartesian.h"
+#include "tests/eval/test_forays.h"
+
+namespace radarplace::eval {
+namespace {
+
+class PipelineTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = new std::string(::testing::TempDir() + "/eval_pipeline_forays");
+    std::filesystem::remove_all(*root_);
+    testing::WriteMapAndQuery(*root_);
+  }
+  static void TearDownTestSuite() { delete root_; }
+  static std::string* root_;
+};
+std::string* PipelineTest::root_ = nullptr;
+
+TEST_F(PipelineTest, EmbedForayMatchesOneByOneConversion) {
+  auto foray = radar::Foray::Open(*root_ + "/map");
+  ASSERT_TRUE(foray.ok()) << foray.status();
+  testing::PoolingEmbedder embedder;
+  EmbedForayOptions o;
+  o.batch_size = 7;  // 30 scans: several batches and a short last one
+  o.show_progress = false;
+  auto e = EmbedForay(*foray, embedder, o);
+  ASSERT_TRUE(e.ok()) << e.status();
+  EXPECT_EQ(e->rows, 30);
+  EXPECT_EQ(e->dim, 64);
+  ASSERT_EQ(e->mean.size(), 30u * 64);
+  ASSERT_EQ(e->variance.size(), 30u * 64);
+  // Scan 11 converted and embedded on its own gives the same vector.
+  auto scan = foray->ReadScan(11);
+  ASSERT_TRUE(scan.ok());
+  radar::CartesianGeometry g{64, 2.0};
+  radar::PolarToCartesian conv(g, scan->num_azimuths(), scan->num_bins, scan->range_resolution_m,
+                               scan->azimuths_rad[0], scan->azimuths_rad[1] - scan->azimuths_rad[0]);
+  auto single = embedder.Embed(conv.Convert(*scan).data(), 1, {});
+  ASSERT_TRUE(single.ok());
+  for (int k = 0; k < 64; ++k) EXPECT_FLOAT_EQ(e->deterministic[11 * 64 + k], (*single)[0].deterministic[k]);
+}
+
+TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
+  auto map = radar::Foray::Open(*root_ + "/map");
+  auto query = radar::Foray::Open(*root_ + "/query");
+  ASSERT_TRUE(map.ok() && query.ok());
+  testing::PoolingEmbedder embedder;
+  EmbedForayOptions eo;
+  eo.show_progress = false;
+  auto me = EmbedForay(*map, embedder, eo), qe = EmbedForay(*query, embedder, eo);
+  ASSERT_TRUE(me.ok() && qe.ok());
+  EvalOptions options;
+  auto kl = EvaluateEmbeddings(*map, *query, *me, *qe, place::Metric::kKl, "KL-test", options);
+  ASSERT_TRUE(kl.ok()) << kl.status();
+  const RecallAtNResult* rpt = kl->evaluation.RecallN(Category::kRpt);
+  const RecallAtNResult* rev = kl->evaluation.RecallN(Category::kRev);
+  ASSERT_TRUE(rpt && rev);
+  EXPECT_EQ(rpt->num_queries, 20);
+  EXPECT_EQ(rev->num_queries, 10);
+  // The pooled image is not rotation invariant, but on the repeat it is near-identical.
+  EXPECT_GE(rpt->recall[0], 0.8);
+
+  baseline::ScanContextOptions sc;
+  sc.num_candidates = 10;
+  auto sc_result = EvaluateScanContext(*map, *query, sc, options, "SC", 2, false);
+  ASSERT_TRUE(sc_result.ok()) << sc_result.status();
+  // Scan Context is rotation invariant: it localises the backwards drive too.
+  EXPECT_GE(sc_result->evaluation.RecallN(Category::kRpt)->recall[0], 0.8);
+  EXPECT_GE(sc_result->evaluation.RecallN(Category::kRev)->recall[0], 0.6);
+
+  const std::string out = ::testing::TempDir() + "/eval_pipeline_out";
+  std::filesystem::remove_all(out);
+  ASSERT_TRUE(WriteEvalOutputs(*kl, out).ok());
+  std::ifstream mj(out + "/metrics.json");
+  const nlohmann::json j = nlohmann::json::parse(mj);
+  EXPECT_EQ(j["recall_at_n"]["rpt"].size(), 25u);
+  EXPECT_EQ(j["boundaries_m"], nlohmann::json({25.0, 50.0}));
+  EXPECT_TRUE(j["recall_at_p"]["rev"]["50"].contains("99"));
+  EXPECT_TRUE(j["f_scores"]["all"]["25"].contains("f0.5"));
+  EXPECT_TRUE(j["auc"]["rpt"].contains("25"));
+  std::ifstream csv(out + "/matches.csv");
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "query_timestamp,rank,map_timestamp,distance");
+  int rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 30 * 25);
+  for (const char* f : {"ground_truth", "ground_truth_rpt", "ground_truth_rev", "distance_matrix",
+                        "matches_recall_at_p80", "matches_recall_at_n25", "pr_curves", "recall_at_n"}) {
+    const cv::Mat img = cv::imread(out + "/" + f + ".png");
+    EXPECT_FALSE(img.empty()) << f;
+    EXPECT_GT(img.cols, 200) << f;
+  }
+  EXPECT_TRUE(std::filesystem::exists(out + "/report.md"));
+
+  const std::string ab = ::testing::TempDir() + "/eval_pipeline_ablation";
+  ASSERT_TRUE(WriteAblationOutputs({&*kl, &*sc_result}, ab, "test").ok());
+  std::ifstream md(ab + "/ablation.md");
+  std::stringstream ss;
+  ss << md.rdbuf();
+  EXPECT_NE(ss.str().find("| KL-test |"), std::string::npos);
+  EXPECT_NE(ss.str().find("| SC |"), std::string::npos);
+  EXPECT_FALSE(cv::imread(ab + "/ablation_recall_at_p.png").empty());
+}
+
+TEST_F(PipelineTest, MissingGroundTruthIsAnError) {
+  const std::string dir = ::testing::TempDir() + "/eval_no_gt";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy(*root_ + "/map", dir, std::filesystem::copy_options::recursive);
+  std::filesystem::remove_all(dir + "/gps");
+  auto bare = radar::Foray::Open(dir);
+  auto map = radar::Foray::Open(*root_ + "/map");
+  ASSERT_TRUE(bare.ok() && map.ok());
+  auto r = EvaluateScanContext(*map, *bare, {}, {}, "SC", 1, false);
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("ground truth"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace radarplace::eval
