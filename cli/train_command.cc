@@ -1,0 +1,114 @@
+// radarplace train: unsupervised training of the embedding network from radar forays
+// (paper §III), writing a model folder that `LoadEmbedder` and the servers read.
+#include <cstdio>
+
+#include "absl/strings/str_format.h"
+#include "cli/command.h"
+#include "lib/common/arg_parser.h"
+#include "lib/train/trainer.h"
+
+namespace radarplace::cli {
+namespace {
+
+int Usage(ArgParser& parser, const std::string& message) {
+  // ArgParser messages already name the program.
+  std::fprintf(stderr, "%s\n\n%s", message.c_str(), parser.Usage().c_str());
+  return 2;
+}
+
+int RunTrain(const std::vector<std::string>& args) {
+  ArgParser parser("radarplace train",
+                   "Trains the radar embedding network without labels from the temporal order "
+                   "of radar forays (Ye et al.'s instance loss; batch strategies vR, vT, vTR, "
+                   "vTR2). DIR receives model.json, weights.pt, train_log.csv, loss_curve.png "
+                   "and checkpoint/.");
+  parser.List("train", "FORAY", "training forays (Oxford or MulRan layout)", true)
+      .Option("out", "DIR", "output model folder", "", true)
+      .Option("strategy", "NAME", "batch strategy: vR, vT, vTR or vTR2", "vTR2")
+      .Option("preset", "NAME", "lite (W=128, 1 m/px, d=256) or paper (VGG-19, W=256, 0.5 m/px, "
+                                "d=4096)", "lite")
+      .Option("backbone", "NAME", "vgg19, resnet152 or lite (default: the preset's)")
+      .Option("width", "PIXELS", "Cartesian image side W (default: the preset's)")
+      .Option("resolution", "METRES", "metres per pixel (default: the preset's)")
+      .Option("dim", "D", "embedding size d (default: the preset's)")
+      .Option("dropout", "P", "dropout probability of the head", "0.5")
+      .Option("epochs", "N", "epochs", "10")
+      .Option("steps", "N", "steps per epoch (0: scans / batch)", "0")
+      .Option("batch", "M", "instances per batch (2M images per step)", "12")
+      .Option("lr", "RATE", "Adam learning rate", "3e-4")
+      .Option("temperature", "TAU", "instance-loss temperature", "0.1")
+      .Option("d-min", "SECONDS", "positive window (vT/vTR) and nearest partner (vTR2)", "2")
+      .Option("d-max", "SECONDS", "farthest vTR2 partner", "6")
+      .Option("device", "NAME", "cpu or cuda", "cpu")
+      .Option("threads", "N", "libtorch intra-op threads (0: all cores)", "0")
+      .Option("loader-threads", "N", "threads preparing batches in the background", "2")
+      .Option("seed", "N", "random seed (weights, batches, dropout)", "1")
+      .Flag("resume", "continue from DIR/checkpoint if it exists")
+      .Flag("quiet", "no progress output");
+  if (absl::Status s = parser.Parse(args); !s.ok()) return Usage(parser, std::string(s.message()));
+  if (parser.help_requested()) {
+    std::printf("%s", parser.Usage().c_str());
+    return 0;
+  }
+  train::TrainOptions o;
+  o.train_forays = parser.GetList("train");
+  o.out_dir = parser.Get("out");
+  o.strategy = parser.Get("strategy");
+  o.preset = parser.Get("preset");
+  o.backbone = parser.Get("backbone");
+  o.resume = parser.GetBool("resume");
+  o.show_progress = !parser.GetBool("quiet");
+  o.device = parser.Get("device");
+  // Numeric options: each parse error names its option.
+  struct IntOpt { const char* name; int* out; };
+  struct RealOpt { const char* name; double* out; };
+  int64_t seed = 1;
+  for (IntOpt opt : {IntOpt{"epochs", &o.epochs}, IntOpt{"steps", &o.steps_per_epoch},
+                     IntOpt{"batch", &o.batch}, IntOpt{"threads", &o.threads},
+                     IntOpt{"loader-threads", &o.loader_threads}, IntOpt{"width", &o.width},
+                     IntOpt{"dim", &o.dim}}) {
+    if (parser.Get(opt.name).empty()) continue;
+    auto v = parser.GetInt(opt.name);
+    if (!v.ok()) return Usage(parser, std::string(v.status().message()));
+    *opt.out = static_cast<int>(*v);
+  }
+  for (RealOpt opt : {RealOpt{"lr", &o.learning_rate}, RealOpt{"temperature", &o.temperature},
+                      RealOpt{"d-min", &o.d_min_s}, RealOpt{"d-max", &o.d_max_s},
+                      RealOpt{"dropout", &o.dropout}, RealOpt{"resolution", &o.metres_per_pixel}}) {
+    if (parser.Get(opt.name).empty()) continue;
+    auto v = parser.GetDouble(opt.name);
+    if (!v.ok()) return Usage(parser, std::string(v.status().message()));
+    *opt.out = *v;
+  }
+  if (auto v = parser.GetInt("seed"); !v.ok()) {
+    return Usage(parser, std::string(v.status().message()));
+  } else {
+    seed = *v;
+  }
+  o.seed = static_cast<uint64_t>(seed);
+
+  if (absl::Status s = train::ValidateTrainOptions(o); !s.ok()) {
+    std::fprintf(stderr, "radarplace train: %s\n", std::string(s.message()).c_str());
+    return s.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
+  }
+  auto result = train::Train(o);
+  if (!result.ok()) {
+    std::fprintf(stderr, "radarplace train: %s\n", std::string(result.status().message()).c_str());
+    return 1;
+  }
+  std::printf("model:        %s (id %s)\n", result->model_dir.c_str(), result->model_id.c_str());
+  std::printf("epochs:       %d (%lld steps)\n", result->epochs_done,
+              static_cast<long long>(result->steps_done));
+  std::string losses;
+  for (double l : result->epoch_losses) losses += absl::StrFormat(" %.4f", l);
+  std::printf("epoch losses:%s\n", losses.c_str());
+  std::printf("throughput:   %.1f images/s through the network\n", result->scans_per_second);
+  std::printf("wall time:    %.1f s\n", result->seconds);
+  return 0;
+}
+
+}  // namespace
+}  // namespace radarplace::cli
+
+RADARPLACE_COMMAND(train, "train", "train the embedding network from radar forays (no labels)",
+                   radarplace::cli::RunTrain);
