@@ -8,9 +8,10 @@
 namespace radarplace::radar {
 namespace {
 
-// zlib level 1: the simulator writes thousands of 1.5 MB scans; level 1 encodes several
-// times faster than the default and the files stay valid PNGs any reader accepts.
-constexpr int kPngCompression = 1;
+// OpenCV's speed preset (zlib level 1, RLE strategy, SUB filter only): the simulator
+// writes thousands of 1.5 MB scans, and an explicit level 1 with libpng's adaptive
+// filters measured 2.5x slower for the same size (bench/radar/oxford_io_bench.cc).
+constexpr int kPngCompression = internal::kPngFastPreset;
 
 // Little-endian field access, independent of the host's byte order.
 int64_t LoadInt64Le(const uint8_t* p) {

@@ -55,7 +55,9 @@ absl::Status WriteGreyPngAtomically(const std::string& path, const uint8_t* pixe
   const cv::Mat image(rows, cols, CV_8UC1, const_cast<uint8_t*>(pixels));
   std::vector<uchar> encoded;
   try {
-    if (!cv::imencode(".png", image, encoded, {cv::IMWRITE_PNG_COMPRESSION, compression})) {
+    std::vector<int> params;
+    if (compression != kPngFastPreset) params = {cv::IMWRITE_PNG_COMPRESSION, compression};
+    if (!cv::imencode(".png", image, encoded, params)) {
       return absl::InternalError(absl::StrCat(path, ": PNG encoding failed"));
     }
   } catch (const cv::Exception& e) {

@@ -22,8 +22,11 @@ struct GreyImage {
 // DataLoss when it does not decode, InvalidArgument for another depth or channel count.
 absl::StatusOr<GreyImage> ReadGreyPng(const std::string& path);
 
-// Encodes rows × cols grey bytes as PNG (zlib level `compression`, 0–9) and writes it to
-// `path` via a temporary file and rename, so readers never see a partial file.
+// `compression` value selecting OpenCV's speed-tuned PNG settings (level 1, RLE, SUB filter).
+inline constexpr int kPngFastPreset = -1;
+
+// Encodes rows × cols grey bytes as PNG (zlib level `compression`, 0–9, or kPngFastPreset)
+// and writes it to `path` via a temporary file and rename, so readers never see a partial file.
 absl::Status WriteGreyPngAtomically(const std::string& path, const uint8_t* pixels, int rows,
                                     int cols, int compression);
 
