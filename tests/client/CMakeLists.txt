@@ -10,3 +10,12 @@ radarplace_test(client_server_test
           fake_map_service.cc
   DEPS radarplace_client radarplace_server_lib radarplace_server_testing
   LABELS integration)
+
+radarplace_test(client_cli_test
+  SOURCES cli_test.cc server_fixture.cc tiny_foray.cc fake_map_service.cc
+  DEPS radarplace_client radarplace_server_lib radarplace_server_testing
+       nlohmann_json::nlohmann_json
+  LABELS integration)
+if(TARGET client_cli_test)
+  add_dependencies(client_cli_test radarplace-client)
+endif()

@@ -54,7 +54,7 @@ std::unique_ptr<server::Server> StartTestServer(const ServerSpec& spec) {
     options.embedding_target_token = kOperatorToken;
   }
   if (spec.map) options.data_dir = MakeTempDir("routes");
-  options.threads = 4;
+  options.threads = 16;  // a sync server refuses calls (RESOURCE_EXHAUSTED) beyond its threads
   auto server = server::StartServer(options);
   EXPECT_TRUE(server.ok()) << server.status();
   return server.ok() ? std::move(*server) : nullptr;
