@@ -1,5 +1,6 @@
 #include "lib/radar/cartesian.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -53,9 +54,11 @@ PolarToCartesian::PolarToCartesian(const CartesianGeometry& geometry, int num_az
                                    int num_bins, double range_resolution_m,
                                    double first_azimuth_rad, double azimuth_step_rad)
     : geometry_(geometry), num_azimuths_(num_azimuths), num_bins_(num_bins) {
-  const int w = geometry.width;
+  const int w = std::max(0, geometry.width);
   const int a_count = num_azimuths;
-  taps_.resize(static_cast<size_t>(w) * w);
+  // A degenerate layout gets all-zero taps (an all-black image) rather than a crash.
+  taps_.assign(static_cast<size_t>(w) * w, Tap{{0, 0}, {0, 0}, {0, 0, 0, 0}});
+  if (w == 0 || a_count < 1 || num_bins < 1 || !(range_resolution_m > 0)) return;
   if (azimuth_step_rad <= 0) azimuth_step_rad = 2.0 * M_PI / a_count;
   // Everything below is float32 arithmetic in the SDK's order of operations.
   const float res = static_cast<float>(range_resolution_m);
@@ -105,6 +108,10 @@ PolarToCartesian::PolarToCartesian(const CartesianGeometry& geometry, int num_az
 
 PolarToCartesian PolarToCartesian::ForScan(const CartesianGeometry& geometry,
                                            const PolarScan& scan) {
+  if (scan.num_azimuths() < 2) {
+    return PolarToCartesian(geometry, scan.num_azimuths(), scan.num_bins,
+                            scan.range_resolution_m);
+  }
   const double theta0 = static_cast<float>(scan.azimuths_rad[0]);
   const double theta1 = static_cast<float>(scan.azimuths_rad[1]);
   return PolarToCartesian(geometry, scan.num_azimuths(), scan.num_bins, scan.range_resolution_m,

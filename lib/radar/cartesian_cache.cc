@@ -9,8 +9,10 @@ PolarToCartesianCache::PolarToCartesianCache(const CartesianGeometry& geometry,
     : geometry_(geometry), max_tables_(max_tables == 0 ? 1 : max_tables) {}
 
 std::shared_ptr<const PolarToCartesian> PolarToCartesianCache::Tables(const PolarScan& scan) {
+  const bool has_two = scan.num_azimuths() >= 2;
   const Key key{scan.num_azimuths(), scan.num_bins, static_cast<float>(scan.range_resolution_m),
-                static_cast<float>(scan.azimuths_rad[0]), static_cast<float>(scan.azimuths_rad[1])};
+                has_two ? static_cast<float>(scan.azimuths_rad[0]) : 0.0f,
+                has_two ? static_cast<float>(scan.azimuths_rad[1]) : 0.0f};
   {
     std::lock_guard<std::mutex> lock(mu_);
     for (auto it = tables_.begin(); it != tables_.end(); ++it) {

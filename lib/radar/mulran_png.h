@@ -2,6 +2,7 @@
 // transposed relative to Oxford, no metadata columns, 200 m / 3360 per bin.
 // Azimuths are evenly spaced 2π·a/A; every row is valid; each azimuth's time is the
 // scan's time (MulRan stores one timestamp, in ns, per file name).
+// Thread-safe: the functions share no state.
 #pragma once
 
 #include <string>

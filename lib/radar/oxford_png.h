@@ -2,6 +2,7 @@
 // Per row: bytes 0–7 int64 LE timestamp (µs), 8–9 uint16 LE encoder count
 // (angle = count / 5600 · 2π), byte 10 valid flag (255 valid), then B power bytes.
 // Reading and writing are exact inverses: Write(Read(f)) reproduces f's pixels.
+// Thread-safe: the functions share no state.
 #pragma once
 
 #include <string>

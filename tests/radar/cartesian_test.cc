@@ -257,3 +257,20 @@ TEST(CartesianCacheTest, OneTableSetPerScanLayout) {
 
 }  // namespace
 }  // namespace radarplace::radar
+
+namespace radarplace::radar {
+namespace {
+
+TEST(CartesianTest, DegenerateLayoutsGiveBlackImagesNotCrashes) {
+  EXPECT_EQ(PolarToCartesian(CartesianGeometry{0, 1.0}, 400, 10, 0.1).Convert(MakeEmptyScan(400, 10, 0.1)).size(), 0u);
+  PolarScan one = MakeEmptyScan(1, 4, 0.1);
+  one.power.assign(4, 255);
+  PolarToCartesian p2c = PolarToCartesian::ForScan(CartesianGeometry{8, 0.1}, one);
+  EXPECT_EQ(p2c.num_azimuths(), 1);
+  const std::vector<float> zero_res =
+      PolarToCartesian(CartesianGeometry{4, 1.0}, 8, 8, 0.0).Convert(MakeEmptyScan(8, 8, 1.0));
+  for (float v : zero_res) EXPECT_EQ(v, 0.0f);
+}
+
+}  // namespace
+}  // namespace radarplace::radar
