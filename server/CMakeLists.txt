@@ -2,13 +2,13 @@
 # route store) and the radarplace-server binary. No torch headers here: the model is
 # reached through lib/model/embedder.h and linked from radarplace_model.
 radarplace_library(radarplace_server_lib
-  SOURCES grpc_status.cc auth.cc metrics.cc embed_batcher.cc scan_decoder.cc
+  SOURCES grpc_status.cc auth.cc metrics.cc metrics_http.cc embed_batcher.cc scan_decoder.cc
           embedding_core.cc embedding_source.cc embedding_service.cc durable_file.cc
           calibration.cc route_store.cc localizer.cc map_service.cc server.cc
   DEPS PUBLIC radarplace_proto radarplace_place radarplace_radar radarplace_model
               gRPC::grpc++ absl::status absl::statusor absl::time absl::synchronization
               spdlog::spdlog
-       PRIVATE gRPC::grpc++_reflection prometheus-cpp::pull prometheus-cpp::core
+       PRIVATE gRPC::grpc++_reflection prometheus-cpp::core
                absl::strings absl::str_format)
 
 # A deterministic, model-free Embedder for tests, examples and load tests.

@@ -1,7 +1,6 @@
 #include "server/metrics.h"
 
 #include <prometheus/counter.h>
-#include <prometheus/exposer.h>
 #include <prometheus/gauge.h>
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
@@ -9,7 +8,9 @@
 
 #include <exception>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "server/metrics_http.h"
 #include "spdlog/spdlog.h"
 
 namespace radarplace::server {
@@ -56,24 +57,16 @@ ServerMetrics::ServerMetrics() : registry_(std::make_shared<prometheus::Registry
                  .Add({});
 }
 
-ServerMetrics::~ServerMetrics() = default;
+ServerMetrics::~ServerMetrics() = default;  // stops the endpoint before the registry goes
 
 absl::Status ServerMetrics::StartExposer(const std::string& address) {
-  try {
-    exposer_ = std::make_unique<prometheus::Exposer>(address, 1);
-  } catch (const std::exception& e) {
-    return absl::UnavailableError(
-        absl::StrCat("--metrics-address ", address, ": cannot listen: ", e.what()));
-  }
-  exposer_->RegisterCollectable(registry_);
+  auto http = std::make_unique<MetricsHttpServer>([this] { return Serialize(); });
+  if (absl::Status s = http->Start(address); !s.ok()) return s;
+  http_ = std::move(http);
   return absl::OkStatus();
 }
 
-int ServerMetrics::exposer_port() const {
-  if (!exposer_) return 0;
-  auto ports = exposer_->GetListeningPorts();
-  return ports.empty() ? 0 : ports.front();
-}
+int ServerMetrics::exposer_port() const { return http_ ? http_->port() : 0; }
 
 void ServerMetrics::RecordCall(const std::string& method, grpc::StatusCode code, double seconds) {
   requests_->Add({{"method", method}, {"code", StatusCodeName(code)}}).Increment();

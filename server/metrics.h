@@ -18,7 +18,6 @@
 
 namespace prometheus {
 class Registry;
-class Exposer;
 class Gauge;
 class Counter;
 class Histogram;
@@ -27,6 +26,8 @@ class Family;
 }  // namespace prometheus
 
 namespace radarplace::server {
+
+class MetricsHttpServer;
 
 class ServerMetrics {
  public:
@@ -47,13 +48,13 @@ class ServerMetrics {
 
  private:
   std::shared_ptr<prometheus::Registry> registry_;
-  std::unique_ptr<prometheus::Exposer> exposer_;
   prometheus::Family<prometheus::Counter>* requests_;
   prometheus::Family<prometheus::Histogram>* latency_;
   prometheus::Histogram* batch_images_;
   prometheus::Gauge* queue_images_;
   prometheus::Gauge* routes_;
   prometheus::Gauge* places_;
+  std::unique_ptr<MetricsHttpServer> http_;  // last: destroyed first, before what it reads
 };
 
 // Times one call and records it with the status it returns:

@@ -1,1 +1,109 @@
+// Bearer tokens and roles on a server started with a tokens file; plaintext rules.
+#include <gtest/gtest.h>
 
+#include <fstream>
+
+#include "tests/server/test_support.h"
+
+namespace radarplace::server::testing {
+namespace {
+
+constexpr char kVehicle[] = "vehicle-secret-123";
+constexpr char kOperator[] = "operator-secret-456";
+
+std::string WriteTokens() {
+  std::string path = MakeTempDir("tokens") + "/tokens.txt";
+  std::ofstream(path) << "# test tokens\n"
+                      << kVehicle << " vehicle car-7\n"
+                      << kOperator << " operator control-room\n";
+  return path;
+}
+
+TEST(AuthRolesTest, VehicleLocalizesOperatorAlsoUploadsAndDeletes) {
+  TestServerOptions options;
+  options.tokens_file = WriteTokens();
+  auto t = TestServer::Start(options);
+  ASSERT_NE(t, nullptr);
+
+  UploadSpec spec;
+  spec.token = "";
+  EXPECT_EQ(UploadScans(t->map(), spec).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  spec.token = "not-a-known-token";
+  EXPECT_EQ(UploadScans(t->map(), spec).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  spec.token = kVehicle;
+  grpc::Status denied = UploadScans(t->map(), spec);
+  EXPECT_EQ(denied.error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_NE(denied.error_message().find("operator"), std::string::npos) << denied.error_message();
+  spec.token = kOperator;
+  ASSERT_TRUE(UploadScans(t->map(), spec).ok());
+
+  v1::LocalizeResponse answer;
+  EXPECT_EQ(t->map().LocalizeScan(Context().get(), LocalizeScanRequest("route-a", 1), &answer).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_TRUE(t->map().LocalizeScan(Context(kVehicle).get(), LocalizeScanRequest("route-a", 1), &answer).ok());
+  EXPECT_TRUE(t->map().LocalizeScan(Context(kOperator).get(), LocalizeScanRequest("route-a", 1), &answer).ok());
+
+  {  // The stream is checked before its first message is read.
+    auto context = Context();
+    auto stream = t->map().LocalizeStream(context.get());
+    stream->Write(LocalizeScanRequest("route-a", 1));
+    stream->WritesDone();
+    EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  }
+
+  v1::EmbedRequest embed;
+  *embed.add_scans() = MakeScan(1, 1);
+  v1::EmbedResponse embedded;
+  EXPECT_EQ(t->embedding().Embed(Context().get(), embed, &embedded).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_TRUE(t->embedding().Embed(Context(kVehicle).get(), embed, &embedded).ok());
+  v1::ModelInfo info;
+  EXPECT_TRUE(t->embedding().GetModelInfo(Context(kVehicle).get(), {}, &info).ok());
+
+  v1::ListRoutesResponse listed;
+  EXPECT_TRUE(t->map().ListRoutes(Context(kVehicle).get(), {}, &listed).ok());
+  v1::DeleteRouteRequest del;
+  del.set_route_id("route-a");
+  v1::DeleteRouteResponse deleted;
+  EXPECT_EQ(t->map().DeleteRoute(Context(kVehicle).get(), del, &deleted).error_code(),
+            grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_TRUE(t->map().DeleteRoute(Context(kOperator).get(), del, &deleted).ok());
+}
+
+TEST(AuthRolesTest, PlaintextWithoutTokensOnlyOnLoopback) {
+  ServerOptions options;
+  options.listen_address = "0.0.0.0:0";
+  options.embedder = std::make_shared<FakeEmbedder>();
+  options.map_service = false;
+  auto refused = StartServer(options);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(refused.status().message().find("loopback"), std::string::npos);
+
+  options.tokens_file = WriteTokens();  // with tokens, any address is allowed
+  auto with_tokens = StartServer(options);
+  ASSERT_TRUE(with_tokens.ok()) << with_tokens.status();
+  (*with_tokens)->Shutdown();
+
+  options.tokens_file = "/nonexistent/tokens.txt";
+  EXPECT_EQ(StartServer(options).status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST(AuthRolesTest, OptionsAreChecked) {
+  ServerOptions options;
+  options.map_service = true;
+  options.embedder = std::make_shared<FakeEmbedder>();
+  auto missing_data = StartServer(options);
+  ASSERT_FALSE(missing_data.ok());
+  EXPECT_NE(missing_data.status().message().find("--data-dir"), std::string::npos);
+  ServerOptions no_model;
+  no_model.map_service = false;
+  EXPECT_NE(StartServer(no_model).status().message().find("--model-dir"), std::string::npos);
+  ServerOptions half_tls = options;
+  half_tls.data_dir = MakeTempDir("tls");
+  half_tls.tls_cert_file = "cert.pem";
+  EXPECT_NE(StartServer(half_tls).status().message().find("--tls-key"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace radarplace::server::testing
