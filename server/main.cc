@@ -13,6 +13,7 @@
 #include "absl/strings/str_split.h"
 #include "lib/common/arg_parser.h"
 #include "server/server.h"
+#include "spdlog/sinks/stdout_color_sinks.h"
 #include "spdlog/spdlog.h"
 
 namespace {
@@ -80,6 +81,7 @@ int main(int argc, char** argv) {
     return Fail("--log-level: expected trace, debug, info, warn, error or off, got " +
                 parser.Get("log-level"));
   }
+  spdlog::set_default_logger(spdlog::stderr_color_mt("radarplace"));  // stdout stays clean
   spdlog::set_level(level);
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
 

@@ -4,3 +4,15 @@ radarplace_test(server_test
           test_support.cc
   DEPS radarplace_server_lib radarplace_server_testing
   LABELS integration)
+
+# The same server for clients in other languages (tests/python).
+add_executable(server_test_host server_test_host.cc)
+target_link_libraries(server_test_host PRIVATE radarplace_server_lib radarplace_server_testing
+                      radarplace_common)
+if(RADARPLACE_BUILD_TESTS)
+  add_test(NAME python_client_test
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/python/test_python_client.py
+                   --server $<TARGET_FILE:server_test_host>
+                   --proto-dir ${PROJECT_SOURCE_DIR}/proto)
+  set_tests_properties(python_client_test PROPERTIES LABELS integration TIMEOUT 120)
+endif()
