@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <tuple>
 
@@ -108,7 +109,8 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
 
   ForayEmbeddings out;
   out.rows = n;
-  Progress progress(options.label, n, "scans");
+  std::optional<Progress> progress;  // absent when quiet: Progress prints on destruction
+  if (options.show_progress) progress.emplace(options.label, n, "scans");
   model::EmbedOptions eo;
   eo.samples = options.samples;
   eo.deterministic_only = options.deterministic_only;
@@ -150,9 +152,9 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
       out.mean.insert(out.mean.end(), f.mean.begin(), f.mean.end());
       out.variance.insert(out.variance.end(), f.variance.begin(), f.variance.end());
     }
-    if (options.show_progress) progress.Update(first + count);
+    if (progress) progress->Update(first + count);
   }
-  if (options.show_progress) progress.Finish();
+  if (progress) progress->Finish();
   // A model that gave no deterministic output: fall back to the family means.
   if (out.deterministic.empty()) out.deterministic = out.mean;
   return out;
@@ -164,7 +166,8 @@ absl::StatusOr<std::vector<baseline::ScanContext>> ScanContextForay(
   const int64_t n = static_cast<int64_t>(foray.size());
   std::vector<baseline::ScanContext> out(n);
   std::atomic<int64_t> done{0};
-  Progress progress("scan context", n, "scans");
+  std::optional<Progress> progress;
+  if (show_progress) progress.emplace("scan context", n, "scans");
   std::mutex progress_mu;
   absl::Status s = ParallelFor(n, threads, [&](int64_t i) -> absl::Status {
     auto scan = foray.ReadScan(i);
@@ -176,14 +179,14 @@ absl::StatusOr<std::vector<baseline::ScanContext>> ScanContextForay(
     }
     out[i] = std::move(*sc);
     const int64_t d = ++done;
-    if (show_progress && progress_mu.try_lock()) {
-      progress.Update(d);
+    if (progress && progress_mu.try_lock()) {
+      progress->Update(d);
       progress_mu.unlock();
     }
     return absl::OkStatus();
   });
   if (!s.ok()) return s;
-  if (show_progress) progress.Finish();
+  if (progress) progress->Finish();
   return out;
 }
 

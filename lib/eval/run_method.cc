@@ -1,5 +1,6 @@
 #include "lib/eval/run_method.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include "absl/strings/str_cat.h"
@@ -59,6 +60,37 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
   r.evaluation = Evaluate(r.input(), options);
   r.seconds = SecondsSince(t0);
   return r;
+}
+
+absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
+                                                        const radar::Foray& query,
+                                                        model::Embedder& embedder,
+                                                        const std::vector<NamedMetric>& metrics,
+                                                        const EmbedForayOptions& embed_options,
+                                                        const EvalOptions& options) {
+  if (auto s = RequireGroundTruth(map); !s.ok()) return s;
+  if (auto s = RequireGroundTruth(query); !s.ok()) return s;
+  const auto t0 = std::chrono::steady_clock::now();
+  EmbedForayOptions eo = embed_options;
+  eo.deterministic_only = std::none_of(metrics.begin(), metrics.end(), [](const NamedMetric& m) {
+    return place::MetricUsesVariance(m.metric);
+  });
+  eo.label = "embed map";
+  auto me = EmbedForay(map, embedder, eo);
+  if (!me.ok()) return me.status();
+  eo.label = "embed query";
+  eo.seed = embed_options.seed + 1000003;  // different dropout masks from the map's
+  auto qe = EmbedForay(query, embedder, eo);
+  if (!qe.ok()) return qe.status();
+  const double embed_seconds = SecondsSince(t0);
+  std::vector<MethodResult> out;
+  for (const NamedMetric& m : metrics) {
+    auto r = EvaluateEmbeddings(map, query, *me, *qe, m.metric, m.name, options);
+    if (!r.ok()) return r.status();
+    r->seconds += embed_seconds;
+    out.push_back(std::move(*r));
+  }
+  return out;
 }
 
 absl::StatusOr<MethodResult> EvaluateScanContext(const radar::Foray& map,

@@ -30,6 +30,19 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
                                                 place::Metric metric, const std::string& name,
                                                 const EvalOptions& options);
 
+struct NamedMetric {
+  place::Metric metric;
+  std::string name;  // e.g. "vTR2" (cosine), "KL-vTR2" (kl)
+};
+// Embeds both forays once with `embedder` (families only when a metric needs them) and
+// scores every metric on those embeddings.
+absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
+                                                        const radar::Foray& query,
+                                                        model::Embedder& embedder,
+                                                        const std::vector<NamedMetric>& metrics,
+                                                        const EmbedForayOptions& embed_options,
+                                                        const EvalOptions& options);
+
 // The Scan Context baseline (ring-key candidates, aligned distance; others +inf).
 absl::StatusOr<MethodResult> EvaluateScanContext(const radar::Foray& map,
                                                  const radar::Foray& query,

@@ -16,9 +16,7 @@ namespace {
 class PipelineTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    root_ = new std::string(::testing::TempDir() + "/eval_pipeline_forays");
-    std::filesystem::remove_all(*root_);
-    testing::WriteMapAndQuery(*root_);
+    root_ = new std::string(testing::CachedMapAndQuery());
   }
   static void TearDownTestSuite() { delete root_; }
   static std::string* root_;

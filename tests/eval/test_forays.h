@@ -11,6 +11,12 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include "gtest/gtest.h"
+
 #include "absl/strings/str_cat.h"
 #include "lib/model/embedder.h"
 #include "lib/radar/ground_truth.h"
@@ -139,4 +145,26 @@ class PoolingEmbedder : public model::Embedder {
   model::ModelInfo info_;
 };
 
+}  // namespace radarplace::eval::testing
+
+namespace radarplace::eval::testing {
+// WriteMapAndQuery once per machine (rendering is the slow part, and CTest runs every
+// test in its own process): a fixed folder under the test temp dir, written under an
+// flock and marked complete. Callers that change the folders copy them first.
+inline const std::string& CachedMapAndQuery() {
+  static const std::string* root = [] {
+    auto* r = new std::string(::testing::TempDir() + "/radarplace_eval_forays_v1");
+    const std::string lock_path = *r + ".lock", done = *r + "/complete";
+    const int fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR, 0644);
+    if (fd >= 0) ::flock(fd, LOCK_EX);
+    if (!std::filesystem::exists(done)) {
+      std::filesystem::remove_all(*r);
+      WriteMapAndQuery(*r);
+      std::ofstream(done) << "ok\n";
+    }
+    if (fd >= 0) ::close(fd);  // releases the lock
+    return r;
+  }();
+  return *root;
+}
 }  // namespace radarplace::eval::testing
