@@ -40,12 +40,22 @@ void Compare(const std::string& label, const NetworkConfig& config, int n, int r
   for (size_t i = 0; i < images.size(); ++i) images[i] = static_cast<float>((i * 2654435761u) % 1000) / 1000.f;
   auto& e = **embedder;
   (void)e.Embed(images.data(), n, {.deterministic_only = true});  // warm-up
-  const double det = Median(reps, [&] { (void)e.Embed(images.data(), n, {.deterministic_only = true}); });
-  const double fam = Median(reps, [&] { (void)e.Embed(images.data(), n, {.samples = 24}); });
+  // Alternate the two so that load from other processes affects both alike.
+  std::vector<double> dets, fams;
+  for (int r = 0; r < reps; ++r) {
+    dets.push_back(Median(1, [&] { (void)e.Embed(images.data(), n, {.deterministic_only = true}); }));
+    fams.push_back(Median(1, [&] { (void)e.Embed(images.data(), n, {.samples = 24}); }));
+  }
+  std::sort(dets.begin(), dets.end());
+  std::sort(fams.begin(), fams.end());
+  const double det = dets[reps / 2], fam = fams[reps / 2];
+
   std::printf("%s, %d images, %d threads, median of %d\n", label.c_str(), n, threads, reps);
   std::printf("  deterministic pass   %9.2f ms  (%.2f ms/image)\n", det * 1e3, det * 1e3 / n);
   std::printf("  T=24 family          %9.2f ms  (%.2f ms/image)\n", fam * 1e3, fam * 1e3 / n);
   std::printf("  ratio family/deterministic  %.3fx  (target < 1.2x)\n", fam / det);
+  std::printf("  (fastest: deterministic %.2f ms, family %.2f ms, ratio %.3fx)\n", dets[0] * 1e3,
+              fams[0] * 1e3, fams[0] / dets[0]);
   std::filesystem::remove_all(dir);
 }
 

@@ -40,6 +40,32 @@ void CopyRow(const torch::Tensor& matrix, int64_t row, std::vector<float>* out) 
   out->assign(r.data_ptr<float>(), r.data_ptr<float>() + r.numel());
 }
 
+// Per-dimension mean and population variance (÷T) of T samples of d floats. A plain
+// loop: these reductions are tiny, and libtorch's parallel kernels cost more in thread
+// wake-ups than they save here (measured: ~10 ms vs ~0.1 ms for 16×24×256).
+void FamilyStatistics(const float* samples, int t_count, int d, EmbeddingFamily* f) {
+  f->mean.assign(d, 0.f);
+  f->variance.assign(d, 0.f);
+  std::vector<double> sum(d, 0.0), sum_sq(d, 0.0);
+  for (int t = 0; t < t_count; ++t) {
+    const float* row = samples + static_cast<size_t>(t) * d;
+    for (int k = 0; k < d; ++k) sum[k] += row[k];
+  }
+  for (int k = 0; k < d; ++k) sum[k] /= t_count;
+  for (int t = 0; t < t_count; ++t) {
+    const float* row = samples + static_cast<size_t>(t) * d;
+    for (int k = 0; k < d; ++k) {
+      const double e = row[k] - sum[k];
+      sum_sq[k] += e * e;
+    }
+  }
+  for (int k = 0; k < d; ++k) {
+    f->mean[k] = static_cast<float>(sum[k]);
+    f->variance[k] = static_cast<float>(sum_sq[k] / t_count);
+  }
+  f->samples = t_count;
+}
+
 // Shared MC-dropout bookkeeping: given a way to compute the trunk features, the
 // deterministic embedding and T stochastic samples of a chunk, fill the families.
 class EmbedderBase : public Embedder {
@@ -66,19 +92,13 @@ class EmbedderBase : public Embedder {
         torch::Tensor det, stoch;
         Run(x, options.deterministic_only ? 0 : samples, generator, &det, &stoch);
         det = det.to(torch::kCPU).contiguous();
-        torch::Tensor mean, var;
-        if (stoch.defined()) {
-          stoch = stoch.to(torch::kCPU).view({count, samples, -1});
-          mean = stoch.mean(1).contiguous();
-          var = stoch.var(1, /*unbiased=*/false).contiguous();
-        }
+        if (stoch.defined()) stoch = stoch.to(torch::kCPU).contiguous();
         for (int i = 0; i < count; ++i) {
           auto& f = families[start + i];
           CopyRow(det, i, &f.deterministic);
-          if (mean.defined()) {
-            CopyRow(mean, i, &f.mean);
-            CopyRow(var, i, &f.variance);
-            f.samples = samples;
+          if (stoch.defined()) {
+            FamilyStatistics(stoch.data_ptr<float>() + static_cast<size_t>(i) * samples * stoch.size(1),
+                             samples, static_cast<int>(stoch.size(1)), &f);
           }
         }
       }

@@ -148,6 +148,24 @@ TEST(EmbedderTest, FamiliesAreSeededAndSpreadAndThreadSafe) {
   double total_variance = 0;
   for (float v : (*reference)[0].variance) total_variance += v;
   EXPECT_GT(total_variance, 1e-6);  // dropout really samples different embeddings
+  {
+    // The family is the mean and population variance of T head samples drawn from the
+    // trunk features computed once (same seed ⇒ same masks).
+    net->eval();
+    torch::NoGradGuard no_grad;
+    auto x = torch::from_blob(const_cast<float*>(images.data()), {3, 1, 32, 32});
+    auto hidden = net->HeadPre(net->Trunk(x)).repeat_interleave(24, 0);
+    auto samples = net->HeadPost(hidden, true, at::make_generator<at::CPUGeneratorImpl>(9))
+                       .view({3, 24, 16});
+    auto mean = samples.mean(1);
+    auto var = samples.var(1, /*unbiased=*/false);
+    for (int i = 0; i < 3; ++i) {
+      for (int k = 0; k < 16; ++k) {
+        EXPECT_NEAR((*reference)[i].mean[k], mean[i][k].item<float>(), 1e-5);
+        EXPECT_NEAR((*reference)[i].variance[k], var[i][k].item<float>(), 1e-5);
+      }
+    }
+  }
 
   std::vector<std::thread> threads;
   std::vector<std::vector<EmbeddingFamily>> results(4);
