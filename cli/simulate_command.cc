@@ -1,0 +1,69 @@
+// radarplace simulate: writes a synthetic city's forays in the Oxford layout.
+#include <algorithm>
+#include <cstdio>
+#include <thread>
+
+#include "cli/command.h"
+#include "lib/common/arg_parser.h"
+#include "lib/sim/scenario.h"
+
+namespace {
+
+int RunSimulate(const std::vector<std::string>& args) {
+  radarplace::ArgParser parser("radarplace simulate",
+                               "Generate a synthetic radar city and write its forays (Oxford format): "
+                               "DIR/train-NN, DIR/map, DIR/query, DIR/world.png, DIR/simulation.json.");
+  parser.Option("out", "DIR", "output directory", "", /*required=*/true)
+      .Option("preset", "NAME", "tiny | demo | benchmark", "demo")
+      .Option("seed", "N", "world and foray seed", "1")
+      .Option("threads", "N", "render threads (0: all cores)", "0")
+      .Flag("quiet", "no progress bar");
+  if (auto s = parser.Parse(args); !s.ok()) {
+    std::fprintf(stderr, "%s\n\n%s", std::string(s.message()).c_str(), parser.Usage().c_str());
+    return 2;
+  }
+  if (parser.help_requested()) {
+    std::fprintf(stdout, "%s", parser.Usage().c_str());
+    return 0;
+  }
+  auto preset = radarplace::sim::PresetByName(parser.Get("preset"));
+  auto seed = parser.GetInt("seed");
+  auto threads = parser.GetInt("threads");
+  for (const absl::Status& s : {preset.status(), seed.status(), threads.status()}) {
+    if (!s.ok()) {
+      std::fprintf(stderr, "radarplace simulate: %s\n", std::string(s.message()).c_str());
+      return 2;
+    }
+  }
+  if (*seed < 0 || *threads < 0) {
+    std::fprintf(stderr, "radarplace simulate: --seed and --threads must be non-negative\n");
+    return 2;
+  }
+  radarplace::sim::SimulationOptions options;
+  options.out_dir = parser.Get("out");
+  options.preset = *preset;
+  options.seed = static_cast<uint64_t>(*seed);
+  options.threads = *threads > 0 ? static_cast<int>(*threads)
+                                 : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  options.show_progress = !parser.GetBool("quiet");
+  auto summary = radarplace::sim::Simulate(options);
+  if (!summary.ok()) {
+    std::fprintf(stderr, "radarplace simulate: %s\n", std::string(summary.status().message()).c_str());
+    return 1;
+  }
+  int total = 0;
+  for (const auto& f : summary->forays) {
+    std::fprintf(stdout, "%-9s %-5s %5d scans %7.1f s %7.0f m  reversed %d  other-lane %d  stationary %d\n",
+                 f.name.c_str(), f.role.c_str(), f.scans, f.duration_s, f.distance_m, f.reversed_scans,
+                 f.other_lane_scans, f.stationary_scans);
+    total += f.scans;
+  }
+  std::fprintf(stdout, "wrote %d scans to %s (world %.1f s, scans %.1f s, %.1f scans/s)\n", total,
+               options.out_dir.c_str(), summary->world_s, summary->render_s,
+               summary->render_s > 0 ? total / summary->render_s : 0.0);
+  return 0;
+}
+
+}  // namespace
+
+RADARPLACE_COMMAND(simulate, "simulate", "generate a synthetic city and its radar forays", RunSimulate);
