@@ -1,0 +1,212 @@
+// radarplace ablation: the paper's ablation on our data. Trains vR, vT, vTR and vTR2
+// with the same seed and budget, evaluates each (cosine on deterministic embeddings),
+// plus KL-vTR2 (MC-dropout families of the vTR2 model) and Scan Context, and writes
+// OUT/ablation.md (the table), the bar charts, and every method's full evaluation in
+// OUT/<method>/. Models go to OUT/models/<strategy>.
+//
+//   radarplace ablation --train FORAY... --map FORAY --query FORAY --out DIR [--steps N]
+//   radarplace ablation --recipe recipes/oxford.recipe --data-root DIR --out DIR
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "cli/command.h"
+#include "lib/common/arg_parser.h"
+#include "lib/eval/recipe.h"
+#include "lib/eval/report.h"
+#include "lib/eval/run_method.h"
+#include "lib/model/embedder.h"
+#include "lib/train/trainer.h"
+
+namespace radarplace::cli {
+namespace {
+
+int Fail(const absl::Status& s) {
+  std::fprintf(stderr, "radarplace ablation: %s\n", std::string(s.message()).c_str());
+  return 1;
+}
+
+int RunAblation(const std::vector<std::string>& args) {
+  ArgParser parser("radarplace ablation",
+                   "Train every batch strategy with one budget and compare them with KL and "
+                   "Scan Context (the paper's ablation).");
+  parser.List("train", "FORAY", "training forays (or from --recipe)")
+      .Option("map", "FORAY", "map foray (or from --recipe)")
+      .Option("query", "FORAY", "query foray (or from --recipe)")
+      .Option("out", "DIR", "output folder", "", true)
+      .Option("recipe", "FILE", "experiment recipe (recipes/*.recipe)")
+      .Option("data-root", "DIR", "folder holding the recipe's forays")
+      .List("strategies", "NAME", "strategies to train (default vR vT vTR vTR2)")
+      .Option("preset", "NAME", "model preset: lite or paper", "lite")
+      .Option("epochs", "N", "epochs per strategy", "10")
+      .Option("steps", "N", "steps per epoch (0: scans / batch)", "0")
+      .Option("batch", "M", "instances per batch", "12")
+      .Option("lr", "RATE", "Adam learning rate", "3e-4")
+      .Option("seed", "N", "seed shared by every strategy (weights, batches, dropout)", "1")
+      .Option("samples", "T", "MC-dropout samples for KL-vTR2 (0: the model's default)", "0")
+      .Option("sc-candidates", "K", "Scan Context ring-key candidates, 0 = all (default 25)")
+      .Option("device", "NAME", "cpu or cuda", "cpu")
+      .Option("threads", "N", "libtorch intra-op threads (0: all cores)", "0")
+      .Option("loader-threads", "N", "threads preparing training batches / decoding scans", "2")
+      .Flag("reuse-models", "skip training a strategy whose OUT/models/<strategy> exists")
+      .Flag("quiet", "no progress output");
+  if (absl::Status s = parser.Parse(args); !s.ok()) {
+    std::fprintf(stderr, "radarplace ablation: %s\n\n%s", std::string(s.message()).c_str(),
+                 parser.Usage().c_str());
+    return 2;
+  }
+  if (parser.help_requested()) {
+    std::printf("%s", parser.Usage().c_str());
+    return 0;
+  }
+  auto usage = [&](const std::string& msg) {
+    std::fprintf(stderr, "radarplace ablation: %s\n\n%s", msg.c_str(), parser.Usage().c_str());
+    return 2;
+  };
+
+  eval::EvalOptions options;
+  int sc_candidates = 25;
+  std::vector<std::string> train = parser.GetList("train");
+  std::string map_dir = parser.Get("map"), query_dir = parser.Get("query");
+  std::string recipe_name;
+  if (parser.Has("recipe")) {
+    auto recipe = eval::ReadRecipe(parser.Get("recipe"));
+    if (!recipe.ok()) return Fail(recipe.status());
+    if (!parser.Has("data-root")) return usage("--recipe needs --data-root");
+    auto resolved = eval::ResolveRecipe(*recipe, parser.Get("data-root"), train.empty());
+    if (!resolved.ok()) return Fail(resolved.status());
+    options = recipe->eval;
+    sc_candidates = recipe->sc_candidates;
+    recipe_name = recipe->name;
+    if (map_dir.empty()) map_dir = resolved->map_dir;
+    if (query_dir.empty()) query_dir = resolved->query_dir;
+    if (train.empty()) train = resolved->train_dirs;
+  }
+  if (train.empty() || map_dir.empty() || query_dir.empty()) {
+    return usage("--train, --map and --query (or --recipe with --data-root) are required");
+  }
+  std::vector<std::string> strategies = parser.GetList("strategies");
+  if (strategies.empty()) strategies = {"vR", "vT", "vTR", "vTR2"};
+  auto epochs = parser.GetInt("epochs"), steps = parser.GetInt("steps"),
+       batch = parser.GetInt("batch"), seed = parser.GetInt("seed"),
+       samples = parser.GetInt("samples"), threads = parser.GetInt("threads"),
+       loader = parser.GetInt("loader-threads");
+  auto lr = parser.GetDouble("lr");
+  for (const auto* v : {&epochs, &steps, &batch, &seed, &samples, &threads, &loader}) {
+    if (!v->ok()) return usage(std::string(v->status().message()));
+  }
+  if (!lr.ok()) return usage(std::string(lr.status().message()));
+  if (parser.Has("sc-candidates")) {
+    auto v = parser.GetInt("sc-candidates");
+    if (!v.ok() || *v < 0) return usage("--sc-candidates: expected an integer ≥ 0");
+    sc_candidates = static_cast<int>(*v);
+  }
+  const bool quiet = parser.GetBool("quiet");
+  const std::string out = parser.Get("out");
+  const auto t0 = std::chrono::steady_clock::now();
+
+  auto map = radar::Foray::Open(map_dir);
+  if (!map.ok()) return Fail(map.status());
+  auto query = radar::Foray::Open(query_dir);
+  if (!query.ok()) return Fail(query.status());
+  if (auto s = eval::RequireGroundTruth(*map); !s.ok()) return Fail(s);
+  if (auto s = eval::RequireGroundTruth(*query); !s.ok()) return Fail(s);
+
+  // Same seed, data and budget for every strategy: only the batch strategy differs.
+  auto options_for = [&](const std::string& strategy) {
+    train::TrainOptions o;
+    o.train_forays = train;
+    o.out_dir = out + "/models/" + strategy;
+    o.strategy = strategy;
+    o.preset = parser.Get("preset");
+    o.epochs = static_cast<int>(*epochs);
+    o.steps_per_epoch = static_cast<int>(*steps);
+    o.batch = static_cast<int>(*batch);
+    o.learning_rate = *lr;
+    o.seed = static_cast<uint64_t>(*seed);
+    o.device = parser.Get("device");
+    o.threads = static_cast<int>(*threads);
+    o.loader_threads = static_cast<int>(*loader);
+    o.show_progress = !quiet;
+    return o;
+  };
+  for (const std::string& s : strategies) {  // fail fast, before hours of training
+    if (absl::Status st = train::ValidateTrainOptions(options_for(s)); !st.ok()) return Fail(st);
+  }
+
+  std::vector<eval::MethodResult> results;
+  std::vector<std::string> training_lines;
+  for (const std::string& strategy : strategies) {
+    train::TrainOptions o = options_for(strategy);
+    const bool reuse = parser.GetBool("reuse-models") &&
+                       std::filesystem::exists(o.out_dir + "/model.json");
+    if (!reuse) {
+      std::fprintf(stderr, "== training %s\n", strategy.c_str());
+      auto trained = train::Train(o);
+      if (!trained.ok()) return Fail(trained.status());
+      training_lines.push_back(absl::StrCat(
+          "- ", strategy, ": ", trained->steps_done, " steps, loss ", trained->first_loss, " → ",
+          trained->final_loss, ", ", static_cast<int>(trained->seconds), " s"));
+    } else {
+      training_lines.push_back(absl::StrCat("- ", strategy, ": reused ", o.out_dir));
+    }
+    model::RuntimeOptions rt;
+    rt.device = o.device;
+    rt.threads = o.threads;
+    auto embedder = model::LoadEmbedder(o.out_dir, rt);
+    if (!embedder.ok()) return Fail(embedder.status());
+    std::vector<eval::NamedMetric> metrics = {{place::Metric::kCosine, strategy}};
+    if (strategy == "vTR2") metrics.push_back({place::Metric::kKl, "KL-vTR2"});
+    eval::EmbedForayOptions eo;
+    eo.samples = static_cast<int>(*samples);
+    eo.threads = static_cast<int>(*loader);
+    eo.seed = static_cast<uint64_t>(*seed);
+    eo.show_progress = !quiet;
+    std::fprintf(stderr, "== evaluating %s\n", strategy.c_str());
+    auto evaluated = eval::EvaluateModel(*map, *query, **embedder, metrics, eo, options);
+    if (!evaluated.ok()) return Fail(evaluated.status());
+    for (auto& r : *evaluated) results.push_back(std::move(r));
+  }
+  std::fprintf(stderr, "== evaluating Scan Context\n");
+  baseline::ScanContextOptions sc;
+  sc.num_candidates = sc_candidates;
+  auto sc_result = eval::EvaluateScanContext(*map, *query, sc, options, "SC",
+                                             static_cast<int>(*loader), !quiet);
+  if (!sc_result.ok()) return Fail(sc_result.status());
+  results.push_back(std::move(*sc_result));
+
+  std::vector<const eval::MethodResult*> pointers;
+  for (const auto& r : results) {
+    if (absl::Status s = eval::WriteEvalOutputs(r, out + "/" + r.name); !s.ok()) return Fail(s);
+    pointers.push_back(&r);
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string preamble = absl::StrCat(
+      recipe_name.empty() ? "" : absl::StrCat("Recipe: ", recipe_name, "\n\n"),
+      "- map: `", map_dir, "` (", map->size(), " scans)\n- query: `", query_dir, "` (",
+      query->size(), " scans)\n- train: ", train.size(), " forays (",
+      absl::StrJoin(train, ", "), ")\n- budget per strategy: preset ", parser.Get("preset"),
+      ", ", *epochs, " epochs × ", *steps == 0 ? std::string("a full pass") : absl::StrCat(*steps, " steps"),
+      ", batch ", *batch, ", lr ", *lr, ", seed ", *seed, "\n",
+      "- strategies use cosine distance on deterministic embeddings; KL-vTR2 uses KL(query‖map) "
+      "on MC-dropout families of the vTR2 model; SC is Scan Context with ", sc_candidates,
+      " ring-key candidates (others never retrieved)\n",
+      "- total time ", static_cast<int>(seconds), " s\n\nTraining:\n\n",
+      absl::StrJoin(training_lines, "\n"), "\n");
+  if (absl::Status s = eval::WriteAblationOutputs(pointers, out, preamble); !s.ok()) return Fail(s);
+  std::printf("%s\n", eval::MetricsTable(pointers, options.recall_at_n_boundary_m).c_str());
+  std::printf("wrote %s/ablation.md, bar charts and per-method folders\n", out.c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace radarplace::cli
+
+RADARPLACE_COMMAND(ablation, "ablation",
+                   "train vR/vT/vTR/vTR2 on one budget; compare with KL-vTR2 and Scan Context",
+                   radarplace::cli::RunAblation);
