@@ -85,6 +85,8 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
   const double max_kl = own.max_kl() > 0 ? own.max_kl() : defaults.max_kl;
   const double max_uncertainty =
       own.max_uncertainty() > 0 ? own.max_uncertainty() : defaults.max_uncertainty;
+  response.mutable_thresholds()->set_max_kl(max_kl);
+  response.mutable_thresholds()->set_max_uncertainty(max_uncertainty);
   std::string reason;
   if (found->empty()) {
     reason = "route has no places";

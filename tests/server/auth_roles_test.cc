@@ -1,7 +1,9 @@
 // Bearer tokens and roles on a server started with a tokens file; plaintext rules.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
+#include <sstream>
 
 #include "tests/server/test_support.h"
 
@@ -86,6 +88,48 @@ TEST(AuthRolesTest, PlaintextWithoutTokensOnlyOnLoopback) {
   (*with_tokens)->Shutdown();
 
   options.tokens_file = "/nonexistent/tokens.txt";
+  EXPECT_EQ(StartServer(options).status().code(), absl::StatusCode::kNotFound);
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+TEST(AuthRolesTest, TlsServesWithTheCertificateAndRefusesPlaintextClients) {
+  const std::string dir = MakeTempDir("tls");
+  const std::string command =
+      "openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 1 "
+      "-subj /CN=localhost -addext subjectAltName=DNS:localhost,IP:127.0.0.1 -keyout " +
+      dir + "/key.pem -out " + dir + "/cert.pem > " + dir + "/openssl.log 2>&1";
+  if (std::system(command.c_str()) != 0) GTEST_SKIP() << "openssl could not make a certificate";
+  ServerOptions options;
+  options.listen_address = "0.0.0.0:0";  // TLS without tokens may leave loopback (with a warning)
+  options.embedder = std::make_shared<FakeEmbedder>();
+  options.map_service = false;
+  options.tls_cert_file = dir + "/cert.pem";
+  options.tls_key_file = dir + "/key.pem";
+  auto server = StartServer(options);
+  ASSERT_TRUE(server.ok()) << server.status();
+  const std::string target = "localhost:" + std::to_string((*server)->port());
+
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = ReadAll(dir + "/cert.pem");
+  auto secure = v1::EmbeddingService::NewStub(grpc::CreateChannel(target, grpc::SslCredentials(ssl)));
+  v1::ModelInfo info;
+  ASSERT_TRUE(secure->GetModelInfo(Context().get(), {}, &info).ok());
+  EXPECT_EQ(info.width(), 64u);
+
+  auto plain = v1::EmbeddingService::NewStub(
+      grpc::CreateChannel(target, grpc::InsecureChannelCredentials()));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  EXPECT_FALSE(plain->GetModelInfo(&context, {}, &info).ok());
+  (*server)->Shutdown();
+
+  options.tls_key_file = dir + "/missing.pem";
   EXPECT_EQ(StartServer(options).status().code(), absl::StatusCode::kNotFound);
 }
 

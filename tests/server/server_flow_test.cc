@@ -183,6 +183,8 @@ TEST(ServerFlowTest, CalibratedThresholdsAcceptRepeatsAndRejectStrangers) {
   EXPECT_EQ(answer.candidates(0).place_index(), 12u);
   EXPECT_TRUE(answer.accepted()) << answer.reason();
   EXPECT_LT(answer.candidates(0).kl_divergence(), th.max_kl());
+  EXPECT_DOUBLE_EQ(answer.thresholds().max_kl(), th.max_kl());
+  EXPECT_DOUBLE_EQ(answer.thresholds().max_uncertainty(), th.max_uncertainty());
 
   int rejected = 0;
   for (int stranger = 500; stranger < 520; ++stranger) {

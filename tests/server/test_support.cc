@@ -58,6 +58,11 @@ std::string MakeTempDir(const std::string& prefix) {
   return pattern;
 }
 
+std::unique_ptr<TestServer> TestServer::Start() {
+  TestServerOptions defaults;
+  return Start(defaults);
+}
+
 std::unique_ptr<TestServer> TestServer::Start(const TestServerOptions& options) {
   auto t = std::make_unique<TestServer>();
   t->embedder_ = std::make_shared<FakeEmbedder>(options.embedder);

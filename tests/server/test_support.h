@@ -48,7 +48,8 @@ struct TestServerOptions {
 // An in-process server plus stubs to it.
 class TestServer {
  public:
-  static std::unique_ptr<TestServer> Start(const TestServerOptions& options = {});
+  static std::unique_ptr<TestServer> Start();
+  static std::unique_ptr<TestServer> Start(const TestServerOptions& options);
   ~TestServer();
 
   Server& server() { return *server_; }
