@@ -73,6 +73,9 @@ struct RouteIndex::Impl {
   faiss::IndexFlatIP faiss_index;
   std::vector<float> norms;
   std::vector<float> variances;  // size()×dim
+  // Σ_d log max(σp², floor) per place: the only logarithms KL(q‖p) needs from the map
+  // side, computed once at Add so a re-rank costs divisions, not d logarithms per pair.
+  std::vector<double> log_variance_sums;
   std::vector<int64_t> timestamps;
   std::vector<radar::Pose2D> poses;
   std::vector<std::string> runs;
@@ -109,9 +112,27 @@ struct RouteIndex::Impl {
     faiss_index.add(1, unit.data());
     norms.push_back(norm);
     variances.insert(variances.end(), p.variance.begin(), p.variance.end());
+    double logs = 0;
+    for (float v : p.variance) logs += std::log(double(std::max(v, options.variance_floor)));
+    log_variance_sums.push_back(logs);
     timestamps.push_back(p.timestamp_us);
     poses.push_back(p.pose);
     runs.push_back(p.run);
+  }
+
+  // KL(q‖p) = ½ [Σ log σp² − Σ log σq² + Σ (σq² + (μq − μp)²)/σp² − d], variances floored;
+  // `query_log_sum` is Σ log max(σq², floor), computed once per search.
+  float Kl(const float* mean_q, const float* var_q, double query_log_sum, int64_t id,
+           float* scratch) const {
+    RawMean(id, scratch);
+    const float* vp = variances.data() + id * dim;
+    const float floor = options.variance_floor;
+    float s = 0;
+    for (int k = 0; k < dim; ++k) {
+      const float dm = mean_q[k] - scratch[k];
+      s += (std::max(var_q[k], floor) + dm * dm) / std::max(vp[k], floor);
+    }
+    return static_cast<float>(0.5 * (log_variance_sums[id] - query_log_sum + s - dim));
   }
 
   void RawMean(int64_t id, float* out) const {
@@ -183,6 +204,12 @@ absl::StatusOr<std::vector<Candidate>> RouteIndex::Search(const float* mean,
   omp_set_num_threads(std::max(1, options.faiss_threads));  // this thread's OpenMP only
   impl_->faiss_index.search(1, unit.data(), k, sims.data(), ids.data());
 
+  double query_log_sum = 0;
+  if (variance != nullptr) {
+    for (int j = 0; j < d; ++j) {
+      query_log_sum += std::log(double(std::max(variance[j], impl_->options.variance_floor)));
+    }
+  }
   std::vector<float> raw(d);
   result.reserve(k);
   for (int64_t c = 0; c < k; ++c) {
@@ -190,12 +217,7 @@ absl::StatusOr<std::vector<Candidate>> RouteIndex::Search(const float* mean,
     Candidate cand;
     cand.place_id = ids[c];
     cand.cosine_distance = 1.0f - sims[c];
-    if (variance != nullptr) {
-      impl_->RawMean(ids[c], raw.data());
-      cand.kl = KlDivergence(mean, variance, raw.data(),
-                             impl_->variances.data() + ids[c] * d, d,
-                             impl_->options.variance_floor);
-    }
+    if (variance != nullptr) cand.kl = impl_->Kl(mean, variance, query_log_sum, ids[c], raw.data());
     cand.timestamp_us = impl_->timestamps[ids[c]];
     cand.pose = impl_->poses[ids[c]];
     cand.run = impl_->runs[ids[c]];

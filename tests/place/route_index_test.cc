@@ -47,6 +47,27 @@ TEST(RouteIndex, FindsItselfFirstWithZeroDistances) {
   }
 }
 
+TEST(RouteIndex, ReportedDistancesMatchTheReferenceFormulas) {
+  std::mt19937 rng(5);
+  RouteIndex index(24);
+  std::vector<Place> places;
+  for (int i = 0; i < 30; ++i) places.push_back(MakePlace(24, &rng, i, 1e-2f));
+  places[4].variance[2] = 0;  // exercises the floor on the map side
+  ASSERT_TRUE(index.AddBatch(places).ok());
+  Place q = MakePlace(24, &rng, 99, 1e-2f);
+  q.variance[0] = 0;  // and on the query side
+  auto r = index.Search(q.mean.data(), q.variance.data(), {30, 30});
+  ASSERT_TRUE(r.ok());
+  ASSERT_EQ(r->size(), 30u);
+  for (const Candidate& c : *r) {
+    const Place& p = places[c.place_id];
+    EXPECT_NEAR(c.kl, KlDivergence(q.mean.data(), q.variance.data(), p.mean.data(),
+                                   p.variance.data(), 24),
+                1e-3 * (1 + c.kl));
+    EXPECT_NEAR(c.cosine_distance, CosineDistance(q.mean.data(), p.mean.data(), 24), 1e-5);
+  }
+}
+
 TEST(RouteIndex, KlReRankingUsesStoredVariances) {
   // Two places equally close in cosine to the query; the one whose family is wide
   // explains the offset better, so KL(q‖p) prefers it while cosine ties.
