@@ -42,6 +42,7 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("device", "NAME", "cpu or cuda", "cpu")
       .Option("threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("loader-threads", "N", "threads preparing batches in the background", "2")
+      .Option("cache-mb", "MB", "decoded scans kept in memory (0: decode every use)", "1024")
       .Option("seed", "N", "random seed (weights, batches, dropout)", "1")
       .Flag("resume", "continue from DIR/checkpoint if it exists")
       .Flag("quiet", "no progress output");
@@ -66,7 +67,8 @@ int RunTrain(const std::vector<std::string>& args) {
   for (IntOpt opt : {IntOpt{"epochs", &o.epochs}, IntOpt{"steps", &o.steps_per_epoch},
                      IntOpt{"batch", &o.batch}, IntOpt{"threads", &o.threads},
                      IntOpt{"loader-threads", &o.loader_threads}, IntOpt{"width", &o.width},
-                     IntOpt{"dim", &o.dim}}) {
+                     IntOpt{"dim", &o.dim},
+                     IntOpt{"cache-mb", &o.cache_mb}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetInt(opt.name);
     if (!v.ok()) return Usage(parser, std::string(v.status().message()));

@@ -5,6 +5,7 @@
 // Also prints Recall@1 (nearest map embedding within 25 m) for context.
 //
 //   place_check MODEL_DIR MAP_FORAY QUERY_FORAY [--seed N] [--threads N]
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -25,16 +26,21 @@ std::vector<EmbeddingFamily> EmbedForay(radarplace::model::Embedder& embedder,
   const auto& info = embedder.info();
   radarplace::train::ImageRenderer renderer({info.width, info.metres_per_pixel});
   std::vector<EmbeddingFamily> out;
-  std::vector<float> image(static_cast<size_t>(info.width) * info.width);
-  for (size_t i = 0; i < foray.size(); ++i) {
-    auto scan = foray.ReadScan(i);
-    if (!scan.ok() || !renderer.Render(*scan, 0, image.data()).ok()) {
-      std::fprintf(stderr, "cannot read %s\n", foray.scan_path(i).c_str());
-      std::exit(1);
+  const size_t pixels = static_cast<size_t>(info.width) * info.width;
+  const size_t chunk = 16;  // images per Embed call
+  std::vector<float> images(chunk * pixels);
+  for (size_t start = 0; start < foray.size(); start += chunk) {
+    const size_t count = std::min(chunk, foray.size() - start);
+    for (size_t i = 0; i < count; ++i) {
+      auto scan = foray.ReadScan(start + i);
+      if (!scan.ok() || !renderer.Render(*scan, 0, images.data() + i * pixels).ok()) {
+        std::fprintf(stderr, "cannot read %s\n", foray.scan_path(start + i).c_str());
+        std::exit(1);
+      }
     }
-    auto family = embedder.Embed(image.data(), 1, {.deterministic_only = true});
-    if (!family.ok()) std::exit(1);
-    out.push_back((*family)[0]);
+    auto families = embedder.Embed(images.data(), static_cast<int>(count), {.deterministic_only = true});
+    if (!families.ok()) std::exit(1);
+    for (auto& f : *families) out.push_back(std::move(f));
   }
   return out;
 }

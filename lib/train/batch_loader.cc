@@ -49,15 +49,19 @@ absl::Status ImageRenderer::Render(const radar::PolarScan& scan, int roll, float
 
 BatchLoader::BatchLoader(const std::vector<radar::Foray>& forays, const BatchSampler& sampler,
                          radar::CartesianGeometry geometry, uint64_t seed, int64_t first_step,
-                         int64_t end_step, int threads, int capacity)
-    : forays_(forays),
-      sampler_(sampler),
+                         int64_t end_step, int threads, int capacity, size_t cache_bytes)
+    : sampler_(sampler),
       renderer_(geometry),
       seed_(seed),
       end_step_(end_step),
       capacity_(std::max(1, capacity)),
       next_step_(first_step),
       consumed_step_(first_step) {
+  for (const auto& foray : forays) {
+    caches_.push_back(std::make_unique<radar::CroppedScanCache>(
+        std::make_shared<const radar::Foray>(foray), geometry,
+        cache_bytes / std::max<size_t>(1, forays.size())));
+  }
   for (int t = 0; t < std::max(1, threads); ++t) workers_.emplace_back([this] { Work(); });
 }
 
@@ -116,20 +120,20 @@ absl::StatusOr<PreparedBatch> BatchLoader::Prepare(int64_t step) {
   const int w = renderer_.geometry().width;
   batch.images.resize(static_cast<size_t>(batch.count) * w * w);
   // Each distinct scan is decoded once per batch (vR uses a scan twice).
-  std::map<std::pair<int, int>, radar::PolarScan> decoded;
+  std::map<std::pair<int, int>, std::shared_ptr<const radar::PolarScan>> decoded;
   for (int i = 0; i < batch.count; ++i) {
     const auto key = std::make_pair(specs[i].foray, specs[i].scan);
     auto it = decoded.find(key);
     if (it == decoded.end()) {
-      auto scan = forays_[key.first].ReadScan(key.second);
+      auto scan = caches_[key.first]->Get(key.second);
       if (!scan.ok()) return scan.status();
       it = decoded.emplace(key, *std::move(scan)).first;
     }
-    auto s = renderer_.Render(it->second, specs[i].roll,
+    auto s = renderer_.Render(*it->second, specs[i].roll,
                               batch.images.data() + static_cast<size_t>(i) * w * w);
     if (!s.ok()) {
       return absl::InvalidArgumentError(
-          absl::StrCat(forays_[key.first].scan_path(key.second), ": ", s.message()));
+          absl::StrCat(caches_[key.first]->foray().scan_path(key.second), ": ", s.message()));
     }
   }
   return batch;

@@ -22,6 +22,7 @@
 #include "absl/status/statusor.h"
 #include "lib/radar/cartesian.h"
 #include "lib/radar/foray.h"
+#include "lib/radar/scan_cache.h"
 #include "lib/train/batch_sampler.h"
 
 namespace radarplace::train {
@@ -57,10 +58,12 @@ class ImageRenderer {
 
 class BatchLoader {
  public:
-  // Prepares steps [first_step, end_step). `forays` and `sampler` must outlive the loader.
+  // Prepares steps [first_step, end_step). `sampler` must outlive the loader. Decoded
+  // scans, cropped to the bins the geometry reaches, are kept in per-foray LRU caches
+  // of cache_bytes / forays.size() bytes each (PNG decoding dominates otherwise).
   BatchLoader(const std::vector<radar::Foray>& forays, const BatchSampler& sampler,
               radar::CartesianGeometry geometry, uint64_t seed, int64_t first_step,
-              int64_t end_step, int threads, int capacity);
+              int64_t end_step, int threads, int capacity, size_t cache_bytes = 0);
   ~BatchLoader();
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
@@ -75,7 +78,7 @@ class BatchLoader {
   void Work();
   absl::StatusOr<PreparedBatch> Prepare(int64_t step);
 
-  const std::vector<radar::Foray>& forays_;
+  std::vector<std::unique_ptr<radar::CroppedScanCache>> caches_;
   const BatchSampler& sampler_;
   ImageRenderer renderer_;
   const uint64_t seed_;

@@ -91,10 +91,10 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
   if (!(o.temperature > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("temperature: expected > 0, got ", o.temperature));
   }
-  if (o.threads < 0 || o.loader_threads < 1 || o.prefetch_batches < 1) {
+  if (o.threads < 0 || o.loader_threads < 1 || o.prefetch_batches < 1 || o.cache_mb < 0) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "threads >= 0, loader_threads >= 1 and prefetch_batches >= 1 expected, got ", o.threads,
-        ", ", o.loader_threads, ", ", o.prefetch_batches));
+        "threads >= 0, loader_threads >= 1, prefetch_batches >= 1 and cache_mb >= 0 expected, "
+        "got ", o.threads, ", ", o.loader_threads, ", ", o.prefetch_batches, ", ", o.cache_mb));
   }
   if (auto s = CheckDevice(o.device); !s.ok()) return s;
   std::vector<std::vector<int64_t>> timestamps;
@@ -270,7 +270,8 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   int64_t steps_run = 0;
   if (first_step < end_step) {
     BatchLoader loader(setup.forays, *setup.sampler, {w, setup.config.metres_per_pixel}, o.seed,
-                       first_step, end_step, o.loader_threads, o.prefetch_batches);
+                       first_step, end_step, o.loader_threads, o.prefetch_batches,
+                       static_cast<size_t>(std::max(0, o.cache_mb)) << 20);
     std::unique_ptr<Progress> progress;
     if (o.show_progress) {
       progress = std::make_unique<Progress>(absl::StrCat("train ", StrategyName(setup.strategy)),

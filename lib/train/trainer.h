@@ -49,6 +49,8 @@ struct TrainOptions {
   int threads = 0;                 // libtorch intra-op threads; 0 = all cores
   int loader_threads = 2;          // background threads decoding/rolling/remapping scans
   int prefetch_batches = 4;        // bounded queue of prepared batches
+  int cache_mb = 1024;             // decoded scans kept in memory (cropped to the image's
+                                   // range), split over the forays; 0 = decode every use
   bool resume = false;             // continue from out_dir/checkpoint if present
   bool show_progress = true;       // progress bar / periodic lines on stderr
 
