@@ -19,3 +19,13 @@ radarplace_test(client_cli_test
 if(TARGET client_cli_test)
   add_dependencies(client_cli_test radarplace-client)
 endif()
+
+# scripts/demo at the tiny preset, twice (the second run must reuse the first's work).
+add_test(NAME client_demo_tiny
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/demo_tiny)
+set_tests_properties(client_demo_tiny PROPERTIES LABELS "integration;demo" TIMEOUT 600)
+
+# tests/CMakeLists.txt lists lib/server/client modules only; the deployment checks
+# live beside them in tests/deploy.
+add_subdirectory(${PROJECT_SOURCE_DIR}/tests/deploy ${PROJECT_BINARY_DIR}/tests/deploy)
