@@ -141,7 +141,13 @@ int main(int argc, char** argv) {
   const int dim = static_cast<int>(*parser.GetInt("dim"));
   const int candidates = static_cast<int>(*parser.GetInt("candidates"));
   const int requests = static_cast<int>(*parser.GetInt("requests"));
-  std::printf("machine: %u hardware threads\n", std::thread::hardware_concurrency());
+  double load[3] = {0, 0, 0};
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;
+    std::fclose(f);
+  }
+  std::printf("machine: %u hardware threads, load average %.2f (other work shares these cores)\n",
+              std::thread::hardware_concurrency(), load[0]);
 
   // ---- 1. LocalizeScan over gRPC vs in-process ----
   char pattern[] = "/tmp/radarplace-bench-XXXXXX";
@@ -194,17 +200,29 @@ int main(int argc, char** argv) {
     }
     const int per_client = std::max(1, requests / clients);
     std::atomic<int> errors{0};
-    Stats remote = RunClients(clients, per_client, [&](int c, int i) {
-      grpc::ClientContext context;
-      v1::LocalizeResponse response;
-      if (!stubs[c]->LocalizeScan(&context, queries[(c * 31 + i) % queries.size()], &response).ok()) ++errors;
-    });
-    Stats local = RunClients(clients, per_client, [&](int c, int i) {
-      const v1::LocalizeRequest& request = queries[(c * 31 + i) % queries.size()];
-      if (!rs::ValidateFamily(request.embedding(), model_id, dim, "embedding").ok()) ++errors;
-      auto response = rs::LocalizeFamily(*snapshot, request.embedding(), request.top_k(), candidates, {});
-      if (!response.ok()) ++errors;
-    });
+    auto over_grpc = [&] {
+      return RunClients(clients, per_client, [&](int c, int i) {
+        grpc::ClientContext context;
+        v1::LocalizeResponse response;
+        if (!stubs[c]->LocalizeScan(&context, queries[(c * 31 + i) % queries.size()], &response).ok()) ++errors;
+      });
+    };
+    auto in_process = [&] {
+      return RunClients(clients, per_client, [&](int c, int i) {
+        const v1::LocalizeRequest& request = queries[(c * 31 + i) % queries.size()];
+        if (!rs::ValidateFamily(request.embedding(), model_id, dim, "embedding").ok()) ++errors;
+        auto response = rs::LocalizeFamily(*snapshot, request.embedding(), request.top_k(), candidates, {});
+        if (!response.ok()) ++errors;
+      });
+    };
+    // The machine is shared: alternate the two paths and keep each one's best round.
+    Stats remote, local;
+    for (int round = 0; round < 2; ++round) {
+      Stats r = over_grpc();
+      Stats l = in_process();
+      if (round == 0 || r.per_second > remote.per_second) remote = r;
+      if (round == 0 || l.per_second > local.per_second) local = l;
+    }
     PrintRow("LocalizeScan", clients, remote, local);
     if (errors) std::printf("  (%d errors)\n", errors.load());
   }
