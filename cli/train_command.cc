@@ -31,7 +31,8 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("width", "PIXELS", "Cartesian image side W (default: the preset's)")
       .Option("resolution", "METRES", "metres per pixel (default: the preset's)")
       .Option("dim", "D", "embedding size d (default: the preset's)")
-      .Option("dropout", "P", "dropout probability of the head", "0.5")
+      .Option("dropout", "P", "dropout probability of the head (default: the preset's, lite 0.1, "
+                              "paper 0.5)")
       .Option("epochs", "N", "epochs", "10")
       .Option("steps", "N", "steps per epoch (0: scans / batch)", "0")
       .Option("batch", "M", "instances per batch (2M images per step)", "12")

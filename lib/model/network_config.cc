@@ -32,16 +32,17 @@ absl::StatusOr<NetworkConfig> PresetConfig(const std::string& preset) {
     config.width = 128;
     config.metres_per_pixel = 1.0;
     config.dim = 256;
+    config.dropout = 0.1;
   } else if (preset == "paper") {
     config.backbone = "vgg19";
     config.width = 256;
     config.metres_per_pixel = 0.5;
     config.dim = 4096;
+    config.dropout = 0.5;
   } else {
     return absl::InvalidArgumentError(
         absl::StrCat("preset: expected lite or paper, got '", preset, "'"));
   }
-  config.dropout = 0.5;
   return config;
 }
 

@@ -20,8 +20,9 @@ struct NetworkConfig {
   absl::Status Validate() const;
 };
 
-// "lite": narrow VGG-style, W=128, 1.0 m/px, d=256 (CPU training in minutes).
-// "paper": VGG-19, W=256, 0.5 m/px, d=4096 (the paper's configuration).
+// "lite": narrow VGG-style, W=128, 1.0 m/px, d=256, dropout 0.1 (CPU training in
+// minutes; with p=0.5 at d=256 the loss stayed flat over the first 60-150 steps).
+// "paper": VGG-19, W=256, 0.5 m/px, d=4096, dropout 0.5 (the paper's configuration).
 absl::StatusOr<NetworkConfig> PresetConfig(const std::string& preset);
 
 }  // namespace radarplace::model

@@ -35,8 +35,8 @@ absl::Status DrawLossCurve(const std::vector<double>& losses, int steps_per_epoc
       cv::line(img, {px(s), top}, {px(s), height - bottom}, epoch, 1);
     }
   }
-  // Running mean over a window of ~2% of the run (at least 1 step).
-  const int window = std::max(1, n / 50);
+  // Running mean over a window of ~7% of the run (at least 1 step).
+  const int window = std::max(1, n / 15);
   std::vector<cv::Point> raw, mean;
   double sum = 0;
   for (int i = 0; i < n; ++i) {

@@ -53,7 +53,7 @@ absl::StatusOr<model::NetworkConfig> ResolveConfig(const TrainOptions& o) {
   if (o.width > 0) config->width = o.width;
   if (o.metres_per_pixel > 0) config->metres_per_pixel = o.metres_per_pixel;
   if (o.dim > 0) config->dim = o.dim;
-  config->dropout = o.dropout;
+  if (o.dropout >= 0) config->dropout = o.dropout;
   if (auto s = config->Validate(); !s.ok()) return s;
   return config;
 }

@@ -34,7 +34,9 @@ struct TrainOptions {
   int width = 0;                   // W
   double metres_per_pixel = 0;     // Cartesian resolution
   int dim = 0;                     // d
-  double dropout = 0.5;            // p of the head's two dropout layers
+  double dropout = -1;             // p of the head's two dropouts; < 0: the preset's
+                                   // (paper 0.5; lite 0.1, since at d=256 p=0.5 kept the
+                                   // loss flat for the first hundreds of steps)
 
   int epochs = 10;
   int steps_per_epoch = 0;         // 0 = ceil(scans in all forays / batch)
