@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <unistd.h>
 #include <filesystem>
 #include <string>
@@ -28,6 +29,32 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double Seconds(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+
+// CPU seconds of the calling thread: robust to other processes sharing the cores.
+double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+// Mean CPU milliseconds per scan on this thread: rendering, then PNG encoding.
+void CpuPerScan(const sim::City& city, const sim::ForayPlan& plan, const sim::RadarModel& model, int n,
+                const std::string& png_dir, double* render_ms, double* png_ms) {
+  sim::RadarModel::Buffers buffers;
+  double render = 0, png = 0;
+  for (int k = 0; k < n; ++k) {
+    const double t0 = ThreadCpuSeconds();
+    const auto scan = model.Render(city, plan.scene, plan.drive, plan.SweepStartUs(k, model),
+                                   sim::DeriveSeed(plan.seed, k), &buffers);
+    const double t1 = ThreadCpuSeconds();
+    auto s = radar::WriteOxfordScan(png_dir + "/" + std::to_string(scan.timestamp_us) + ".png", scan);
+    if (!s.ok()) std::fprintf(stderr, "%s\n", std::string(s.message()).c_str());
+    render += t1 - t0;
+    png += ThreadCpuSeconds() - t1;
+  }
+  *render_ms = 1e3 * render / n;
+  *png_ms = 1e3 * png / n;
+}
 
 // Renders scans [0, n) of `plan` on `threads` threads; optionally writes PNGs into dir.
 double Run(const sim::City& city, const sim::ForayPlan& plan, const sim::RadarModel& model, int n, int threads,
@@ -81,12 +108,16 @@ int main(int argc, char** argv) {
   const double r1p = Run(city, plan, model, scans, 1, tmp);
   const double rn = Run(city, plan, model, scans, threads, "");
   const double rnp = Run(city, plan, model, scans, threads, tmp);
+  double render_ms = 0, png_ms = 0;
+  CpuPerScan(city, plan, model, scans, tmp, &render_ms, &png_ms);
   std::filesystem::remove_all(tmp);
   std::printf("city generation (1.5 km, 0.25 m grid): %.2f s; planning %zu forays: %.2f s\n", city_s, plans.size(), plan_s);
   std::printf("%-28s %10s %10s %8s\n", "scans/s (Oxford 400x3768)", "1 thread", "threads", "ratio");
   std::printf("%-28s %10.1f %10.1f %8.2f\n", "render", r1, rn, rn / r1);
   std::printf("%-28s %10.1f %10.1f %8.2f\n", "render + PNG", r1p, rnp, rnp / r1p);
   std::printf("%-28s %9.0f%%\n", "PNG share of 1-thread time", 100.0 * (1.0 - r1p / r1));
+  std::printf("CPU per scan: render %.1f ms + PNG %.1f ms = %.1f ms -> %.1f scans/s on 2 idle cores\n", render_ms,
+              png_ms, render_ms + png_ms, 2000.0 / (render_ms + png_ms));
   std::printf("threads = %d; demo preset = %d scans -> about %.0f s of rendering\n", threads,
               3 * preset->train_scans + 2 * preset->test_scans,
               (3 * preset->train_scans + 2 * preset->test_scans) / rnp);
@@ -106,6 +137,14 @@ int main(int argc, char** argv) {
       cv::Mat img(geometry.width, geometry.width, CV_8UC1);
       for (int i = 0; i < geometry.width * geometry.width; ++i) img.data[i] = static_cast<uint8_t>(cart[i] * 255.0f + 0.5f);
       cv::imwrite(preview + "/cartesian_" + std::to_string(k) + ".png", img);
+      // What the network sees (the paper's 256 px at 0.5 m).
+      radar::CartesianGeometry paper;
+      radar::PolarToCartesian p2c_paper(paper, scan.num_azimuths(), scan.num_bins, scan.range_resolution_m,
+                                        scan.azimuths_rad[0], scan.azimuths_rad[1] - scan.azimuths_rad[0]);
+      const auto small = p2c_paper.Convert(scan);
+      cv::Mat small_img(paper.width, paper.width, CV_8UC1);
+      for (int i = 0; i < paper.width * paper.width; ++i) small_img.data[i] = static_cast<uint8_t>(small[i] * 255.0f + 0.5f);
+      cv::imwrite(preview + "/network_" + std::to_string(k) + ".png", small_img);
       // The city around the sensor in the same frame (ahead up), for comparison.
       const sim::DrivePose pose = plan.drive.PoseAt(scan.timestamp_us);
       cv::Mat world(geometry.width, geometry.width, CV_8UC1);

@@ -267,6 +267,15 @@ class CityBuilder {
       const double kind = rng_.Uniform();
       const double heading = rng_.Uniform(0, kPi);
       if (g.MaterialAt(p) != Material::kGround) continue;
+      // Only well behind the frontages: nothing new in front gardens.
+      bool near_road = false;
+      for (int d = 0; d < 8 && !near_road; ++d) {
+        for (double r : {8.0, 16.0}) {
+          const Material m = g.MaterialAt(p + Direction(d * kPi / 4) * r);
+          near_road |= m == Material::kAsphalt || m == Material::kPavement || m == Material::kKerb;
+        }
+      }
+      if (near_road) continue;
       const Vec2 u = Direction(heading), v = RightOf(u);
       if (kind < 0.35) {
         Tree(p, rng_.Uniform(1.8, 4.5), rng_.Uniform(0.45, 0.75));

@@ -22,7 +22,7 @@ inline float FastLog2(float x) {
 }
 constexpr float kCountsPerLog2 = 20.0f * 0.30102999566f;
 
-constexpr int kRangeSidelobeSpan = 40;
+constexpr int kRangeSidelobeSpan = 30;
 constexpr int kAzimuthSidelobeSpan = 10;
 
 }  // namespace
@@ -48,8 +48,7 @@ void RadarModel::Finish(const Scene& scene, uint64_t seed, Buffers* buf, radar::
     float range_lobe[kRangeSidelobeSpan + 1];
     for (int d = 0; d <= kRangeSidelobeSpan; ++d) {
       range_lobe[d] = d < 3 ? 0.0f
-                            : static_cast<float>(std::pow(10.0, -3.3) / (1.0 + (d / 10.0) * (d / 10.0)) *
-                                                 (0.65 + 0.35 * std::cos(kPi * d / 2.5)));
+                            : static_cast<float>(std::pow(10.0, -3.8) / (1.0 + (d / 6.0) * (d / 6.0)));
     }
     float azimuth_lobe[kAzimuthSidelobeSpan + 1];
     for (int j = 0; j <= kAzimuthSidelobeSpan; ++j) {

@@ -131,7 +131,10 @@ SpeedProfile RandomSpeeds(const std::vector<std::pair<double, bool>>& junctions,
   return p;
 }
 
-ForayPlan PlanTraining(const City& city, int index, int scans, uint64_t seed, const RadarModel& model) {
+// Training forays alternate between starting anywhere and starting near `focus`
+// (the test route), as real training data is driven over the same streets.
+ForayPlan PlanTraining(const City& city, int index, int scans, uint64_t seed, const RadarModel& model,
+                       const Vec2& focus) {
   const RoadNetwork& net = city.roads();
   Rng rng(seed);
   ForayPlan plan;
@@ -141,7 +144,12 @@ ForayPlan PlanTraining(const City& city, int index, int scans, uint64_t seed, co
   plan.first_sweep_us = kFirstForayUs + (index + 2) * kForaySpacingUs;
   double want_m = scans * 0.25 * 9.0 * 1.4 + 100;
   for (int attempt = 0; attempt < 4; ++attempt, want_m *= 1.8) {
-    const int start = RandomStartNode(net, rng);
+    int start = RandomStartNode(net, rng);
+    if (index % 2 == 0) {
+      for (int tries = 0; tries < 200 && (net.nodes()[start].position - focus).Norm() > 300; ++tries) {
+        start = RandomStartNode(net, rng);
+      }
+    }
     const auto route = net.RandomWalk(start, want_m, rng.Next());
     const Polyline centre = SmoothRoute(net.RoutePath(route));
     const auto junctions = JunctionPositions(net, route, start, centre);
@@ -190,14 +198,14 @@ City MakeCity(const SimulationPreset& preset, uint64_t seed) {
 std::vector<ForayPlan> PlanForays(const City& city, const SimulationPreset& preset, uint64_t seed,
                                   const RadarModel& model, const QueryLayout& layout) {
   std::vector<ForayPlan> plans;
-  for (int i = 0; i < preset.train_forays; ++i) {
-    plans.push_back(PlanTraining(city, i, preset.train_scans, DeriveSeed(seed, 0x7A, i), model));
-  }
-
   // The test pair: one route, driven as map and (differently) as query.
   const RoadNetwork& net = city.roads();
   Rng rng(DeriveSeed(seed, 0x7E57));
   const int start = RandomStartNode(net, rng);
+  for (int i = 0; i < preset.train_forays; ++i) {
+    plans.push_back(PlanTraining(city, i, preset.train_scans, DeriveSeed(seed, 0x7A, i), model,
+                                 net.nodes()[start].position));
+  }
   const auto loop = net.Loop(start, preset.test_scans * 0.25 * 8.5 * 1.15 + 60, rng.Next());
   Polyline centre = SmoothRoute(net.RoutePath(loop));
   auto junctions = JunctionPositions(net, loop, start, centre);
