@@ -1,0 +1,53 @@
+#include "lib/eval/figures.h"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "gtest/gtest.h"
+#include "lib/eval/plot.h"
+
+namespace radarplace::eval {
+namespace {
+
+int CountColour(const cv::Mat& img, cv::Vec3b bgr) {
+  int n = 0;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) n += img.at<cv::Vec3b>(y, x) == bgr;
+  return n;
+}
+
+TEST(Figures, MatchMatrixColoursTruePositivesGreenAndFalseRed) {
+  // 2 queries × 3 map scans; query 0 is at map 0, query 1 far from everything.
+  std::vector<radar::Pose2D> map = {{0, 0, 0}, {100, 0, 0}, {200, 0, 0}};
+  std::vector<radar::Pose2D> query = {{1, 0, 0}, {500, 0, 0}};
+  std::vector<float> d = {0.1f, 0.9f, 0.8f, 0.2f, 0.7f, 0.6f};
+  MatrixInput in{d.data(), &query, &map};
+  const auto matches = MatchesAtThreshold(in, 0.25f);  // (0,0) true, (1,0) false
+  ASSERT_EQ(matches.size(), 2u);
+  const std::string path = ::testing::TempDir() + "/match_figure_test.png";
+  ASSERT_TRUE(WriteMatchFigure(in, matches, 25, "test", path).ok());
+  const cv::Mat img = cv::imread(path);
+  ASSERT_FALSE(img.empty());
+  const int green = CountColour(img, {0, 200, 0}), red = CountColour(img, {0, 0, 230});
+  // Each cell of the 2×3 matrix covers about a sixth of the matrix area: equal areas.
+  EXPECT_GT(green, 1000);
+  EXPECT_NEAR(green, red, 0.2 * green);
+  const auto top = MatchesTopN(in, 1);
+  ASSERT_EQ(top.size(), 2u);
+  EXPECT_EQ(top[1].map, 0);
+}
+
+TEST(Figures, ChartsRejectUnwritablePaths) {
+  LineChart chart;
+  chart.series.push_back({"a", {0, 1}, {0, 1}});
+  EXPECT_FALSE(WriteLineChart(chart, "/nonexistent-dir/x.png").ok());
+  BarChart bars{"t", "y", {"g"}, {"s"}, {{0.5}}, 1};
+  const std::string ok = ::testing::TempDir() + "/bar_test.png";
+  ASSERT_TRUE(WriteBarChart(bars, ok).ok());
+  const cv::Mat img = cv::imread(ok);
+  EXPECT_EQ(img.cols, 1000);
+  EXPECT_EQ(img.rows, 600);
+  EXPECT_FALSE(WriteBarChart(bars, "/nonexistent-dir/y.png").ok());
+}
+
+}  // namespace
+}  // namespace radarplace::eval
