@@ -114,7 +114,7 @@ void RadarModel::Finish(const Scene& scene, uint64_t seed, Buffers* buf, radar::
   int bits_left = 0;
   int ring_bins = 0;
   while (ring_bins < B && ringing_[ring_bins] > 0) ++ring_bins;
-  std::vector<float> sum(B);
+  std::vector<float> sum(B), in_phase(B + 2), quadrature(B + 2);
   // Simple passes per row (not one branchy loop) so the compiler vectorises them.
   for (int a = 0; a < A; ++a) {
     const float* row = S + static_cast<size_t>(a) * B;
@@ -146,18 +146,27 @@ void RadarModel::Finish(const Scene& scene, uint64_t seed, Buffers* buf, radar::
         for (int b = 0; b < B; ++b) v[b] += burst_noise[b];
       }
     }
-    for (int b = 0; b < B; ++b) v[b] = kCountsPerLog2 * FastLog2(std::max(v[b], 1e-6f)) + gain_counts;
     if (config_.speckle) {
-      for (int b = 0; b < B; ++b) {
-        if (bits_left == 0) {
+      // Speckle: the power of a complex Gaussian sum of scatterers (exponential), its
+      // I/Q smoothed over neighbouring bins because the true range resolution is
+      // coarser than a bin, so adjacent bins' speckle is correlated (~0.44 in power).
+      for (int b = 0; b < B + 2; ++b) {
+        if (bits_left < 2) {
           bits = rng.Next();
           bits_left = 5;
         }
-        v[b] += speckle_counts_[bits & 4095];
-        bits >>= 12;
-        --bits_left;
+        in_phase[b] = gaussian_[bits & 4095];
+        quadrature[b] = gaussian_[(bits >> 12) & 4095];
+        bits >>= 24;
+        bits_left -= 2;
+      }
+      for (int b = 0; b < B; ++b) {
+        const float i = 0.5f * in_phase[b] + in_phase[b + 1] + 0.5f * in_phase[b + 2];
+        const float q = 0.5f * quadrature[b] + quadrature[b + 1] + 0.5f * quadrature[b + 2];
+        v[b] *= (i * i + q * q) * (1.0f / 3.0f);  // unit mean
       }
     }
+    for (int b = 0; b < B; ++b) v[b] = kCountsPerLog2 * FastLog2(std::max(v[b], 1e-6f)) + gain_counts;
     for (int b = 0; b < B; ++b) {
       float x = v[b];
       if (x > 225.0f) x = 225.0f + 30.0f * (1.0f - std::exp(-(x - 225.0f) / 30.0f));  // soft compression

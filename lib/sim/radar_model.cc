@@ -70,10 +70,15 @@ RadarModel::RadarModel(const RadarConfig& config, uint64_t radar_seed) : config_
     noise_profile_[b] = static_cast<float>(noise_profile_[b] * boost);
     noise_profile_[b + 1] = static_cast<float>(noise_profile_[b + 1] * std::sqrt(boost));
   }
-  speckle_counts_.resize(4096);
+  gaussian_.resize(4096);
   for (int i = 0; i < 4096; ++i) {
     const double u = (i + 0.5) / 4096.0;
-    speckle_counts_[i] = static_cast<float>(20.0 * std::log10(-std::log(1.0 - u)));
+    double lo = -6, hi = 6;  // invert the normal CDF by bisection (once, at start-up)
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (0.5 * std::erfc(-mid / std::sqrt(2.0)) < u ? lo : hi) = mid;
+    }
+    gaussian_[i] = static_cast<float>(0.5 * (lo + hi));
   }
   texture_.resize(256);
   double mean = 0;

@@ -86,7 +86,7 @@ class RadarModel {
   std::vector<float> ground_gain_;    // per bin: range gain × grazing loss (0 beyond range)
   std::vector<float> noise_profile_;  // per bin: structured noise floor (linear)
   std::vector<float> ringing_;        // per bin: near-range ringing (linear)
-  std::vector<float> speckle_counts_; // 4096 quantiles of 20·log10(Exp(1))
+  std::vector<float> gaussian_;       // 4096 quantiles of N(0, 1): speckle I/Q components
   std::vector<float> texture_;        // 256 log-normal cell texture factors
 };
 

@@ -147,6 +147,24 @@ TEST(SensorModelTest, SpeckleHasTheExponentialSpread) {
   EXPECT_NEAR(sd, 15.76, 0.6);
   // Speckle's mean in dB is −2.51 dB = −5.0 counts.
   EXPECT_NEAR(offset / n, -5.0, 0.4);
+  // Correlated over neighbouring bins (resolution coarser than a bin), not beyond.
+  auto lag_correlation = [&](int lag) {
+    double sxy = 0, sxx = 0;
+    int m = 0;
+    for (int az = 0; az < 400; ++az) {
+      for (int bin = Bin(8); bin < Bin(20); ++bin) {
+        const double x = a.at(az, bin) - b.at(az, bin) - mean;
+        const double y = a.at(az, bin + lag) - b.at(az, bin + lag) - mean;
+        sxy += x * y;
+        sxx += x * x;
+        ++m;
+      }
+    }
+    return sxy / sxx;
+  };
+  EXPECT_GT(lag_correlation(1), 0.2);
+  EXPECT_LT(lag_correlation(1), 0.7);
+  EXPECT_LT(std::abs(lag_correlation(3)), 0.1);
 }
 
 TEST(SensorModelTest, MotionDuringTheSweepShiftsLaterAzimuths) {
