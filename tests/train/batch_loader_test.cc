@@ -1,0 +1,59 @@
+// The background batch loader: images are the polar scan rolled first, then remapped,
+// in step order, independent of thread count and cache.
+#include "lib/train/batch_loader.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "lib/radar/azimuth_roll.h"
+#include "lib/radar/cartesian.h"
+#include "tests/train/tiny_foray.h"
+
+namespace radarplace::train {
+namespace {
+
+TEST(BatchLoaderTest, ImagesAreRolledPolarScansRemappedInStepOrder) {
+  const std::string dir = ::testing::TempDir() + "/batch_loader_test_foray";
+  std::filesystem::remove_all(dir);
+  testing_util::WriteTinyForay(dir, testing_util::EvenTimes(40));
+  auto foray = radar::Foray::Open(dir);
+  ASSERT_TRUE(foray.ok()) << foray.status();
+  std::vector<radar::Foray> forays = {*foray};
+  auto sampler = BatchSampler::Create(Strategy::kVTR2, {2, 6}, {foray->timestamps_us()}, 64, 4);
+  ASSERT_TRUE(sampler.ok());
+  const radar::CartesianGeometry geometry{32, 1.0};
+  BatchLoader cached(forays, *sampler, geometry, 7, 3, 8, 3, 2, 64 << 20);
+  BatchLoader uncached(forays, *sampler, geometry, 7, 3, 8, 1, 1, 0);
+  for (int64_t step = 3; step < 8; ++step) {
+    auto a = cached.Next();
+    auto b = uncached.Next();
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(a->step, step);
+    EXPECT_EQ(a->count, 8);
+    EXPECT_EQ(a->images, b->images);
+    EXPECT_EQ(a->plan.anchors, sampler->Sample(StepSeed(7, step)).anchors);
+  }
+  EXPECT_EQ(cached.Next().status().code(), absl::StatusCode::kOutOfRange);
+
+  // One image by hand: RollAzimuths on the full scan, then the SDK conversion.
+  BatchLoader loader(forays, *sampler, geometry, 7, 0, 1, 1, 1, 0);
+  auto batch = loader.Next();
+  ASSERT_TRUE(batch.ok());
+  const ImageSpec spec = batch->plan.positives[0];
+  ASSERT_NE(spec.roll, 0);
+  auto scan = foray->ReadScan(spec.scan);
+  ASSERT_TRUE(scan.ok());
+  const auto rolled = radar::RollAzimuths(*scan, spec.roll);
+  const auto expected = radar::PolarToCartesian::ForScan(geometry, rolled).Convert(rolled);
+  const float* got = batch->images.data() + static_cast<size_t>(batch->count / 2) * 32 * 32;
+  double energy = 0;
+  for (int p = 0; p < 32 * 32; ++p) {
+    EXPECT_FLOAT_EQ(got[p], expected[p]) << "pixel " << p;
+    energy += got[p];
+  }
+  EXPECT_GT(energy, 0.0);  // the image is not blank
+}
+
+}  // namespace
+}  // namespace radarplace::train
