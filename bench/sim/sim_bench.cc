@@ -160,6 +160,42 @@ int main(int argc, char** argv) {
       cv::Mat polar(scan.num_azimuths(), scan.num_bins, CV_8UC1, const_cast<uint8_t*>(scan.power.data()));
       cv::imwrite(preview + "/polar_" + std::to_string(k) + ".png", polar);
     }
+    // The same place in the map and in the query (other season, other traffic, other lane
+    // or direction): nearest query scan to a few map scans, side by side.
+    const sim::ForayPlan& query = plans.back();
+    radar::CartesianGeometry pair_geometry;
+    pair_geometry.width = 600;
+    pair_geometry.metres_per_pixel = 0.3;
+    for (int k : {plan.num_scans / 4, plan.num_scans / 2, 3 * plan.num_scans / 4}) {
+      const sim::Vec2 at = plan.drive.PoseAt(plan.SweepStartUs(k, model) + model.SweepUs() / 2).position;
+      int best = 0;
+      double best_d = 1e30;
+      for (int q = 0; q < query.num_scans; ++q) {
+        const double d = (query.drive.PoseAt(query.SweepStartUs(q, model) + model.SweepUs() / 2).position - at).Norm();
+        if (d < best_d) {
+          best_d = d;
+          best = q;
+        }
+      }
+      cv::Mat pair(pair_geometry.width, 2 * pair_geometry.width + 8, CV_8UC1, cv::Scalar(255));
+      int side = 0;
+      for (const auto* p : {&plan, &query}) {
+        const int idx = p == &plan ? k : best;
+        const auto scan = model.Render(city, p->scene, p->drive, p->SweepStartUs(idx, model), sim::DeriveSeed(p->seed, idx), &buffers);
+        radar::PolarToCartesian p2c(pair_geometry, scan.num_azimuths(), scan.num_bins, scan.range_resolution_m);
+        const auto cart = p2c.Convert(scan);
+        for (int i = 0; i < pair_geometry.width; ++i) {
+          for (int j = 0; j < pair_geometry.width; ++j) {
+            pair.at<uint8_t>(i, side * (pair_geometry.width + 8) + j) =
+                static_cast<uint8_t>(cart[i * pair_geometry.width + j] * 255.0f + 0.5f);
+          }
+        }
+        ++side;
+      }
+      cv::imwrite(preview + "/map_vs_query_" + std::to_string(k) + ".png", pair);
+      std::printf("map scan %d vs query scan %d: %.1f m apart, %s\n", k, best, best_d,
+                  sim::DriveSegment::kReversed == query.drive.SegmentAt(query.SweepStartUs(best, model)) ? "query reversed" : "same direction");
+    }
     auto s = sim::WriteWorldImage(preview + "/world.png", city, plans);
     if (!s.ok()) std::fprintf(stderr, "%s\n", std::string(s.message()).c_str());
     std::printf("previews in %s\n", preview.c_str());
