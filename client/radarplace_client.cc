@@ -1,9 +1,14 @@
 #include "client/radarplace_client.h"
 
 #include <algorithm>
+#include <chrono>
 #include <future>
+#include <map>
+#include <random>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "radarplace/v1/embedding.grpc.pb.h"
 #include "radarplace/v1/map.grpc.pb.h"
 
@@ -13,8 +18,9 @@ absl::StatusOr<std::unique_ptr<RadarplaceClient>> RadarplaceClient::Create(
     const ClientOptions& options) {
   absl::StatusOr<ShardMap> map =
       options.placement_path.empty()
-          ? ShardMap::Create(options.map_targets)
-          : ShardMap::CreateWithPlacement(options.map_targets, options.placement_path);
+          ? ShardMap::Create(options.map_targets, options.replication)
+          : ShardMap::CreateWithPlacement(options.map_targets, options.placement_path,
+                                          options.replication);
   if (!map.ok()) return map.status();
   std::vector<std::unique_ptr<Connection>> shards;
   for (const auto& target : map->shards()) {
@@ -37,6 +43,47 @@ const Connection& RadarplaceClient::ShardFor(const std::string& route_id) const 
   return *shards_[shard_map_.OwnerIndex(route_id)];
 }
 
+std::vector<const Connection*> RadarplaceClient::ReplicasFor(const std::string& route_id) const {
+  std::vector<const Connection*> out;
+  for (size_t i : shard_map_.OwnerIndices(route_id)) out.push_back(shards_[i].get());
+  return out;
+}
+
+grpc::Status RadarplaceClient::CallReplicas(
+    const std::string& route_id,
+    const std::function<grpc::Status(const Connection&, grpc::ClientContext*)>& attempt,
+    std::string* served_by) const {
+  const std::vector<const Connection*> replicas = ReplicasFor(route_id);
+  if (replicas.size() == 1) {
+    *served_by = replicas[0]->target();
+    return replicas[0]->CallWithRetries(
+        [&](grpc::ClientContext* context) { return attempt(*replicas[0], context); });
+  }
+  thread_local std::mt19937_64 rng(std::random_device{}());
+  const RetryPolicy& policy = replicas[0]->options().retry;
+  const int rounds = std::max(1, policy.max_attempts);
+  const size_t start = next_replica_.fetch_add(1) % replicas.size();
+  grpc::Status status;
+  for (int round = 1; round <= rounds; ++round) {
+    if (round > 1) {
+      std::uniform_real_distribution<double> jitter(1.0 - policy.jitter, 1.0 + policy.jitter);
+      std::this_thread::sleep_for(std::chrono::microseconds(
+          static_cast<int64_t>(Connection::BackoffSeconds(policy, round) * jitter(rng) * 1e6)));
+    }
+    for (size_t k = 0; k < replicas.size(); ++k) {
+      const Connection& replica = *replicas[(start + k) % replicas.size()];
+      grpc::ClientContext context;
+      replica.Prepare(&context, replica.options().deadline_s);
+      *served_by = replica.target();
+      status = attempt(replica, &context);
+      if (status.error_code() != grpc::StatusCode::UNAVAILABLE) return status;
+    }
+  }
+  return grpc::Status(status.error_code(),
+                      absl::StrCat(status.error_message(), " (every one of ", replicas.size(),
+                                   " replicas, ", rounds, " rounds)"));
+}
+
 absl::StatusOr<v1::ModelInfo> RadarplaceClient::GetModelInfo() const {
   auto stub = v1::EmbeddingService::NewStub(embedding_->channel());
   v1::ModelInfo info;
@@ -49,16 +96,18 @@ absl::StatusOr<v1::ModelInfo> RadarplaceClient::GetModelInfo() const {
 
 absl::StatusOr<v1::LocalizeResponse> RadarplaceClient::LocalizeScan(
     const v1::LocalizeRequest& request, size_t* request_bytes, size_t* response_bytes) const {
-  const Connection& shard = ShardFor(request.route_id());
-  auto stub = v1::MapService::NewStub(shard.channel());
   v1::LocalizeResponse response;
-  const grpc::Status status = shard.CallWithRetries([&](grpc::ClientContext* context) {
-    response.Clear();
-    return stub->LocalizeScan(context, request, &response);
-  });
+  std::string target;
+  const grpc::Status status = CallReplicas(
+      request.route_id(),
+      [&](const Connection& shard, grpc::ClientContext* context) {
+        response.Clear();
+        return v1::MapService::NewStub(shard.channel())->LocalizeScan(context, request, &response);
+      },
+      &target);
   if (!status.ok()) {
-    return FromGrpc(status, absl::StrCat("LocalizeScan route '", request.route_id(), "' at ",
-                                         shard.target()));
+    return FromGrpc(status,
+                    absl::StrCat("LocalizeScan route '", request.route_id(), "' at ", target));
   }
   if (request_bytes) *request_bytes = request.ByteSizeLong();
   if (response_bytes) *response_bytes = response.ByteSizeLong();
@@ -68,7 +117,18 @@ absl::StatusOr<v1::LocalizeResponse> RadarplaceClient::LocalizeScan(
 std::unique_ptr<LocalizeSession> RadarplaceClient::OpenLocalizeSession(const std::string& route_id,
                                                                        int window, uint32_t top_k,
                                                                        uint32_t samples) const {
-  return std::make_unique<LocalizeSession>(ShardFor(route_id), route_id, window, top_k, samples);
+  const std::vector<const Connection*> replicas = ReplicasFor(route_id);
+  const size_t start = next_replica_.fetch_add(1) % replicas.size();
+  const Connection* chosen = replicas[start];
+  for (size_t k = 0; k < replicas.size(); ++k) {
+    const Connection* replica = replicas[(start + k) % replicas.size()];
+    // A channel that is failing to connect would only fail the stream; prefer another.
+    if (replica->channel()->GetState(/*try_to_connect=*/true) != GRPC_CHANNEL_TRANSIENT_FAILURE) {
+      chosen = replica;
+      break;
+    }
+  }
+  return std::make_unique<LocalizeSession>(*chosen, route_id, window, top_k, samples);
 }
 
 grpc::Status RadarplaceClient::UploadAttempt(grpc::ClientContext* context, const Connection& shard,
@@ -108,22 +168,30 @@ grpc::Status RadarplaceClient::UploadAttempt(grpc::ClientContext* context, const
 absl::StatusOr<v1::UploadTeachRunResponse> RadarplaceClient::UploadTeachRun(
     const v1::TeachRunHeader& header, TeachPlaceSource& source,
     const UploadProgressFn& progress) const {
-  const Connection& shard = ShardFor(header.route_id());
   v1::UploadTeachRunResponse response;
-  absl::Status source_error;
-  int attempt = 0;
-  const grpc::Status status = shard.CallWithRetries(
-      [&](grpc::ClientContext* context) {
-        ++attempt;
-        response.Clear();
-        return UploadAttempt(context, shard, header, source, progress, attempt, &response,
-                             &source_error);
-      },
-      shard.options().stream_deadline_s);
-  if (!source_error.ok()) return source_error;
-  if (!status.ok()) {
-    return FromGrpc(status, absl::StrCat("UploadTeachRun route '", header.route_id(), "' at ",
-                                         shard.target()));
+  std::vector<std::string> done;
+  for (const Connection* shard : ReplicasFor(header.route_id())) {
+    absl::Status source_error;
+    int attempt = 0;
+    const grpc::Status status = shard->CallWithRetries(
+        [&](grpc::ClientContext* context) {
+          ++attempt;
+          response.Clear();
+          return UploadAttempt(context, *shard, header, source, progress, attempt, &response,
+                               &source_error);
+        },
+        shard->options().stream_deadline_s);
+    if (!source_error.ok()) return source_error;
+    if (!status.ok()) {
+      absl::Status failed = FromGrpc(status, absl::StrCat("UploadTeachRun route '",
+                                                          header.route_id(), "' at ",
+                                                          shard->target()));
+      if (done.empty()) return failed;
+      return absl::Status(failed.code(),
+                          absl::StrCat(failed.message(), " (already uploaded to ",
+                                       absl::StrJoin(done, ", "), "; upload again to converge)"));
+    }
+    done.push_back(shard->target());
   }
   return response;
 }
@@ -145,6 +213,7 @@ RouteListing RadarplaceClient::ListRoutes() const {
     }));
   }
   RouteListing listing;
+  std::map<std::string, size_t> by_id;  // route id -> index in listing.routes
   for (size_t i = 0; i < answers.size(); ++i) {
     auto answer = answers[i].get();
     if (!answer.ok()) {
@@ -152,45 +221,63 @@ RouteListing RadarplaceClient::ListRoutes() const {
       continue;
     }
     for (const auto& route : answer->routes()) {
-      listing.routes.push_back({shards_[i]->target(), route});
+      auto [it, fresh] = by_id.emplace(route.route_id(), listing.routes.size());
+      if (fresh) listing.routes.push_back({route, {}, false});
+      listing.routes[it->second].shards.push_back(shards_[i]->target());
     }
   }
+  for (auto& listed : listing.routes) {
+    std::vector<std::string> owners;
+    for (const Connection* c : ReplicasFor(listed.route.route_id())) owners.push_back(c->target());
+    std::vector<std::string> held = listed.shards;
+    std::sort(owners.begin(), owners.end());
+    std::sort(held.begin(), held.end());
+    // A shard that did not answer may hold it too; judge only what was seen.
+    listed.misplaced = listing.failures.empty() ? held != owners
+                                                : !std::includes(owners.begin(), owners.end(),
+                                                                 held.begin(), held.end());
+  }
   std::sort(listing.routes.begin(), listing.routes.end(),
-            [](const RouteOnShard& a, const RouteOnShard& b) {
+            [](const ListedRoute& a, const ListedRoute& b) {
               return a.route.route_id() < b.route.route_id();
             });
   return listing;
 }
 
 absl::StatusOr<v1::RouteInfo> RadarplaceClient::GetRoute(const std::string& route_id) const {
-  const Connection& shard = ShardFor(route_id);
-  auto stub = v1::MapService::NewStub(shard.channel());
   v1::GetRouteRequest request;
   request.set_route_id(route_id);
   v1::RouteInfo info;
-  const grpc::Status status = shard.CallWithRetries([&](grpc::ClientContext* context) {
-    info.Clear();
-    return stub->GetRoute(context, request, &info);
-  });
+  std::string target;
+  const grpc::Status status = CallReplicas(
+      route_id,
+      [&](const Connection& shard, grpc::ClientContext* context) {
+        info.Clear();
+        return v1::MapService::NewStub(shard.channel())->GetRoute(context, request, &info);
+      },
+      &target);
   if (!status.ok()) {
-    return FromGrpc(status, absl::StrCat("GetRoute '", route_id, "' at ", shard.target()));
+    return FromGrpc(status, absl::StrCat("GetRoute '", route_id, "' at ", target));
   }
   return info;
 }
 
 absl::StatusOr<bool> RadarplaceClient::DeleteRoute(const std::string& route_id) const {
-  const Connection& shard = ShardFor(route_id);
-  auto stub = v1::MapService::NewStub(shard.channel());
   v1::DeleteRouteRequest request;
   request.set_route_id(route_id);
-  v1::DeleteRouteResponse response;
-  const grpc::Status status = shard.CallWithRetries([&](grpc::ClientContext* context) {
-    return stub->DeleteRoute(context, request, &response);
-  });
-  if (!status.ok()) {
-    return FromGrpc(status, absl::StrCat("DeleteRoute '", route_id, "' at ", shard.target()));
+  bool deleted = false;
+  for (const Connection* shard : ReplicasFor(route_id)) {
+    auto stub = v1::MapService::NewStub(shard->channel());
+    v1::DeleteRouteResponse response;
+    const grpc::Status status = shard->CallWithRetries([&](grpc::ClientContext* context) {
+      return stub->DeleteRoute(context, request, &response);
+    });
+    if (!status.ok()) {
+      return FromGrpc(status, absl::StrCat("DeleteRoute '", route_id, "' at ", shard->target()));
+    }
+    deleted = deleted || response.deleted();
   }
-  return response.deleted();
+  return deleted;
 }
 
 }  // namespace radarplace::client

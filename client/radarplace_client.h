@@ -1,14 +1,18 @@
 // The fleet client: what a vehicle or an operator uses to talk to radarplace.
 //
 // It holds one Connection per map shard (and one to an embedding server for
-// GetModelInfo) and sends every route call to the shard that owns the route
-// (ShardMap). Calls retry on UNAVAILABLE with exponential backoff; every other
-// status is returned as the server gave it, with the call, route and target added
-// to the message. No libtorch, no FAISS: only gRPC, protobuf and lib/radar.
+// GetModelInfo) and sends every route call to the shards that own the route
+// (ShardMap). With replication R > 1 a route lives on R shards: uploads and deletes
+// go to every replica, reads and localizations to one (round-robin), failing over to
+// the next replica on UNAVAILABLE. Calls retry on UNAVAILABLE with exponential
+// backoff; every other status is returned as the server gave it, with the call,
+// route and target added to the message. No libtorch, no FAISS: only gRPC,
+// protobuf and lib/radar.
 //
 // Thread-safe: all methods may be called concurrently.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -33,6 +37,8 @@ struct ClientOptions {
   std::string placement_path;
   // Where GetModelInfo goes; empty = the first map target (one binary serving both).
   std::string embedding_target;
+  // Shards per route (1 = no replicas); at most the number of map targets.
+  int replication = 1;
   ConnectionOptions connection;
 };
 
@@ -53,13 +59,16 @@ struct UploadProgress {
 };
 using UploadProgressFn = std::function<void(const UploadProgress&)>;
 
-struct RouteOnShard {
-  std::string shard;
-  v1::RouteInfo route;
+struct ListedRoute {
+  v1::RouteInfo route;              // as the first shard (in shard order) reported it
+  std::vector<std::string> shards;  // every shard that holds it
+  // Not held by exactly the shards the shard map assigns (after a shard was added or
+  // removed, or a placement changed): calls will not find it where it is.
+  bool misplaced = false;
 };
 
 struct RouteListing {
-  std::vector<RouteOnShard> routes;    // from every shard that answered, sorted by id
+  std::vector<ListedRoute> routes;     // from every shard that answered, sorted by id
   std::vector<absl::Status> failures;  // one per shard that did not answer
 };
 
@@ -69,8 +78,10 @@ class RadarplaceClient {
   static absl::StatusOr<std::unique_ptr<RadarplaceClient>> Create(const ClientOptions& options);
 
   const ShardMap& shards() const { return shard_map_; }
-  // The connection to the shard owning `route_id`.
+  // The connection to the primary shard of `route_id`.
   const Connection& ShardFor(const std::string& route_id) const;
+  // Every owner's connection, primary first.
+  std::vector<const Connection*> ReplicasFor(const std::string& route_id) const;
 
   absl::StatusOr<v1::ModelInfo> GetModelInfo() const;
 
@@ -80,13 +91,15 @@ class RadarplaceClient {
                                                     size_t* request_bytes = nullptr,
                                                     size_t* response_bytes = nullptr) const;
 
-  // A streaming session to the route's shard (see localize_session.h).
+  // A streaming session to one of the route's replicas (round-robin, skipping those
+  // whose channel is failing to connect), see localize_session.h.
   std::unique_ptr<LocalizeSession> OpenLocalizeSession(const std::string& route_id, int window,
                                                        uint32_t top_k = 5,
                                                        uint32_t samples = 0) const;
 
-  // Streams `header` then every place of `source` to the route's shard. The route
-  // changes only if the whole stream succeeds. Retried from the start on UNAVAILABLE.
+  // Streams `header` then every place of `source` to each of the route's shards in
+  // turn. A route changes only if its whole stream succeeds; retried from the start
+  // on UNAVAILABLE. A replica that fails is named in the error, with those that took it.
   absl::StatusOr<v1::UploadTeachRunResponse> UploadTeachRun(
       const v1::TeachRunHeader& header, TeachPlaceSource& source,
       const UploadProgressFn& progress = nullptr) const;
@@ -94,12 +107,19 @@ class RadarplaceClient {
   // Routes from every shard; shards that fail are listed in `failures`.
   RouteListing ListRoutes() const;
   absl::StatusOr<v1::RouteInfo> GetRoute(const std::string& route_id) const;
-  // True if the route existed.
+  // Deletes from every replica; true if any held the route.
   absl::StatusOr<bool> DeleteRoute(const std::string& route_id) const;
 
  private:
   RadarplaceClient(ShardMap shard_map, std::vector<std::unique_ptr<Connection>> shards,
                    std::unique_ptr<Connection> embedding);
+  // Runs `attempt` on the route's replicas: one try each from a rotating start,
+  // rounds separated by the retry backoff, until an answer that is not UNAVAILABLE.
+  // `*served_by` receives the target of the last try.
+  grpc::Status CallReplicas(
+      const std::string& route_id,
+      const std::function<grpc::Status(const Connection&, grpc::ClientContext*)>& attempt,
+      std::string* served_by) const;
   grpc::Status UploadAttempt(grpc::ClientContext* context, const Connection& shard,
                              const v1::TeachRunHeader& header, TeachPlaceSource& source,
                              const UploadProgressFn& progress, int attempt,
@@ -109,6 +129,7 @@ class RadarplaceClient {
   ShardMap shard_map_;
   std::vector<std::unique_ptr<Connection>> shards_;  // parallel to shard_map_.shards()
   std::unique_ptr<Connection> embedding_;
+  mutable std::atomic<uint64_t> next_replica_{0};
 };
 
 }  // namespace radarplace::client

@@ -1,5 +1,6 @@
 #include "client/shard_map.h"
 
+#include <algorithm>
 #include <set>
 
 #include "absl/strings/str_cat.h"
@@ -23,8 +24,12 @@ uint64_t StableHash64(std::string_view text) {
   return h;
 }
 
-absl::StatusOr<ShardMap> ShardMap::Create(std::vector<std::string> shards) {
+absl::StatusOr<ShardMap> ShardMap::Create(std::vector<std::string> shards, int replication) {
   if (shards.empty()) return absl::InvalidArgumentError("shard list is empty: give at least one target");
+  if (replication < 1 || replication > static_cast<int>(shards.size())) {
+    return absl::InvalidArgumentError(absl::StrCat("replication: expected 1..", shards.size(),
+                                                   " (the number of shards), got ", replication));
+  }
   std::set<std::string> seen;
   for (const auto& s : shards) {
     if (s.empty()) return absl::InvalidArgumentError("shard list has an empty target");
@@ -32,20 +37,22 @@ absl::StatusOr<ShardMap> ShardMap::Create(std::vector<std::string> shards) {
       return absl::InvalidArgumentError(absl::StrCat("shard '", s, "' is listed twice"));
     }
   }
-  return ShardMap(std::move(shards));
+  return ShardMap(std::move(shards), replication);
 }
 
 absl::StatusOr<ShardMap> ShardMap::CreateWithPlacement(std::vector<std::string> shards,
-                                                       const std::string& placement_path) {
+                                                       const std::string& placement_path,
+                                                       int replication) {
   auto text = ReadSmallFile(placement_path);
   if (!text.ok()) return text.status();
-  return CreateWithPlacementText(std::move(shards), *text, placement_path);
+  return CreateWithPlacementText(std::move(shards), *text, placement_path, replication);
 }
 
 absl::StatusOr<ShardMap> ShardMap::CreateWithPlacementText(std::vector<std::string> shards,
                                                            const std::string& text,
-                                                           const std::string& what) {
-  auto map = Create(std::move(shards));
+                                                           const std::string& what,
+                                                           int replication) {
+  auto map = Create(std::move(shards), replication);
   if (!map.ok()) return map.status();
   int line_number = 0;
   for (absl::string_view line : absl::StrSplit(text, '\n')) {
@@ -55,23 +62,34 @@ absl::StatusOr<ShardMap> ShardMap::CreateWithPlacementText(std::vector<std::stri
     std::vector<absl::string_view> fields =
         absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
     if (fields.empty()) continue;
-    if (fields.size() != 2) {
+    if (fields.size() < 2) {
       return absl::InvalidArgumentError(absl::StrCat(
-          what, ":", line_number, ": expected 'route_id shard_target', got ", fields.size(),
-          " fields"));
+          what, ":", line_number, ": expected 'route_id shard_target [shard_target...]', got ",
+          fields.size(), " field"));
     }
     const std::string route(fields[0]);
-    const std::string target(fields[1]);
-    size_t index = map->shards_.size();
-    for (size_t i = 0; i < map->shards_.size(); ++i) {
-      if (map->shards_[i] == target) index = i;
+    std::vector<size_t> owners;
+    for (size_t f = 1; f < fields.size(); ++f) {
+      const std::string target(fields[f]);
+      size_t index = map->shards_.size();
+      for (size_t i = 0; i < map->shards_.size(); ++i) {
+        if (map->shards_[i] == target) index = i;
+      }
+      if (index == map->shards_.size()) {
+        return absl::InvalidArgumentError(absl::StrCat(what, ":", line_number, ": shard '", target,
+                                                       "' for route '", route,
+                                                       "' is not in the shard list"));
+      }
+      for (size_t o : owners) {
+        if (o == index) {
+          return absl::InvalidArgumentError(absl::StrCat(what, ":", line_number, ": shard '",
+                                                         target, "' is listed twice for route '",
+                                                         route, "'"));
+        }
+      }
+      owners.push_back(index);
     }
-    if (index == map->shards_.size()) {
-      return absl::InvalidArgumentError(absl::StrCat(what, ":", line_number, ": shard '", target,
-                                                     "' for route '", route,
-                                                     "' is not in the shard list"));
-    }
-    if (!map->pins_.emplace(route, index).second) {
+    if (!map->pins_.emplace(route, std::move(owners)).second) {
       return absl::InvalidArgumentError(
           absl::StrCat(what, ":", line_number, ": route '", route, "' is placed twice"));
     }
@@ -79,20 +97,19 @@ absl::StatusOr<ShardMap> ShardMap::CreateWithPlacementText(std::vector<std::stri
   return map;
 }
 
-size_t ShardMap::OwnerIndex(const std::string& route_id) const {
+std::vector<size_t> ShardMap::OwnerIndices(const std::string& route_id) const {
   auto pin = pins_.find(route_id);
   if (pin != pins_.end()) return pin->second;
-  // Rendezvous hashing: the shard with the highest weight h(shard, route) wins.
-  size_t best = 0;
-  uint64_t best_weight = 0;
+  // Rendezvous hashing: the shards with the highest weights h(shard, route) win.
+  std::vector<std::pair<uint64_t, size_t>> weights;
   for (size_t i = 0; i < shards_.size(); ++i) {
-    const uint64_t weight = StableHash64(absl::StrCat(shards_[i], "\n", route_id));
-    if (i == 0 || weight > best_weight) {
-      best = i;
-      best_weight = weight;
-    }
+    weights.emplace_back(StableHash64(absl::StrCat(shards_[i], "\n", route_id)), i);
   }
-  return best;
+  std::partial_sort(weights.begin(), weights.begin() + replication_, weights.end(),
+                    [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<size_t> owners;
+  for (int r = 0; r < replication_; ++r) owners.push_back(weights[r].second);
+  return owners;
 }
 
 }  // namespace radarplace::client

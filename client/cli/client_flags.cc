@@ -22,6 +22,8 @@ void AddConnectionFlags(ArgParser& parser) {
               "map server(s); several comma-separated targets are shards, each route lives on one",
               Env("RADARPLACE_TARGET", "127.0.0.1:50051"))
       .Option("placement", "FILE", "placement file pinning routes to shards ('route target' lines)")
+      .Option("replicas", "R", "shards each route lives on (uploads go to all, reads to one)",
+              Env("RADARPLACE_REPLICAS", "1"))
       .Option("embedding-target", "HOST:PORT",
               "EmbeddingService for GetModelInfo (default: the first --target)")
       .Option("tls-ca", "PEM", "root certificate(s) of a TLS server; without it: plaintext")
@@ -46,6 +48,15 @@ absl::StatusOr<ClientOptions> ClientOptionsFromFlags(const ArgParser& parser) {
   }
   if (options.map_targets.empty()) return absl::InvalidArgumentError("--target: no target given");
   options.placement_path = parser.Get("placement");
+  auto replicas = parser.GetInt("replicas");
+  if (!replicas.ok() || *replicas < 1 ||
+      *replicas > static_cast<int64_t>(options.map_targets.size())) {
+    return absl::InvalidArgumentError(absl::StrCat("--replicas: expected 1..",
+                                                   options.map_targets.size(),
+                                                   " (the number of --target shards), got '",
+                                                   parser.Get("replicas"), "'"));
+  }
+  options.replication = static_cast<int>(*replicas);
   options.embedding_target = parser.Get("embedding-target");
   if (!parser.Get("tls-ca").empty()) {
     auto pem = ReadSmallFile(parser.Get("tls-ca"));

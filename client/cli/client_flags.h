@@ -13,7 +13,7 @@
 
 namespace radarplace::client::cli {
 
-// Adds --target, --placement, --embedding-target, --tls-ca, --token, --token-file,
+// Adds --target, --placement, --replicas, --embedding-target, --tls-ca, --token, --token-file,
 // --deadline, --retries. Defaults come from RADARPLACE_TARGET / RADARPLACE_TOKEN.
 void AddConnectionFlags(ArgParser& parser);
 // Adds --prepare (polar | crop | cartesian).

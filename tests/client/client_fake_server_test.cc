@@ -219,8 +219,8 @@ TEST(ClientFakeServerTest, ListRoutesGathersEveryShardAndReportsDeadOnes) {
   RouteListing listing = client->ListRoutes();
   ASSERT_EQ(listing.routes.size(), 3u);
   EXPECT_EQ(listing.routes[0].route.route_id(), "r1");
-  EXPECT_EQ(listing.routes[0].shard, a.target());
-  EXPECT_EQ(listing.routes[1].shard, b.target());
+  EXPECT_EQ(listing.routes[0].shards, std::vector<std::string>{a.target()});
+  EXPECT_EQ(listing.routes[1].shards, std::vector<std::string>{b.target()});
   ASSERT_EQ(listing.failures.size(), 1u);
   EXPECT_NE(listing.failures[0].message().find(dead), std::string::npos);
 }

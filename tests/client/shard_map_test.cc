@@ -86,3 +86,38 @@ TEST(ShardMapTest, RejectsBadInput) {
 
 }  // namespace
 }  // namespace radarplace::client
+
+namespace radarplace::client {
+namespace {
+
+TEST(ShardMapTest, ReplicasAreTheTopWeightsWithTheSamePrimary) {
+  auto one = ShardMap::Create(Shards(5));
+  auto two = ShardMap::Create(Shards(5), 2);
+  ASSERT_TRUE(two.ok());
+  std::map<size_t, int> load;
+  for (int r = 0; r < 1000; ++r) {
+    const std::string route = absl::StrCat("route-", r);
+    const std::vector<size_t> owners = two->OwnerIndices(route);
+    ASSERT_EQ(owners.size(), 2u);
+    EXPECT_NE(owners[0], owners[1]);
+    EXPECT_EQ(owners[0], one->OwnerIndex(route));  // adding replicas keeps the primary
+    for (size_t o : owners) ++load[o];
+  }
+  for (const auto& [shard, count] : load) EXPECT_GT(count, 300) << shard;  // 400 each on average
+  EXPECT_FALSE(ShardMap::Create(Shards(2), 3).ok());
+  EXPECT_FALSE(ShardMap::Create(Shards(2), 0).ok());
+}
+
+TEST(ShardMapTest, PlacementListsReplicas) {
+  auto map = ShardMap::CreateWithPlacementText(
+      Shards(3), "city map-2.map:50051 map-0.map:50051\n", "p.txt", 2);
+  ASSERT_TRUE(map.ok()) << map.status();
+  EXPECT_EQ(map->OwnerIndices("city"), (std::vector<size_t>{2, 0}));
+  auto twice = ShardMap::CreateWithPlacementText(
+      Shards(3), "city map-2.map:50051 map-2.map:50051\n", "p.txt");
+  ASSERT_FALSE(twice.ok());
+  EXPECT_NE(twice.status().message().find("listed twice"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace radarplace::client
