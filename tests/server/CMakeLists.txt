@@ -16,3 +16,15 @@ if(RADARPLACE_BUILD_TESTS)
                    --proto-dir ${PROJECT_SOURCE_DIR}/proto)
   set_tests_properties(python_client_test PROPERTIES LABELS integration TIMEOUT 120)
 endif()
+
+# The same server with a real model and simulated forays (made on first run, cached).
+radarplace_test(server_real_model_test
+  SOURCES real_model_test.cc test_support.cc
+  DEPS radarplace_server_lib radarplace_server_testing radarplace_client
+  LABELS slow)
+if(RADARPLACE_BUILD_TESTS)
+  add_test(NAME server_real_model_fixture_test
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/real_model_test.sh ${PROJECT_BINARY_DIR}
+                   $<TARGET_FILE:server_real_model_test>)
+  set_tests_properties(server_real_model_fixture_test PROPERTIES LABELS slow TIMEOUT 600)
+endif()
