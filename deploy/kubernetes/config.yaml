@@ -26,7 +26,10 @@ data:
   # What clients pass as --target: every shard, in this order (the order does not
   # matter for rendezvous hashing, but the names must match exactly).
   MAP_SHARDS: >-
-    radarplace-map-0.radarplace-map.radarplace.svc.cluster.local:50051,radarplace-map-1.radarplace-map.radarplace.svc.cluster.local:50051,radarplace-map-2.radarplace-map.radarplace.svc.cluster.local:50051,radarplace-map-3.radarplace-map.radarplace.svc.cluster.local:50051
+    radarplace-map-0.radarplace-map.radarplace.svc.cluster.local:50051,radarplace-map-1.radarplace-map.radarplace.svc.cluster.local:50051,radarplace-map-2.radarplace-map.radarplace.svc.cluster.local:50051,radarplace-map-3.radarplace-map.radarplace.svc.cluster.local:50051,radarplace-map-4.radarplace-map.radarplace.svc.cluster.local:50051,radarplace-map-5.radarplace-map.radarplace.svc.cluster.local:50051,radarplace-map-6.radarplace-map.radarplace.svc.cluster.local:50051,radarplace-map-7.radarplace-map.radarplace.svc.cluster.local:50051
+  # Shards each route lives on (clients pass it as --replicas): uploads go to all of
+  # them, localization to one, failing over when it is down.
+  MAP_REPLICAS: "2"
   # Routes pinned to a shard, "route_id shard_target" per line (see client/shard_map.h).
   placement.txt: |
     # route_id   shard

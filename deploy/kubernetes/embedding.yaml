@@ -32,7 +32,7 @@ metadata:
     app.kubernetes.io/name: radarplace-embedding
     app.kubernetes.io/part-of: radarplace
 spec:
-  replicas: 4
+  replicas: 8
   selector:
     matchLabels:
       app.kubernetes.io/name: radarplace-embedding
@@ -101,10 +101,10 @@ spec:
           resources:
             requests:
               cpu: "4"
-              memory: 3Gi
+              memory: 1Gi
             limits:
               cpu: "4"
-              memory: 4Gi
+              memory: 2Gi
           securityContext:
             allowPrivilegeEscalation: false
             readOnlyRootFilesystem: true
@@ -141,8 +141,8 @@ spec:
     apiVersion: apps/v1
     kind: Deployment
     name: radarplace-embedding
-  minReplicas: 4
-  maxReplicas: 48
+  minReplicas: 8
+  maxReplicas: 120
   metrics:
     - type: Resource
       resource:

@@ -36,7 +36,7 @@ metadata:
     app.kubernetes.io/part-of: radarplace
 spec:
   serviceName: radarplace-map
-  replicas: 4
+  replicas: 8
   podManagementPolicy: Parallel
   selector:
     matchLabels:
@@ -107,11 +107,11 @@ spec:
             failureThreshold: 3
           resources:
             requests:
-              cpu: "2"
-              memory: 20Gi
+              cpu: "3"
+              memory: 2Gi
             limits:
               cpu: "4"
-              memory: 24Gi
+              memory: 3Gi
           securityContext:
             allowPrivilegeEscalation: false
             readOnlyRootFilesystem: true
@@ -139,7 +139,7 @@ spec:
         accessModes: ["ReadWriteOnce"]
         resources:
           requests:
-            storage: 50Gi
+            storage: 10Gi
 ---
 apiVersion: policy/v1
 kind: PodDisruptionBudget
@@ -147,7 +147,8 @@ metadata:
   name: radarplace-map
   namespace: radarplace
 spec:
-  # Each shard is the only home of its routes: never drain two at once.
+  # With two replicas per route, draining two shards at once could take both homes
+  # of some route away.
   maxUnavailable: 1
   selector:
     matchLabels:
