@@ -29,3 +29,11 @@ set_tests_properties(client_demo_tiny PROPERTIES LABELS "integration;demo" TIMEO
 # tests/CMakeLists.txt lists lib/server/client modules only; the deployment checks
 # live beside them in tests/deploy.
 add_subdirectory(${PROJECT_SOURCE_DIR}/tests/deploy ${PROJECT_BINARY_DIR}/tests/deploy)
+
+# The client binaries link neither libtorch nor FAISS.
+if(TARGET radarplace-client AND TARGET radarplace-health-probe)
+  add_test(NAME client_link_check
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/link_check.sh
+                   $<TARGET_FILE:radarplace-client> $<TARGET_FILE:radarplace-health-probe>)
+  set_tests_properties(client_link_check PROPERTIES LABELS unit)
+endif()
