@@ -95,7 +95,7 @@ void RadarModel::Finish(const Scene& scene, uint64_t seed, Buffers* buf, radar::
   double g = rng.Normal(0, 1.5);
   for (int a = 0; a < A; ++a) {
     g = 0.85 * g + rng.Normal(0, 0.8);
-    azimuth_gain[a] = static_cast<float>(std::pow(10.0, g / 20.0));
+    azimuth_gain[a] = static_cast<float>(std::pow(10.0, (g + 2.0 * scene.noise_db) / 20.0));
   }
   int burst_row = -1, burst_width = 0;
   std::vector<float> burst_noise;

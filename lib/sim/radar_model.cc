@@ -128,6 +128,15 @@ radar::PolarScan RadarModel::RenderFromPoses(const City& city, const Scene& scen
   return scan;
 }
 
+std::vector<int> RadarModel::DopplerShiftBins(const std::vector<DrivePose>& poses) const {
+  std::vector<int> shift(poses.size());
+  for (size_t a = 0; a < poses.size(); ++a) {
+    const double closing = poses[a].speed * std::cos(kTwoPi * a / poses.size());
+    shift[a] = static_cast<int>(std::lround(-config_.doppler_beta_s * closing / config_.range_resolution_m));
+  }
+  return shift;
+}
+
 void RadarModel::CastRays(const City& city, const Scene& scene, const std::vector<DrivePose>& poses,
                           Buffers* buf) const {
   const int A = config_.azimuths, B = config_.bins, K = std::max(1, config_.rays_per_azimuth);
@@ -147,7 +156,9 @@ void RadarModel::CastRays(const City& city, const Scene& scene, const std::vecto
   }
   std::vector<Box> boxes;
   std::vector<RayHit> hits;
+  const std::vector<int> doppler = DopplerShiftBins(poses);
   auto deposit = [&](int a, int k, int bin, float p) {
+    bin += doppler[a];
     if (bin < 0 || bin >= B) return;
     const float* w = &beam_weight_[k];
     for (int j = -beam_span_; j <= beam_span_; ++j) {
@@ -220,7 +231,8 @@ void RadarModel::CastRays(const City& city, const Scene& scene, const std::vecto
                                  texture_[Mix64(texture_seed ^ (static_cast<uint64_t>(ix) << 32 | static_cast<uint32_t>(iy))) & 255] * T;
             const int b0 = static_cast<int>(t_enter / res), b1 = std::min(B, static_cast<int>(t_exit / res));
             float* row = signal + static_cast<size_t>(a) * B;
-            for (int bin = b0; bin < b1; ++bin) row[bin] += static_cast<float>(sigma * ground_gain_[bin]);
+            const int d = doppler[a];
+            for (int bin = std::max(b0, -d); bin < std::min(b1, B - d); ++bin) row[bin + d] += static_cast<float>(sigma * ground_gain_[bin]);
           }
         } else {
           double sigma = props.backscatter;
@@ -272,6 +284,7 @@ void RadarModel::AddPointTargets(const City& city, const std::vector<DrivePose>&
   buf->points.clear();
   city.PointsNear(poses[A / 2].position, max_range + 5, &buf->points);
   const int span = beam_span_ + 1;
+  const std::vector<int> doppler = DopplerShiftBins(poses);
   for (int i : buf->points) {
     const PointScatterer& p = city.points()[i];
     const Vec2 v0 = p.position - poses[A / 2].position;
@@ -288,9 +301,10 @@ void RadarModel::AddPointTargets(const City& city, const std::vector<DrivePose>&
       if (std::abs(d) > span * delta) continue;
       const double w = std::exp(-d * d / (2 * beam_sigma_rad_ * beam_sigma_rad_));
       const float t = buf->transmission[static_cast<size_t>(a) * metres + std::min(metres - 1, static_cast<int>(r))];
-      const int bin = static_cast<int>(r / res);
+      const int bin = static_cast<int>(r / res) + doppler[a];
+      if (bin < 0 || bin >= B) continue;
       const double point_law = std::pow(10.0 / std::max(r, 10.0), 0.7);  // R^-4 for points vs R^-3 surfaces
-      buf->signal[static_cast<size_t>(a) * B + bin] += static_cast<float>(p.rcs * w * t * point_law * range_gain_[bin]);
+      buf->signal[static_cast<size_t>(a) * B + bin] += static_cast<float>(p.rcs * w * t * point_law * range_gain_[std::max(0, bin - doppler[a])]);
     }
   }
 }

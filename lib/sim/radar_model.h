@@ -36,6 +36,9 @@ struct RadarConfig {
   // the level of a normal-incidence facade cell at 20 m.
   double noise_floor_counts = 36;
   double facade_20m_counts = 215;
+  // Range–Doppler coupling of the sawtooth chirp: a static target closing at v m/s
+  // reads β·v metres nearer (β = carrier / chirp slope; ~0.05 s for Navtech units).
+  double doppler_beta_s = 0.049;
   double range_exponent = 2.4;    // extended-target law: R^-3 for a filled beam, less after the receiver's range gain
   // Switches for tests that need a clean signal.
   bool speckle = true;
@@ -74,6 +77,8 @@ class RadarModel {
   void CastRays(const City& city, const Scene& scene, const std::vector<DrivePose>& poses,
                 Buffers* b) const;
   void AddPointTargets(const City& city, const std::vector<DrivePose>& poses, Buffers* b) const;
+  // Per azimuth, the Doppler range shift in bins (ego motion against the static world).
+  std::vector<int> DopplerShiftBins(const std::vector<DrivePose>& poses) const;
   void Finish(const Scene& scene, uint64_t seed, Buffers* b, radar::PolarScan* scan) const;
 
   RadarConfig config_;

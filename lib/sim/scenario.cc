@@ -171,8 +171,10 @@ ForayPlan PlanTraining(const City& city, int index, int scans, uint64_t seed, co
       SceneOptions so;
       so.parking_occupancy = rng.Uniform(0.3, 0.75);
       so.moving_vehicles = std::clamp(static_cast<int>(b.length() / 60), 4, 40);
+      so.cross_traffic = std::clamp(static_cast<int>(b.length() / 60), 2, 30);
       so.foliage = rng.Uniform(0.6, 1.2);
       so.gain_db = rng.Uniform(-1, 1);
+      so.noise_db = rng.Uniform(-1.5, 1.5);
       plan.scene = MakeScene(city, centre, plan.drive.start_us(), plan.drive.end_us(), so, rng.Next());
       break;
     }
@@ -285,8 +287,11 @@ std::vector<ForayPlan> PlanForays(const City& city, const SimulationPreset& pres
   map.drive.Truncate(map.first_sweep_us + (map.num_scans + 4) * model.SweepUs());
 
   // Seasonal and traffic differences between the two: summer map, winter query.
-  SceneOptions map_scene{rng.Uniform(0.4, 0.7), std::clamp(static_cast<int>(ArcLengths(centre).back() / 50), 4, 40), 1.15, 0.5};
-  SceneOptions query_scene{rng.Uniform(0.3, 0.6), std::clamp(static_cast<int>(ArcLengths(centre).back() / 40), 4, 40), 0.55, -0.7};
+  const double route_m = ArcLengths(centre).back();
+  SceneOptions map_scene{rng.Uniform(0.4, 0.7), std::clamp(static_cast<int>(route_m / 50), 4, 40), 1.15, 0.5, -0.5,
+                         std::clamp(static_cast<int>(route_m / 60), 2, 25)};
+  SceneOptions query_scene{rng.Uniform(0.3, 0.6), std::clamp(static_cast<int>(route_m / 40), 4, 40), 0.55, -0.7, 1.2,
+                           std::clamp(static_cast<int>(route_m / 45), 2, 30)};
   map.scene = MakeScene(city, centre, map.drive.start_us(), map.drive.end_us(), map_scene, rng.Next());
   query.scene = MakeScene(city, centre, query.drive.start_us(), query.drive.end_us(), query_scene, rng.Next());
   plans.push_back(std::move(map));
@@ -340,7 +345,8 @@ absl::StatusOr<SimulationSummary> Simulate(const SimulationOptions& options) {
                            {"duration_s", f.duration_s}, {"distance_m", f.distance_m},
                            {"reversed_scans", f.reversed_scans}, {"other_lane_scans", f.other_lane_scans},
                            {"stationary_scans", f.stationary_scans},
-                           {"foliage", plan.scene.foliage}, {"parked_cars", plan.scene.parked.size()},
+                           {"foliage", plan.scene.foliage}, {"gain_db", plan.scene.gain_db},
+                           {"noise_db", plan.scene.noise_db}, {"parked_cars", plan.scene.parked.size()},
                            {"moving_vehicles", plan.scene.moving.size()}});
   }
   j["timing_s"] = {{"world", summary.world_s}, {"render", summary.render_s}};

@@ -52,6 +52,7 @@ Scene MakeScene(const City& city, const Polyline& route, int64_t t_begin_us, int
   Scene scene;
   scene.foliage = options.foliage;
   scene.gain_db = options.gain_db;
+  scene.noise_db = options.noise_db;
   for (const auto& slot : city.parking()) {
     if (!rng.Bernoulli(options.parking_occupancy)) continue;
     Box car;
@@ -87,6 +88,36 @@ Scene MakeScene(const City& city, const Polyline& route, int64_t t_begin_us, int
       v.shape.rcs = bus ? 1.5 : rng.Uniform(0.4, 1.0);
       scene.moving.push_back(v);
     }
+  }
+  // Cross traffic: vehicles on streets the route passes near (junctions, side roads).
+  const auto& edges = city.roads().edges();
+  for (int k = 0; k < options.cross_traffic && !route.empty() && !edges.empty(); ++k) {
+    const Vec2 near = route[rng.UniformInt(0, static_cast<int>(route.size()) - 1)];
+    int best = -1;
+    double best_d = 1e30;
+    for (int tries = 0; tries < 12; ++tries) {
+      const int e = rng.UniformInt(0, static_cast<int>(edges.size()) - 1);
+      const auto& line = edges[e].centreline;
+      const double d = (line[line.size() / 2] - near).Norm();
+      if (d < best_d) {
+        best_d = d;
+        best = e;
+      }
+    }
+    if (best < 0 || best_d > 250) continue;
+    MovingVehicle v;
+    v.path = std::make_shared<const Polyline>(edges[best].centreline);
+    v.arc = std::make_shared<const std::vector<double>>(ArcLengths(*v.path));
+    const bool backwards = rng.Bernoulli(0.5);
+    v.speed = rng.Uniform(5, 12) * (backwards ? -1 : 1);
+    v.lateral = backwards ? rng.Uniform(1.5, 2.2) : -rng.Uniform(1.5, 2.2);
+    const double duration_s = 1e-6 * static_cast<double>(t_end_us - t_begin_us);
+    v.t0_us = t_begin_us + static_cast<int64_t>(rng.Uniform(0, std::max(1.0, duration_s)) * 1e6);
+    v.s0 = backwards ? v.arc->back() : 0.0;
+    v.shape.half_length = rng.Uniform(2.0, 2.5);
+    v.shape.half_width = 0.9;
+    v.shape.rcs = rng.Uniform(0.4, 1.0);
+    scene.moving.push_back(v);
   }
   return scene;
 }

@@ -42,6 +42,7 @@ struct MovingVehicle {
 struct Scene {
   double foliage = 1.0;   // seasonal factor on vegetation scattering and opacity
   double gain_db = 0.0;   // receiver gain offset of this foray
+  double noise_db = 0.0;  // noise-floor offset of this foray (temperature, rain, interference)
   std::vector<Box> parked;
   std::vector<MovingVehicle> moving;
 };
@@ -51,6 +52,8 @@ struct SceneOptions {
   int moving_vehicles = 12;        // traffic along the ego route
   double foliage = 1.0;
   double gain_db = 0.0;
+  double noise_db = 0.0;
+  int cross_traffic = 10;          // vehicles on other streets near the route
 };
 
 // Fills the city's parking slots and puts traffic on `route` (the ego vehicle's

@@ -184,7 +184,9 @@ TEST(SensorModelTest, MotionDuringTheSweepShiftsLaterAzimuths) {
   spec.accel = 100;
   spec.decel = 100;
   const Drive drive = Drive::Build(spec);
-  const RadarModel model{RadarConfig{}};
+  RadarConfig config;
+  config.doppler_beta_s = 0;  // motion distortion alone; Doppler has its own test
+  const RadarModel model{config};
   // Find the sweep start time at which the vehicle is at `start`.
   int64_t t = 0;
   while (drive.PoseAt(t).position.x < start.x) t += 100;
@@ -207,6 +209,32 @@ TEST(SensorModelTest, MotionDuringTheSweepShiftsLaterAzimuths) {
   const double ahead_m = (peak_bin(0) + 0.5) * kRes, behind_m = (peak_bin(200) + 0.5) * kRes;
   EXPECT_NEAR(ahead_m, 30.0, 0.25);
   EXPECT_NEAR(behind_m - ahead_m, 1.25, 0.25);
+}
+
+TEST(SensorModelTest, DopplerShiftsTargetsAheadNearerAndBehindFurther) {
+  City city = City::Empty(200, 0.25, Material::kAsphalt);
+  const Vec2 sensor{100, 100};
+  city.AddPoint({sensor + Vec2{30, 0}, 3.0});
+  city.AddPoint({sensor + Vec2{-30, 0}, 3.0});
+  city.BuildIndex();
+  std::vector<DrivePose> poses = Standing(sensor, 0.0);
+  for (auto& p : poses) p.speed = 10.0;  // same position (no motion distortion), but moving
+  const RadarModel model{RadarConfig{}};
+  RadarModel::Buffers buffers;
+  const auto scan = model.RenderFromPoses(city, Scene{}, poses, 0, 5, &buffers);
+  auto peak_m = [&](int a) {
+    int best = 0, at = 0;
+    for (int b = Bin(20); b < Bin(40); ++b) {
+      if (scan.at(a, b) > best) {
+        best = scan.at(a, b);
+        at = b;
+      }
+    }
+    return (at + 0.5) * kRes;
+  };
+  const double shift = RadarConfig{}.doppler_beta_s * 10.0;
+  EXPECT_NEAR(peak_m(0), 30.0 - shift, 0.15);
+  EXPECT_NEAR(peak_m(200), 30.0 + shift, 0.15);
 }
 
 TEST(SensorModelTest, SameSeedSameScanDifferentSeedDifferentSpeckle) {
