@@ -281,6 +281,21 @@ int main(int argc, char** argv) {
   for (size_t i = 0; i < pixels.size(); ++i) pixels[i] = static_cast<char>((i * 2654435761u) >> 24);
   image->set_pixels(pixels);
   const int embed_requests = static_cast<int>(*parser.GetInt("embed-requests"));
+  {
+    // The network alone: is one call on n images cheaper than n calls on one?
+    const int n = static_cast<int>(*parser.GetInt("max-batch"));
+    std::vector<float> images(static_cast<size_t>(n) * w * w);
+    for (size_t i = 0; i < images.size(); ++i) images[i] = static_cast<float>((i * 2654435761u) >> 24) / 255.0f;
+    (void)embedder->Embed(images.data(), n, {});  // warm-up: first calls allocate
+    auto t0 = Clock::now();
+    for (int i = 0; i < n; ++i) (void)embedder->Embed(images.data() + static_cast<size_t>(i) * w * w, 1, {});
+    double single = std::chrono::duration<double>(Clock::now() - t0).count();
+    t0 = Clock::now();
+    (void)embedder->Embed(images.data(), n, {});
+    double batched = std::chrono::duration<double>(Clock::now() - t0).count();
+    std::printf("\nNetwork alone (T=%d): %d calls of 1 image %.1f ms, 1 call of %d images %.1f ms (%.2fx)\n",
+                embedder->info().default_samples, n, single * 1e3, n, batched * 1e3, single / batched);
+  }
   std::printf("\nEmbed throughput, 16 clients x 1 scan per request, %s:\n", model_name.c_str());
   double unbatched = 0;
   for (int max_batch : {1, static_cast<int>(*parser.GetInt("max-batch"))}) {
