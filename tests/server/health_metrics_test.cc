@@ -6,7 +6,12 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
 #include <future>
+#include <iterator>
 #include <thread>
 
 #include "tests/server/test_support.h"
@@ -73,6 +78,78 @@ TEST(HealthMetricsTest, HealthIsServingForBothServices) {
   EXPECT_EQ(HealthStatus(t->channel().get(), "radarplace.v1.EmbeddingService"), 1);
   EXPECT_EQ(HealthStatus(t->channel().get(), "no.such.Service"),
             -static_cast<int>(grpc::StatusCode::NOT_FOUND));
+}
+
+int FreePort() {
+  int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t length = sizeof(address);
+  bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+  getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
+  close(fd);
+  return ntohs(address.sin_port);
+}
+
+// A route whose index file is a FIFO holds the server in its loading phase until the
+// test writes the index into it: health must say NOT_SERVING (and calls UNAVAILABLE)
+// while the port is already bound, then SERVING.
+TEST(HealthMetricsTest, NotServingUntilTheRoutesAreLoaded) {
+  // A genuine route, to copy its files.
+  std::string source = MakeTempDir("source");
+  {
+    TestServerOptions options;
+    options.data_dir = source;
+    auto t = TestServer::Start(options);
+    ASSERT_NE(t, nullptr);
+    ASSERT_TRUE(UploadScans(t->map(), {}).ok());
+  }
+  std::string index_bytes, manifest;
+  {
+    std::ifstream index(source + "/routes/route-a/v00000001/index.bin", std::ios::binary);
+    index_bytes.assign(std::istreambuf_iterator<char>(index), {});
+    std::ifstream m(source + "/routes/route-a/v00000001/manifest.json");
+    manifest.assign(std::istreambuf_iterator<char>(m), {});
+  }
+  ASSERT_FALSE(index_bytes.empty());
+  std::string data_dir = MakeTempDir("slow");
+  std::filesystem::create_directories(data_dir + "/routes/route-a/v00000001");
+  std::ofstream(data_dir + "/routes/route-a/CURRENT") << "v00000001\n";
+  std::ofstream(data_dir + "/routes/route-a/v00000001/manifest.json") << manifest;
+  const std::string fifo = data_dir + "/routes/route-a/v00000001/index.bin";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+
+  ServerOptions options;
+  const int port = FreePort();
+  options.listen_address = "127.0.0.1:" + std::to_string(port);
+  options.embedder = std::make_shared<FakeEmbedder>();
+  options.data_dir = data_dir;
+  auto starting = std::async(std::launch::async, [&] { return StartServer(options); });
+  auto channel = grpc::CreateChannel(options.listen_address, grpc::InsecureChannelCredentials());
+  ASSERT_TRUE(channel->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10)));
+  // gRPC's default health service starts with "" SERVING; the server marks everything
+  // NOT_SERVING right after binding (microseconds later; wait for that first).
+  for (int i = 0; i < 100 && HealthStatus(channel.get(), "radarplace.v1.MapService") < 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_EQ(HealthStatus(channel.get(), "radarplace.v1.MapService"), 2);
+  EXPECT_EQ(HealthStatus(channel.get(), ""), 2);
+  auto map = v1::MapService::NewStub(channel);
+  v1::ListRoutesResponse listed;
+  EXPECT_EQ(map->ListRoutes(Context().get(), {}, &listed).error_code(), grpc::StatusCode::UNAVAILABLE);
+
+  {  // Let the load finish.
+    std::ofstream writer(fifo, std::ios::binary);
+    writer << index_bytes;
+  }
+  auto server = starting.get();
+  ASSERT_TRUE(server.ok()) << server.status();
+  EXPECT_EQ(HealthStatus(channel.get(), ""), 1);
+  ASSERT_TRUE(map->ListRoutes(Context().get(), {}, &listed).ok());
+  ASSERT_EQ(listed.routes_size(), 1);
+  EXPECT_EQ(listed.routes(0).num_places(), 20u);
+  (*server)->Shutdown();
 }
 
 TEST(HealthMetricsTest, MetricsCountCallsByMethodAndCode) {
