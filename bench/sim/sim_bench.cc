@@ -166,35 +166,42 @@ int main(int argc, char** argv) {
     radar::CartesianGeometry pair_geometry;
     pair_geometry.width = 600;
     pair_geometry.metres_per_pixel = 0.3;
-    for (int k : {plan.num_scans / 4, plan.num_scans / 2, 3 * plan.num_scans / 4}) {
+    for (int k : {plan.num_scans / 4, plan.num_scans / 2, 7 * plan.num_scans / 10}) {
       const sim::Vec2 at = plan.drive.PoseAt(plan.SweepStartUs(k, model) + model.SweepUs() / 2).position;
-      int best = 0;
-      double best_d = 1e30;
-      for (int q = 0; q < query.num_scans; ++q) {
-        const double d = (query.drive.PoseAt(query.SweepStartUs(q, model) + model.SweepUs() / 2).position - at).Norm();
-        if (d < best_d) {
-          best_d = d;
-          best = q;
-        }
-      }
-      cv::Mat pair(pair_geometry.width, 2 * pair_geometry.width + 8, CV_8UC1, cv::Scalar(255));
-      int side = 0;
-      for (const auto* p : {&plan, &query}) {
-        const int idx = p == &plan ? k : best;
-        const auto scan = model.Render(city, p->scene, p->drive, p->SweepStartUs(idx, model), sim::DeriveSeed(p->seed, idx), &buffers);
-        radar::PolarToCartesian p2c(pair_geometry, scan.num_azimuths(), scan.num_bins, scan.range_resolution_m);
-        const auto cart = p2c.Convert(scan);
-        for (int i = 0; i < pair_geometry.width; ++i) {
-          for (int j = 0; j < pair_geometry.width; ++j) {
-            pair.at<uint8_t>(i, side * (pair_geometry.width + 8) + j) =
-                static_cast<uint8_t>(cart[i * pair_geometry.width + j] * 255.0f + 0.5f);
+      for (bool reversed_only : {false, true}) {
+        int best = -1;
+        double best_d = 1e30;
+        for (int q = 0; q < query.num_scans; ++q) {
+          const int64_t t = query.SweepStartUs(q, model) + model.SweepUs() / 2;
+          if (reversed_only && query.drive.SegmentAt(t) != sim::DriveSegment::kReversed) continue;
+          const double d = (query.drive.PoseAt(t).position - at).Norm();
+          if (d < best_d) {
+            best_d = d;
+            best = q;
           }
         }
-        ++side;
+        if (best < 0 || best_d > 10) continue;
+        cv::Mat pair(pair_geometry.width, 2 * pair_geometry.width + 8, CV_8UC1, cv::Scalar(255));
+        int side = 0;
+        for (const auto* p : {&plan, &query}) {
+          const int idx = p == &plan ? k : best;
+          const auto scan = model.Render(city, p->scene, p->drive, p->SweepStartUs(idx, model),
+                                         sim::DeriveSeed(p->seed, idx), &buffers);
+          radar::PolarToCartesian p2c(pair_geometry, scan.num_azimuths(), scan.num_bins, scan.range_resolution_m);
+          const auto cart = p2c.Convert(scan);
+          for (int i = 0; i < pair_geometry.width; ++i) {
+            for (int j = 0; j < pair_geometry.width; ++j) {
+              pair.at<uint8_t>(i, side * (pair_geometry.width + 8) + j) =
+                  static_cast<uint8_t>(cart[i * pair_geometry.width + j] * 255.0f + 0.5f);
+            }
+          }
+          ++side;
+        }
+        const std::string name = std::string(reversed_only ? "/map_vs_reversed_query_" : "/map_vs_query_") + std::to_string(k) + ".png";
+        cv::imwrite(preview + name, pair);
+        std::printf("map scan %d vs %squery scan %d: %.1f m apart -> %s\n", k, reversed_only ? "reversed " : "", best,
+                    best_d, name.c_str() + 1);
       }
-      cv::imwrite(preview + "/map_vs_query_" + std::to_string(k) + ".png", pair);
-      std::printf("map scan %d vs query scan %d: %.1f m apart, %s\n", k, best, best_d,
-                  sim::DriveSegment::kReversed == query.drive.SegmentAt(query.SweepStartUs(best, model)) ? "query reversed" : "same direction");
     }
     auto s = sim::WriteWorldImage(preview + "/world.png", city, plans);
     if (!s.ok()) std::fprintf(stderr, "%s\n", std::string(s.message()).c_str());
