@@ -63,15 +63,18 @@ absl::Status WriteInsCsv(const std::string& path, const Drive& drive) {
   return WriteText(path, text);
 }
 
-absl::Status WriteForayIndex(const std::string& dir, const ForayPlan& plan, const RadarModel& model) {
+absl::Status WriteForayGroundTruth(const std::string& dir, const ForayPlan& plan) {
   if (auto s = EnsureDir(dir + "/radar"); !s.ok()) return s;
   if (auto s = EnsureDir(dir + "/gps"); !s.ok()) return s;
+  return WriteInsCsv(dir + "/gps/ins.csv", plan.drive);
+}
+
+absl::Status WriteForayIndex(const std::string& dir, const ForayPlan& plan, const RadarModel& model) {
   std::string stamps;
   for (int k = 0; k < plan.num_scans; ++k) {
     absl::StrAppend(&stamps, plan.SweepStartUs(k, model) + model.SweepUs() / 2, " 0\n");
   }
-  if (auto s = WriteText(dir + "/radar.timestamps", stamps); !s.ok()) return s;
-  return WriteInsCsv(dir + "/gps/ins.csv", plan.drive);
+  return WriteText(dir + "/radar.timestamps", stamps);
 }
 
 absl::Status WriteForayScan(const std::string& dir, const ForayPlan& plan, int k, const City& city,
@@ -85,7 +88,7 @@ absl::Status WriteForays(const std::string& out_dir, const std::vector<ForayPlan
                          const City& city, const RadarModel& model, int threads, bool show_progress) {
   std::vector<std::pair<int, int>> jobs;  // (plan, scan)
   for (size_t p = 0; p < plans.size(); ++p) {
-    if (auto s = WriteForayIndex(out_dir + "/" + plans[p].name, plans[p], model); !s.ok()) return s;
+    if (auto s = WriteForayGroundTruth(out_dir + "/" + plans[p].name, plans[p]); !s.ok()) return s;
     for (int k = 0; k < plans[p].num_scans; ++k) jobs.push_back({static_cast<int>(p), k});
   }
   std::atomic<size_t> next{0};
@@ -123,7 +126,11 @@ absl::Status WriteForays(const std::string& out_dir, const std::vector<ForayPlan
   } else {
     for (auto& t : pool) t.join();
   }
-  return first_error;
+  if (!first_error.ok()) return first_error;
+  for (const auto& plan : plans) {
+    if (auto s = WriteForayIndex(out_dir + "/" + plan.name, plan, model); !s.ok()) return s;
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace radarplace::sim

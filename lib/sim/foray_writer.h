@@ -34,7 +34,10 @@ struct ForayPlan {
   int64_t SweepStartUs(int k, const RadarModel& model) const { return first_sweep_us + k * model.SweepUs(); }
 };
 
-// radar.timestamps and gps/ins.csv (not the PNGs). Errors name the file.
+// Creates DIR/radar and DIR/gps and writes gps/ins.csv. Errors name the file.
+absl::Status WriteForayGroundTruth(const std::string& dir, const ForayPlan& plan);
+// radar.timestamps, written last so that an interrupted run leaves no index
+// pointing at missing scans.
 absl::Status WriteForayIndex(const std::string& dir, const ForayPlan& plan, const RadarModel& model);
 absl::Status WriteInsCsv(const std::string& path, const Drive& drive);
 // Renders and writes scan k of `plan` into DIR/radar/.
