@@ -286,13 +286,18 @@ int main(int argc, char** argv) {
     const int n = static_cast<int>(*parser.GetInt("max-batch"));
     std::vector<float> images(static_cast<size_t>(n) * w * w);
     for (size_t i = 0; i < images.size(); ++i) images[i] = static_cast<float>((i * 2654435761u) >> 24) / 255.0f;
-    (void)embedder->Embed(images.data(), n, {});  // warm-up: first calls allocate
-    auto t0 = Clock::now();
-    for (int i = 0; i < n; ++i) (void)embedder->Embed(images.data() + static_cast<size_t>(i) * w * w, 1, {});
-    double single = std::chrono::duration<double>(Clock::now() - t0).count();
-    t0 = Clock::now();
-    (void)embedder->Embed(images.data(), n, {});
-    double batched = std::chrono::duration<double>(Clock::now() - t0).count();
+    double single = 0, batched = 0;
+    // On a thread of its own, as the batcher's workers call it.
+    std::thread([&] {
+      (void)embedder->Embed(images.data(), n, {});  // warm-up: first calls allocate
+      (void)embedder->Embed(images.data(), 1, {});
+      auto t0 = Clock::now();
+      for (int i = 0; i < n; ++i) (void)embedder->Embed(images.data() + static_cast<size_t>(i) * w * w, 1, {});
+      single = std::chrono::duration<double>(Clock::now() - t0).count();
+      t0 = Clock::now();
+      (void)embedder->Embed(images.data(), n, {});
+      batched = std::chrono::duration<double>(Clock::now() - t0).count();
+    }).join();
     std::printf("\nNetwork alone (T=%d): %d calls of 1 image %.1f ms, 1 call of %d images %.1f ms (%.2fx)\n",
                 embedder->info().default_samples, n, single * 1e3, n, batched * 1e3, single / batched);
   }
@@ -312,12 +317,16 @@ int main(int argc, char** argv) {
     Stats s = RunClients(16, std::max(1, embed_requests / 16), [&](int, int) {
       grpc::ClientContext context;
       v1::EmbedResponse response;
-      if (!stub->Embed(&context, embed, &response).ok()) ++errors;
+      grpc::Status status = stub->Embed(&context, embed, &response);
+      if (!status.ok() || response.embeddings_size() != 1 ||
+          response.embeddings(0).mean_size() != embedder->info().dim) {
+        if (errors++ == 0) std::printf("  first error: %s\n", status.error_message().c_str());
+      }
     });
     if (max_batch == 1) unbatched = s.per_second;
-    std::printf("max_batch %3d: %8.1f scans/s  p50 %9.1f us  p99 %9.1f us  (%.2fx of unbatched)%s\n", max_batch,
-                s.per_second, s.p50_us, s.p99_us, s.per_second / std::max(1e-9, unbatched),
-                errors ? absl::StrFormat(" %d errors", errors.load()).c_str() : "");
+    std::printf("max_batch %3d: %8.1f scans/s  p50 %9.1f us  p99 %9.1f us  (%.2fx of unbatched), %d errors\n",
+                max_batch, s.per_second, s.p50_us, s.p99_us, s.per_second / std::max(1e-9, unbatched),
+                errors.load());
     (*es)->Shutdown();
   }
   return 0;
