@@ -307,6 +307,13 @@ class CityBuilder {
       const Vec2 n = side > 0 ? RightOf(t) : LeftOf(t);
       city_->points_.push_back({p + n * (edge.half_width + 0.6), rng_.Uniform(1.5, 3.0)});
     }
+    // Small street clutter on the pavements: bins, bollards, bike stands, bus stops.
+    for (double s = 8 + rng_.Uniform(0, 10); s < length - 8; s += rng_.Uniform(8, 25)) {
+      Vec2 t;
+      const Vec2 p = PointAt(edge.centreline, arc, s, &t);
+      const Vec2 n = rng_.Bernoulli(0.5) ? RightOf(t) : LeftOf(t);
+      city_->points_.push_back({p + n * (edge.half_width + rng_.Uniform(0.4, kPavementM - 0.3)), rng_.Uniform(0.1, 0.8)});
+    }
     if (rng_.Bernoulli(0.35)) {  // avenue of street trees
       const double step = rng_.Uniform(9, 14);
       for (double s = 14; s < length - 14; s += step) {
