@@ -69,10 +69,15 @@ int main(int argc, char** argv) {
   torch::set_num_threads(threads);
   const int batch = 12;
   NetworkConfig lite;  // lite preset: W=128, d=256
-  const double cpp_step = MedianStepSeconds(lite, batch, steps, 2);
+  // Alternate C++ and Python rounds and keep each side's best, so that load from other
+  // processes on a shared machine does not favour whichever ran in a quiet moment.
+  double cpp_step = 1e9, py_rate = 0;
+  for (int round = 0; round < 2; ++round) {
+    cpp_step = std::min(cpp_step, MedianStepSeconds(lite, batch, steps, 2));
+    py_rate = std::max(py_rate, PythonImagesPerSecond(threads, steps));
+  }
   const double cpp_rate = 2 * batch / cpp_step;
-  const double py_rate = PythonImagesPerSecond(threads, steps);
-  std::printf("lite training step (batch %d = %d images, W=128, d=256, %d threads, median of %d)\n",
+  std::printf("lite training step (batch %d = %d images, W=128, d=256, %d threads, median of %d, best of 2 alternating rounds)\n",
               batch, 2 * batch, threads, steps);
   std::printf("  C++ libtorch  %8.1f images/s  (%.3f s/step)\n", cpp_rate, cpp_step);
   std::printf("  PyTorch       %8.1f images/s\n", py_rate);
@@ -83,7 +88,7 @@ int main(int argc, char** argv) {
     vgg.width = 256;
     vgg.metres_per_pixel = 0.5;
     vgg.dim = 4096;
-    const double s = MedianStepSeconds(vgg, batch, 1, 1);
+    const double s = MedianStepSeconds(vgg, batch, 1, 0);  // one cold step: minutes on a CPU
     std::printf("paper preset training step (VGG-19, W=256, d=4096, batch %d): %.1f s "
                 "(%.2f images/s)\n", batch, s, 2 * batch / s);
   }
