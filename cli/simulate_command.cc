@@ -1,4 +1,6 @@
 // radarplace simulate: writes a synthetic city's forays in the Oxford layout.
+#include <malloc.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <thread>
@@ -39,6 +41,11 @@ int RunSimulate(const std::vector<std::string>& args) {
     std::fprintf(stderr, "radarplace simulate: --seed and --threads must be non-negative\n");
     return 2;
   }
+  // Every scan allocates and frees a few MB; above glibc's default mmap threshold
+  // each one is a fresh mapping that page-faults in again. Keeping them on the heap
+  // cuts the run's CPU time by about a fifth (measured on the tiny preset).
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   radarplace::sim::SimulationOptions options;
   options.out_dir = parser.Get("out");
   options.preset = *preset;

@@ -349,7 +349,7 @@ absl::StatusOr<SimulationSummary> Simulate(const SimulationOptions& options) {
                            {"noise_db", plan.scene.noise_db}, {"parked_cars", plan.scene.parked.size()},
                            {"moving_vehicles", plan.scene.moving.size()}});
   }
-  j["timing_s"] = {{"world", summary.world_s}, {"render", summary.render_s}};
+  // No timings here: the whole output directory is a function of preset and seed.
   std::ofstream out(options.out_dir + "/simulation.json");
   out << j.dump(2) << "\n";
   if (!out) return absl::InternalError(absl::StrCat("cannot write ", options.out_dir, "/simulation.json"));
