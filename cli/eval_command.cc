@@ -57,6 +57,7 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("recall-boundary", "METRES", "Recall@N boundary (default 25)")
       .Option("rpt-max-heading", "DEGREES", "rpt/rev split on heading difference (default 90)")
       .Option("sc-candidates", "K", "Scan Context ring-key candidates, 0 = all (default 25)")
+      .Option("variance-floor", "V", "lower clamp of family variances in KL", "1e-6")
       .Option("batch", "N", "scans per model call", "16")
       .Option("threads", "N", "decode/describe worker threads", "2")
       .Option("model-threads", "N", "libtorch intra-op threads (0: all cores)", "0")
@@ -155,9 +156,12 @@ int RunEval(const std::vector<std::string>& args) {
     eo.threads = static_cast<int>(*threads);
     eo.seed = static_cast<uint64_t>(*seed);
     eo.show_progress = !quiet;
-    auto results = eval::EvaluateModel(*map, *query, **embedder,
-                                       {{*metric, parser.Has("name") ? parser.Get("name") : method}},
-                                       eo, options);
+    auto floor = parser.GetDouble("variance-floor");
+    if (!floor.ok() || !(*floor > 0)) return usage("--variance-floor: expected a positive number");
+    auto results = eval::EvaluateModel(
+        *map, *query, **embedder,
+        {{*metric, parser.Has("name") ? parser.Get("name") : method, static_cast<float>(*floor)}},
+        eo, options);
     if (!results.ok()) return Fail(results.status());
     result = std::move(results->front());
   }

@@ -189,7 +189,9 @@ absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
      << " m; PR boundaries";
   for (double b : e.options.boundaries_m) md << " " << Key(b) << " m";
   md << "; rpt when |Δyaw| < " << Key(e.options.rpt_max_heading_deg) << "°\n"
-     << "- time: " << Num(r.seconds) << " s\n\n";
+     << "- time: " << Num(r.seconds) << " s\n";
+  for (const std::string& n : r.notes) md << "- " << n << "\n";
+  md << "\n";
   md << "Recall and Recall@P in %. Recall@N counts only queries with a true map scan ("
      << "all " << (e.RecallN(Category::kAll) ? e.RecallN(Category::kAll)->num_queries : 0)
      << ", rpt " << (e.RecallN(Category::kRpt) ? e.RecallN(Category::kRpt)->num_queries : 0)

@@ -37,6 +37,7 @@ struct MethodResult {
   std::vector<float> distances;  // query-major nq × nm
   Evaluation evaluation;
   double seconds = 0;  // time spent describing and matching
+  std::vector<std::string> notes;  // settings and diagnostics listed in report.md
   MatrixInput input() const { return {distances.data(), &query_poses, &map_poses}; }
 };
 

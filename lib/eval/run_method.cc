@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 
 #include "absl/strings/str_cat.h"
 
@@ -41,7 +42,8 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
                                                 const ForayEmbeddings& map_embeddings,
                                                 const ForayEmbeddings& query_embeddings,
                                                 place::Metric metric, const std::string& name,
-                                                const EvalOptions& options) {
+                                                const EvalOptions& options,
+                                                float variance_floor) {
   if (auto s = RequireGroundTruth(map); !s.ok()) return s;
   if (auto s = RequireGroundTruth(query); !s.ok()) return s;
   if (map_embeddings.rows != static_cast<int64_t>(map.size()) ||
@@ -52,14 +54,36 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
   }
   const auto t0 = std::chrono::steady_clock::now();
   MethodResult r = Skeleton(map, query, name, place::MetricName(metric));
+  place::DistanceMatrixOptions dm;
+  dm.variance_floor = variance_floor;
+  if (place::MetricUsesVariance(metric)) {
+    r.notes.push_back(absl::StrCat("variance floor ", variance_floor));
+    r.notes.push_back("map " + DescribeVariances(map_embeddings, variance_floor));
+    r.notes.push_back("query " + DescribeVariances(query_embeddings, variance_floor));
+  }
   if (auto s = place::DistanceMatrix(metric, query_embeddings.View(metric),
-                                     map_embeddings.View(metric), &r.distances);
+                                     map_embeddings.View(metric), &r.distances, dm);
       !s.ok()) {
     return s;
   }
   r.evaluation = Evaluate(r.input(), options);
   r.seconds = SecondsSince(t0);
   return r;
+}
+
+std::string DescribeVariances(const ForayEmbeddings& e, float variance_floor) {
+  if (e.variance.empty()) return "";
+  // A strided sample keeps this cheap on large forays.
+  std::vector<float> v;
+  const size_t step = std::max<size_t>(1, e.variance.size() / 200000);
+  for (size_t k = 0; k < e.variance.size(); k += step) v.push_back(e.variance[k]);
+  std::sort(v.begin(), v.end());
+  const size_t below = std::lower_bound(v.begin(), v.end(), variance_floor) - v.begin();
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "family variance: median %.3g, 10th pct %.3g, 90th pct %.3g, %.1f%% below floor",
+                v[v.size() / 2], v[v.size() / 10], v[v.size() * 9 / 10], 100.0 * below / v.size());
+  return buf;
 }
 
 absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
@@ -85,7 +109,8 @@ absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
   const double embed_seconds = SecondsSince(t0);
   std::vector<MethodResult> out;
   for (const NamedMetric& m : metrics) {
-    auto r = EvaluateEmbeddings(map, query, *me, *qe, m.metric, m.name, options);
+    auto r = EvaluateEmbeddings(map, query, *me, *qe, m.metric, m.name, options,
+                                m.variance_floor);
     if (!r.ok()) return r.status();
     r->seconds += embed_seconds;
     out.push_back(std::move(*r));

@@ -28,11 +28,17 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
                                                 const ForayEmbeddings& map_embeddings,
                                                 const ForayEmbeddings& query_embeddings,
                                                 place::Metric metric, const std::string& name,
-                                                const EvalOptions& options);
+                                                const EvalOptions& options,
+                                                float variance_floor = place::kDefaultVarianceFloor);
+
+// "family variance: median …, 10th/90th percentile …, share below the floor …": the scale
+// a variance floor must be judged against. Empty without families.
+std::string DescribeVariances(const ForayEmbeddings& e, float variance_floor);
 
 struct NamedMetric {
   place::Metric metric;
   std::string name;  // e.g. "vTR2" (cosine), "KL-vTR2" (kl)
+  float variance_floor = place::kDefaultVarianceFloor;  // KL metrics only
 };
 // Embeds both forays once with `embedder` (families only when a metric needs them) and
 // scores every metric on those embeddings.
