@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "nlohmann/json.hpp"
 #include "tests/client/fake_map_service.h"
@@ -58,8 +59,10 @@ TEST(ClientCliTest, TeachLocalizeManageAndLoadTest) {
   auto server = StartTestServer();
   const std::string target = " --target " + server->target();
   const std::string op = target + " --token " + kOperatorToken;
-  const std::string out = ::testing::TempDir() + "/cli-matches.csv";
-  const std::string summary = ::testing::TempDir() + "/cli-summary.json";
+  // Per-process names: CTest may run several of these binaries at once.
+  const std::string stem = ::testing::TempDir() + "/cli-" + std::to_string(::getpid());
+  const std::string out = stem + "-matches.csv";
+  const std::string summary = stem + "-summary.json";
 
   CliRun teach = Client("teach --route street --foray " + World().teach + op);
   ASSERT_EQ(teach.exit_code, 0) << teach.output;
@@ -67,7 +70,7 @@ TEST(ClientCliTest, TeachLocalizeManageAndLoadTest) {
   EXPECT_TRUE(Contains(teach.output, "MB/s")) << teach.output;
 
   // Global flags before the command, a vehicle token from a file.
-  const std::string token_file = ::testing::TempDir() + "/vehicle.token";
+  const std::string token_file = stem + "-vehicle.token";
   std::ofstream(token_file) << kVehicleToken << "\n";
   CliRun localize = Client("--target " + server->target() + " --token-file " + token_file +
                         " localize --route street --foray " + World().query + " --stream --window 4"
