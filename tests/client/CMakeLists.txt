@@ -26,9 +26,12 @@ add_test(NAME client_demo_tiny
                  ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/demo_tiny)
 set_tests_properties(client_demo_tiny PROPERTIES LABELS "integration;demo" TIMEOUT 600)
 
-# tests/CMakeLists.txt lists lib/server/client modules only; the deployment checks
-# live beside them in tests/deploy.
-add_subdirectory(${PROJECT_SOURCE_DIR}/tests/deploy ${PROJECT_BINARY_DIR}/tests/deploy)
+# The deployment checks live in tests/deploy; tests/CMakeLists.txt lists the lib,
+# server and client modules, so add it from here unless that list names it.
+file(READ ${PROJECT_SOURCE_DIR}/tests/CMakeLists.txt radarplace_tests_list)
+if(NOT radarplace_tests_list MATCHES "deploy")
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/deploy ${PROJECT_BINARY_DIR}/tests/deploy)
+endif()
 
 # The client binaries link neither libtorch nor FAISS.
 if(TARGET radarplace-client AND TARGET radarplace-health-probe)
