@@ -94,6 +94,9 @@ absl::StatusOr<std::unique_ptr<EmbeddingSource>> MakeRemoteEmbeddingSource(
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(options.max_message_bytes);
   args.SetMaxSendMessageSize(options.max_message_bytes);
+  // Embedding replicas sit behind a headless Service: resolve every pod and spread
+  // calls over them, instead of pinning all of this shard's calls to one HTTP/2 connection.
+  args.SetLoadBalancingPolicyName("round_robin");
   auto channel = grpc::CreateCustomChannel(options.target, credentials, args);
   return std::unique_ptr<EmbeddingSource>(
       std::make_unique<RemoteEmbeddingSource>(channel, options.bearer_token));
