@@ -76,12 +76,10 @@ TORCH_MODULE(Bottleneck);
 torch::Tensor FunctionalDropout(const torch::Tensor& x, double p, bool active,
                                 std::optional<at::Generator> generator) {
   if (!active || p <= 0) return x;
-  auto mask = torch::empty_like(x);
-  if (generator.has_value()) {
-    mask.bernoulli_(1.0 - p, *generator);
-  } else {
-    mask.bernoulli_(1.0 - p);
-  }
+  // Without a generator, libtorch's fused kernel (training flag given explicitly, never
+  // the module's state) is the cheaper way to the same inverted dropout.
+  if (!generator.has_value()) return torch::dropout(x, p, /*train=*/true);
+  auto mask = torch::empty_like(x).bernoulli_(1.0 - p, *generator);
   return x * mask * (1.0 / (1.0 - p));
 }
 
