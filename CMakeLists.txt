@@ -56,19 +56,22 @@ function(radarplace_library name)
   target_link_libraries(${name} ${ARG_DEPS})
 endfunction()
 
-# radarplace_test(NAME SOURCES... DEPS ...) — one GoogleTest executable, tests discovered by CTest.
+# radarplace_test(NAME SOURCES... DEPS ... [NO_DISCOVER]) — one GoogleTest executable whose
+# tests CTest discovers; NO_DISCOVER for suites that a wrapper script runs with their fixtures.
 function(radarplace_test name)
   if(NOT RADARPLACE_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "NO_DISCOVER" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_compile_options(${name} PRIVATE ${RADARPLACE_WARNINGS})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE
     RADARPLACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RADARPLACE_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS "${ARG_LABELS}")
+  if(NOT ARG_NO_DISCOVER)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS "${ARG_LABELS}")
+  endif()
 endfunction()
 
 add_subdirectory(lib)

@@ -18,10 +18,11 @@ if(RADARPLACE_BUILD_TESTS)
 endif()
 
 # The same server with a real model and simulated forays (made on first run, cached).
+# Only real_model_test.sh runs it, after making its fixtures.
 radarplace_test(server_real_model_test
   SOURCES real_model_test.cc test_support.cc
   DEPS radarplace_server_lib radarplace_server_testing radarplace_client
-  LABELS slow)
+  LABELS slow NO_DISCOVER)
 if(RADARPLACE_BUILD_TESTS)
   add_test(NAME server_real_model_fixture_test
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/real_model_test.sh ${PROJECT_BINARY_DIR}
