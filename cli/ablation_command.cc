@@ -54,15 +54,7 @@ int RunAblation(const std::vector<std::string>& args) {
       .Option("loader-threads", "N", "threads preparing training batches / decoding scans", "2")
       .Flag("reuse-models", "skip training a strategy whose OUT/models/<strategy> exists")
       .Flag("quiet", "no progress output");
-  if (absl::Status s = parser.Parse(args); !s.ok()) {
-    std::fprintf(stderr, "radarplace ablation: %s\n\n%s", std::string(s.message()).c_str(),
-                 parser.Usage().c_str());
-    return 2;
-  }
-  if (parser.help_requested()) {
-    std::printf("%s", parser.Usage().c_str());
-    return 0;
-  }
+  if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   auto usage = [&](const std::string& msg) {
     std::fprintf(stderr, "radarplace ablation: %s\n\n%s", msg.c_str(), parser.Usage().c_str());
     return 2;

@@ -64,15 +64,7 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("device", "NAME", "cpu or cuda", "cpu")
       .Option("seed", "N", "dropout seed", "1")
       .Flag("quiet", "no progress output");
-  if (absl::Status s = parser.Parse(args); !s.ok()) {
-    std::fprintf(stderr, "radarplace eval: %s\n\n%s", std::string(s.message()).c_str(),
-                 parser.Usage().c_str());
-    return 2;
-  }
-  if (parser.help_requested()) {
-    std::printf("%s", parser.Usage().c_str());
-    return 0;
-  }
+  if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   auto usage = [&](const std::string& msg) {
     std::fprintf(stderr, "radarplace eval: %s\n\n%s", msg.c_str(), parser.Usage().c_str());
     return 2;

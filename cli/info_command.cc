@@ -14,15 +14,7 @@ int RunInfo(const std::vector<std::string>& args) {
   parser.Positional("foray", "foray folder (Oxford: radar.timestamps + radar/; MulRan: "
                              "sensor_data/radar/polar/)")
       .Flag("no-scan", "do not decode the first scan (skips the scan-shape line)");
-  if (absl::Status s = parser.Parse(args); !s.ok()) {
-    std::fprintf(stderr, "%s\n\n%s", std::string(s.message()).c_str(),
-                 parser.Usage().c_str());
-    return 2;
-  }
-  if (parser.help_requested()) {
-    std::printf("%s", parser.Usage().c_str());
-    return 0;
-  }
+  if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   absl::StatusOr<radar::Foray> foray = radar::Foray::Open(parser.Get("foray"));
   if (!foray.ok()) {
     std::fprintf(stderr, "radarplace info: %s\n", std::string(foray.status().message()).c_str());

@@ -24,15 +24,7 @@ int RunRender(const std::vector<std::string>& args) {
       .Option("out", "PNG", "output image", "", /*required=*/true)
       .Option("width", "W", "Cartesian image width in pixels", "256")
       .Option("resolution", "M", "Cartesian metres per pixel", "0.5");
-  if (absl::Status s = parser.Parse(args); !s.ok()) {
-    std::fprintf(stderr, "%s\n\n%s", std::string(s.message()).c_str(),
-                 parser.Usage().c_str());
-    return 2;
-  }
-  if (parser.help_requested()) {
-    std::printf("%s", parser.Usage().c_str());
-    return 0;
-  }
+  if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   absl::StatusOr<int64_t> index = parser.GetInt("scan");
   absl::StatusOr<int64_t> width = parser.GetInt("width");
   absl::StatusOr<double> resolution = parser.GetDouble("resolution");

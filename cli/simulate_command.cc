@@ -20,14 +20,7 @@ int RunSimulate(const std::vector<std::string>& args) {
       .Option("seed", "N", "world and foray seed", "1")
       .Option("threads", "N", "render threads (0: all cores)", "0")
       .Flag("quiet", "no progress bar");
-  if (auto s = parser.Parse(args); !s.ok()) {
-    std::fprintf(stderr, "%s\n\n%s", std::string(s.message()).c_str(), parser.Usage().c_str());
-    return 2;
-  }
-  if (parser.help_requested()) {
-    std::fprintf(stdout, "%s", parser.Usage().c_str());
-    return 0;
-  }
+  if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   auto preset = radarplace::sim::PresetByName(parser.Get("preset"));
   auto seed = parser.GetInt("seed");
   auto threads = parser.GetInt("threads");

@@ -47,11 +47,7 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("seed", "N", "random seed (weights, batches, dropout)", "1")
       .Flag("resume", "continue from DIR/checkpoint if it exists")
       .Flag("quiet", "no progress output");
-  if (absl::Status s = parser.Parse(args); !s.ok()) return Usage(parser, std::string(s.message()));
-  if (parser.help_requested()) {
-    std::printf("%s", parser.Usage().c_str());
-    return 0;
-  }
+  if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   train::TrainOptions o;
   o.train_forays = parser.GetList("train");
   o.out_dir = parser.Get("out");

@@ -1,5 +1,6 @@
 #include "lib/common/arg_parser.h"
 
+#include <cstdio>
 #include <sstream>
 
 #include "absl/strings/numbers.h"
@@ -119,6 +120,18 @@ absl::Status ArgParser::Parse(const std::vector<std::string>& args) {
     }
   }
   return absl::OkStatus();
+}
+
+std::optional<int> ArgParser::ParseOrExitCode(const std::vector<std::string>& args) {
+  if (absl::Status status = Parse(args); !status.ok()) {
+    std::fprintf(stderr, "%s\n\n%s", std::string(status.message()).c_str(), Usage().c_str());
+    return 2;
+  }
+  if (help_requested_) {
+    std::printf("%s", Usage().c_str());
+    return 0;
+  }
+  return std::nullopt;
 }
 
 std::string ArgParser::Usage() const {

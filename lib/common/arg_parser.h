@@ -9,6 +9,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,11 @@ class ArgParser {
   // Parses argv[first..argc). "--help"/"-h" sets help_requested() and returns OK.
   absl::Status Parse(int argc, char** argv, int first = 1);
   absl::Status Parse(const std::vector<std::string>& args);
+
+  // For a command's entry point: parses `args`; on an error prints it and the usage to
+  // stderr and returns 2, on --help prints the usage to stdout and returns 0; returns
+  // nullopt when the command should go on.
+  std::optional<int> ParseOrExitCode(const std::vector<std::string>& args);
 
   bool help_requested() const { return help_requested_; }
   std::string Usage() const;

@@ -64,3 +64,15 @@ TEST(ArgParserTest, HelpAndPositionals) {
 
 }  // namespace
 }  // namespace radarplace
+
+namespace radarplace {
+namespace {
+
+TEST(ArgParserTest, ParseOrExitCodeTellsACommandWhetherToGoOn) {
+  EXPECT_EQ(MakeParser().ParseOrExitCode({"--train", "a", "--out", "x", "--bogus"}), 2);
+  EXPECT_EQ(MakeParser().ParseOrExitCode({"--help"}), 0);
+  EXPECT_EQ(MakeParser().ParseOrExitCode({"--train", "a", "--out", "x"}), std::nullopt);
+}
+
+}  // namespace
+}  // namespace radarplace
