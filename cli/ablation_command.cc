@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "cli/command.h"
 #include "lib/common/arg_parser.h"
@@ -140,9 +141,13 @@ int RunAblation(const std::vector<std::string>& args) {
       std::fprintf(stderr, "== training %s\n", strategy.c_str());
       auto trained = train::Train(o);
       if (!trained.ok()) return Fail(trained.status());
+      // Epoch means, in order; the per-step curve is in models/<strategy>/train_log.csv.
+      std::vector<std::string> means;
+      for (double loss : trained->epoch_losses) means.push_back(absl::StrFormat("%.3f", loss));
       training_lines.push_back(absl::StrCat(
-          "- ", strategy, ": ", trained->steps_done, " steps, loss ", trained->first_loss, " → ",
-          trained->final_loss, ", ", static_cast<int>(trained->seconds), " s"));
+          "- ", strategy, ": ", trained->steps_done, " steps, mean loss per epoch ",
+          absl::StrJoin(means, ", "), " (steps in models/", strategy, "/train_log.csv), ",
+          static_cast<int>(trained->seconds), " s"));
     } else {
       training_lines.push_back(absl::StrCat("- ", strategy, ": reused ", o.out_dir));
     }
