@@ -43,6 +43,10 @@ if(RADARPLACE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
 endif()
 
+# Scratch space for tests (see radarplace_test).
+set(RADARPLACE_TEST_TMPDIR ${PROJECT_BINARY_DIR}/test-tmp)
+file(MAKE_DIRECTORY ${RADARPLACE_TEST_TMPDIR})
+
 # Warnings for our own code only.
 set(RADARPLACE_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
@@ -70,7 +74,9 @@ function(radarplace_test name)
     RADARPLACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RADARPLACE_BINARY_DIR="${PROJECT_BINARY_DIR}")
   if(NOT ARG_NO_DISCOVER)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS "${ARG_LABELS}")
+    # testing::TempDir() points into the build tree, so test data goes away with it.
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS "${ARG_LABELS}"
+                         ENVIRONMENT "TEST_TMPDIR=${RADARPLACE_TEST_TMPDIR}")
   endif()
 endfunction()
 
