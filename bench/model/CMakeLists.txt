@@ -1,6 +1,6 @@
 # Model benchmarks: architecture check against torchvision; MC-dropout family cost.
 foreach(bench architecture_check family_bench)
   add_executable(${bench} ${bench}.cc)
-  target_link_libraries(${bench} PRIVATE radarplace_model)
+  target_link_libraries(${bench} PRIVATE radarplace_model radarplace_common)
   target_compile_definitions(${bench} PRIVATE RADARPLACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()

@@ -10,8 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "lib/common/arg_parser.h"
 #include "lib/model/embedder.h"
 #include "lib/model/model_folder.h"
+#include "lib/model/network_config.h"
 #include "lib/model/networks.h"
 
 namespace {
@@ -62,26 +64,29 @@ void Compare(const std::string& label, const NetworkConfig& config, int n, int r
 }  // namespace
 
 int main(int argc, char** argv) {
-  int threads = 2, reps = 9;
-  bool paper = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
-    else if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
-    else if (a == "--paper") paper = true;
-    else {
-      std::fprintf(stderr, "usage: family_bench [--threads N] [--reps R] [--paper]\n");
+  radarplace::ArgParser parser(
+      "family_bench", "Cost of a T=24 MC-dropout family over one deterministic pass, same run.");
+  parser.Option("threads", "N", "libtorch intra-op threads", "2")
+      .Option("reps", "N", "timed repetitions per side", "9")
+      .Flag("paper", "also time the paper preset (VGG-19, W=256, d=4096)");
+  if (auto exit_code = parser.ParseOrExitCode(std::vector<std::string>(argv + 1, argv + argc))) {
+    return *exit_code;
+  }
+  const auto threads_arg = parser.GetInt("threads");
+  const auto reps_arg = parser.GetInt("reps");
+  for (const auto* value : {&threads_arg, &reps_arg}) {
+    if (!value->ok()) {
+      std::fprintf(stderr, "%s\n", std::string(value->status().message()).c_str());
       return 2;
     }
   }
+  const int threads = static_cast<int>(*threads_arg);
+  const int reps = static_cast<int>(*reps_arg);
+  const bool paper = parser.GetBool("paper");
   NetworkConfig lite;
   Compare("lite (W=128, d=256)", lite, 16, reps, threads);
   if (paper) {
-    NetworkConfig vgg;
-    vgg.backbone = "vgg19";
-    vgg.width = 256;
-    vgg.metres_per_pixel = 0.5;
-    vgg.dim = 4096;
+    const NetworkConfig vgg = radarplace::model::PresetConfig("paper").value();
     Compare("paper (VGG-19, W=256, d=4096)", vgg, 1, std::max(3, reps / 3), threads);
   }
   return 0;

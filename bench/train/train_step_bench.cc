@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "lib/common/arg_parser.h"
+#include "lib/model/network_config.h"
 #include "lib/model/networks.h"
 #include "lib/train/instance_loss.h"
 
@@ -54,18 +56,25 @@ double PythonImagesPerSecond(int threads, int steps) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int threads = 2, steps = 10;
-  bool paper = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
-    else if (a == "--steps" && i + 1 < argc) steps = std::atoi(argv[++i]);
-    else if (a == "--paper") paper = true;
-    else {
-      std::fprintf(stderr, "usage: train_step_bench [--threads N] [--steps S] [--paper]\n");
+  radarplace::ArgParser parser(
+      "train_step_bench", "One lite training step in C++ libtorch vs the same step in PyTorch.");
+  parser.Option("threads", "N", "libtorch intra-op threads", "2")
+      .Option("steps", "N", "timed training steps per round", "10")
+      .Flag("paper", "also time the paper preset (VGG-19, W=256, d=4096)");
+  if (auto exit_code = parser.ParseOrExitCode(std::vector<std::string>(argv + 1, argv + argc))) {
+    return *exit_code;
+  }
+  const auto threads_arg = parser.GetInt("threads");
+  const auto steps_arg = parser.GetInt("steps");
+  for (const auto* value : {&threads_arg, &steps_arg}) {
+    if (!value->ok()) {
+      std::fprintf(stderr, "%s\n", std::string(value->status().message()).c_str());
       return 2;
     }
   }
+  const int threads = static_cast<int>(*threads_arg);
+  const int steps = static_cast<int>(*steps_arg);
+  const bool paper = parser.GetBool("paper");
   torch::set_num_threads(threads);
   const int batch = 12;
   NetworkConfig lite;  // lite preset: W=128, d=256
@@ -83,11 +92,7 @@ int main(int argc, char** argv) {
   std::printf("  PyTorch       %8.1f images/s\n", py_rate);
   if (py_rate > 0) std::printf("  ratio C++/PyTorch  %.2fx\n", cpp_rate / py_rate);
   if (paper) {
-    NetworkConfig vgg;
-    vgg.backbone = "vgg19";
-    vgg.width = 256;
-    vgg.metres_per_pixel = 0.5;
-    vgg.dim = 4096;
+    const NetworkConfig vgg = radarplace::model::PresetConfig("paper").value();
     const double s = MedianStepSeconds(vgg, batch, 1, 0);  // one cold step: minutes on a CPU
     std::printf("paper preset training step (VGG-19, W=256, d=4096, batch %d): %.1f s "
                 "(%.2f images/s)\n", batch, s, 2 * batch / s);
