@@ -42,10 +42,11 @@ def main():
     p.add_argument("--width", type=int, default=128)
     p.add_argument("--dim", type=int, default=256)
     p.add_argument("--batch", type=int, default=12)
+    p.add_argument("--dropout", type=float, default=0.1)  # the lite preset's
     a = p.parse_args()
     torch.set_num_threads(a.threads)
     torch.manual_seed(1)
-    net = radarplace_nets.EmbeddingNet(a.backbone, a.dim, 0.5)
+    net = radarplace_nets.EmbeddingNet(a.backbone, a.dim, a.dropout)
     net.train()
     opt = torch.optim.Adam(net.parameters(), lr=3e-4)
     x = torch.rand(2 * a.batch, 1, a.width, a.width)

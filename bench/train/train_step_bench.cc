@@ -1,6 +1,9 @@
 // One training step (forward of 2m images, instance loss, backward, Adam) of the lite
 // model in C++, side by side with the same model and step in PyTorch
 // (python/bench_train_step.py) at the same thread count; optionally the paper preset.
+// C++ runs twice: with the tensor memory pool the trainer installs, and with libtorch's
+// default allocator, to show what the pool is worth; PyTorch runs as a researcher would
+// run it, and once with glibc tuned to keep freed memory (the pool's effect, by other means).
 //
 //   train_step_bench [--threads N] [--steps S] [--paper]
 #include <algorithm>
@@ -11,9 +14,12 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "lib/common/arg_parser.h"
 #include "lib/model/network_config.h"
 #include "lib/model/networks.h"
+#include "lib/model/tensor_memory_pool.h"
 #include "lib/train/instance_loss.h"
 
 namespace {
@@ -41,17 +47,23 @@ double MedianStepSeconds(const NetworkConfig& config, int batch, int steps, int 
   return times[times.size() / 2];
 }
 
-double PythonImagesPerSecond(int threads, int steps) {
-  const std::string cmd = std::string("/usr/bin/python3 ") + RADARPLACE_SOURCE_DIR +
-                          "/python/bench_train_step.py --threads " + std::to_string(threads) +
-                          " --steps " + std::to_string(steps);
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
+// Runs `command` and returns the value of its `images_per_s` line (0 when it printed none).
+double ChildImagesPerSecond(const std::string& command) {
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
   if (!pipe) return 0;
   char line[256];
   double value = 0;
   while (std::fgets(line, sizeof line, pipe.get())) std::sscanf(line, "images_per_s %lf", &value);
   return value;
 }
+
+// One contender of the comparison, each measured in a process of its own so that the
+// allocator one installs cannot help or hinder another.
+struct Contender {
+  const char* label;
+  std::string command;
+  double best_rate = 0;
+};
 
 }  // namespace
 
@@ -60,7 +72,8 @@ int main(int argc, char** argv) {
       "train_step_bench", "One lite training step in C++ libtorch vs the same step in PyTorch.");
   parser.Option("threads", "N", "libtorch intra-op threads", "2")
       .Option("steps", "N", "timed training steps per round", "10")
-      .Flag("paper", "also time the paper preset (VGG-19, W=256, d=4096)");
+      .Flag("paper", "also time the paper preset (VGG-19, W=256, d=4096)")
+      .Option("child", "ALLOCATOR", "internal: time C++ steps alone with 'pool' or 'default'", "");
   if (auto exit_code = parser.ParseOrExitCode(std::vector<std::string>(argv + 1, argv + argc))) {
     return *exit_code;
   }
@@ -78,24 +91,45 @@ int main(int argc, char** argv) {
   torch::set_num_threads(threads);
   const int batch = 12;
   NetworkConfig lite;  // lite preset: W=128, d=256
-  // Alternate C++ and Python rounds and keep each side's best, so that load from other
-  // processes on a shared machine does not favour whichever ran in a quiet moment.
-  double cpp_step = 1e9, py_rate = 0;
-  for (int round = 0; round < 2; ++round) {
-    cpp_step = std::min(cpp_step, MedianStepSeconds(lite, batch, steps, 2));
-    py_rate = std::max(py_rate, PythonImagesPerSecond(threads, steps));
+  if (const std::string child = parser.Get("child"); !child.empty()) {
+    if (child == "pool") radarplace::model::InstallTensorMemoryPool(size_t{8192} << 20);
+    std::printf("images_per_s %.3f\n", 2 * batch / MedianStepSeconds(lite, batch, steps, 2));
+    return 0;
   }
-  const double cpp_rate = 2 * batch / cpp_step;
-  std::printf("lite training step (batch %d = %d images, W=128, d=256, %d threads, median of %d, best of 2 alternating rounds)\n",
+  const std::string flags = " --threads " + std::to_string(threads) + " --steps " +
+                            std::to_string(steps);
+  const std::string self = "/proc/" + std::to_string(getpid()) + "/exe";
+  const std::string python =
+      std::string("/usr/bin/python3 ") + RADARPLACE_SOURCE_DIR + "/python/bench_train_step.py";
+  std::vector<Contender> contenders = {
+      {"C++ libtorch, tensor memory pool (as radarplace trains)",
+       "RADARPLACE_TENSOR_POOL_MB= " + self + " --child pool" + flags},
+      {"C++ libtorch, libtorch's default allocator", self + " --child default" + flags},
+      {"PyTorch from Python (as a researcher runs it)", python + flags},
+      {"PyTorch, glibc told to keep freed memory", "MALLOC_MMAP_THRESHOLD_=33554432 "
+       "MALLOC_TRIM_THRESHOLD_=17179869184 " + python + flags},
+  };
+  // Alternate the contenders round by round and keep each one's best, so that load from
+  // other processes on a shared machine does not favour whichever ran in a quiet moment.
+  for (int round = 0; round < 2; ++round) {
+    for (auto& c : contenders) c.best_rate = std::max(c.best_rate, ChildImagesPerSecond(c.command));
+  }
+  std::printf("lite training step (batch %d = %d images, W=128, d=256, %d threads, median of %d "
+              "steps, best of 2 alternating rounds, one process each)\n",
               batch, 2 * batch, threads, steps);
-  std::printf("  C++ libtorch  %8.1f images/s  (%.3f s/step)\n", cpp_rate, cpp_step);
-  std::printf("  PyTorch       %8.1f images/s\n", py_rate);
-  if (py_rate > 0) std::printf("  ratio C++/PyTorch  %.2fx\n", cpp_rate / py_rate);
+  const double pytorch = contenders[2].best_rate;
+  for (const auto& c : contenders) {
+    std::printf("  %-56s %8.1f images/s", c.label, c.best_rate);
+    if (pytorch > 0) std::printf("  %.2fx PyTorch", c.best_rate / pytorch);
+    std::printf("\n");
+  }
   if (paper) {
     const NetworkConfig vgg = radarplace::model::PresetConfig("paper").value();
-    const double s = MedianStepSeconds(vgg, batch, 1, 0);  // one cold step: minutes on a CPU
-    std::printf("paper preset training step (VGG-19, W=256, d=4096, batch %d): %.1f s "
-                "(%.2f images/s)\n", batch, s, 2 * batch / s);
+    radarplace::model::InstallTensorMemoryPool(size_t{8192} << 20);
+    // One warm-up step fills the pool, then one timed step: minutes on a CPU.
+    const double s = MedianStepSeconds(vgg, batch, 1, 1);
+    std::printf("paper preset training step (VGG-19, W=256, d=4096, batch %d, tensor memory "
+                "pool): %.1f s (%.2f images/s)\n", batch, s, 2 * batch / s);
   }
   return 0;
 }

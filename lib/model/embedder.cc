@@ -11,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "lib/model/model_folder.h"
 #include "lib/model/model_manifest.h"
+#include "lib/model/tensor_memory_pool.h"
 
 namespace radarplace::model {
 namespace {
@@ -180,6 +181,8 @@ absl::StatusOr<std::unique_ptr<Embedder>> LoadEmbedder(const std::string& model_
   auto device = ParseDevice(options.device);
   if (!device.ok()) return device.status();
   ApplyThreads(options.threads);
+  // Embedding batches reuse the same activation buffers; keep up to 1 GiB of them.
+  EnsureTensorMemoryPool(/*default_mib=*/1024);
   if (manifest->runtime == "native") {
     auto net = LoadNativeNetwork(model_dir, *manifest);
     if (!net.ok()) return net.status();

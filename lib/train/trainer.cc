@@ -18,6 +18,7 @@
 #include "lib/common/progress.h"
 #include "lib/model/model_folder.h"
 #include "lib/model/networks.h"
+#include "lib/model/tensor_memory_pool.h"
 #include "lib/radar/foray.h"
 #include "lib/train/batch_loader.h"
 #include "lib/train/batch_sampler.h"
@@ -232,6 +233,9 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   const int threads = o.threads > 0 ? o.threads
                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   torch::set_num_threads(threads);
+  // Every step allocates the same activation and gradient buffers; reusing them instead of
+  // faulting fresh pages in from the kernel makes a CPU step 2-3x faster.
+  model::EnsureTensorMemoryPool(/*default_mib=*/8192);
   const torch::Device device(o.device == "cuda" ? torch::kCUDA : torch::kCPU);
   torch::manual_seed(o.seed);  // initial weights
   model::EmbeddingNet net(setup.config);

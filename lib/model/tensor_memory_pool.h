@@ -1,0 +1,56 @@
+// A process-wide cache of large CPU tensor buffers.
+//
+// Why: a training step or an embedding batch allocates the same large activation and
+// gradient buffers every time (tens to hundreds of MiB). glibc hands blocks above its mmap
+// threshold back to the kernel on free, so every step pays a page fault per 4 KiB page
+// to get them again; on the 2-core machines this project runs on, that tripled the time
+// of a lite training step. The pool keeps freed large buffers (by size class) for the
+// next request, backs them with transparent huge pages where the kernel allows it, and
+// leaves small allocations to libtorch's aligned malloc.
+//
+// Installed once per process by the trainer (cap 8 GiB) and by LoadEmbedder (1 GiB); the
+// environment variable RADARPLACE_TENSOR_POOL_MB overrides the cap on cached (free, kept)
+// bytes for every caller, and 0 turns the pool off. Buffers in use are never limited by
+// the cap: it bounds only what is kept beyond the working set. Thread-safe. Torch-free.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace radarplace::model {
+
+struct TensorMemoryPoolStats {
+  bool installed = false;
+  size_t max_cached_bytes = 0;
+  size_t cached_bytes = 0;     // free blocks kept for reuse
+  size_t in_use_bytes = 0;     // pooled blocks handed out and not yet freed
+  uint64_t reused = 0;         // large requests served from the cache
+  uint64_t mapped = 0;         // large requests that needed fresh memory
+  uint64_t released = 0;       // freed blocks returned to the kernel (cache full)
+};
+
+// Requests of at least this many bytes are pooled; smaller ones go to libtorch's aligned malloc.
+inline constexpr size_t kPooledTensorMinBytes = size_t{1} << 20;
+
+// Installs the pool as libtorch's CPU allocator with the given cap, unless one is already
+// installed (then only the cap changes). Tensors allocated before keep their own deleter,
+// so installing at any time is safe.
+void InstallTensorMemoryPool(size_t max_cached_bytes);
+
+// Installs the pool unless it is there, with a cap of RADARPLACE_TENSOR_POOL_MB when that is
+// set, else `default_mib`; a later call with a larger default raises the cap (the
+// environment, when set, always wins). Returns false when the pool is off: the variable is
+// 0, or malformed (reported on stderr once; the pool stays off).
+bool EnsureTensorMemoryPool(size_t default_mib);
+
+// Returns every cached (free) block to the kernel now.
+void ReleaseCachedTensorMemory();
+
+TensorMemoryPoolStats GetTensorMemoryPoolStats();
+
+// The size of the block the pool would use for an n-byte request (n ≥ kPooledTensorMinBytes),
+// header included. Exposed for tests: classes step by 1/16 of the enclosing power of two
+// (whole 4 KiB pages at least), so rounding wastes at most 1/16.
+size_t TensorMemoryPoolBlockSize(size_t n);
+
+}  // namespace radarplace::model
