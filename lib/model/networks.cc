@@ -1,5 +1,10 @@
 #include "lib/model/networks.h"
 
+#include <ATen/CPUGeneratorImpl.h>
+#include <ATen/Parallel.h>
+
+#include <cmath>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -76,11 +81,38 @@ TORCH_MODULE(Bottleneck);
 torch::Tensor FunctionalDropout(const torch::Tensor& x, double p, bool active,
                                 std::optional<at::Generator> generator) {
   if (!active || p <= 0) return x;
-  // Without a generator, libtorch's fused kernel (training flag given explicitly, never
-  // the module's state) is the cheaper way to the same inverted dropout.
-  if (!generator.has_value()) return torch::dropout(x, p, /*train=*/true);
-  auto mask = torch::empty_like(x).bernoulli_(1.0 - p, *generator);
-  return x * mask * (1.0 / (1.0 - p));
+  if (p >= 1) return x * 0;
+  if (!x.is_cpu()) {
+    if (!generator.has_value()) return torch::dropout(x, p, /*train=*/true);
+    auto mask = torch::empty_like(x).bernoulli_(1.0 - p, *generator);
+    return x * mask * (1.0 / (1.0 - p));
+  }
+  return x * DropoutMask(x.sizes(), p, DrawSeed(generator));
+}
+
+uint64_t DrawSeed(std::optional<at::Generator> generator) {
+  at::Generator g = generator.has_value() ? *generator : at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(g.mutex());
+  return at::check_generator<at::CPUGeneratorImpl>(g)->random64();
+}
+
+torch::Tensor DropoutMask(at::IntArrayRef sizes, double p, uint64_t seed) {
+  auto mask = torch::empty(sizes, torch::kFloat32);
+  float* out = mask.data_ptr<float>();
+  const float kept = static_cast<float>(1.0 / (1.0 - p));
+  // Keep iff the draw's top 32 bits are ≥ p·2³², so P(keep) = 1 − p to within 2⁻³².
+  const uint64_t threshold = static_cast<uint64_t>(std::llround(p * 4294967296.0));
+  at::parallel_for(0, mask.numel(), 1 << 14, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      // SplitMix64 evaluated at counter i: the same mask for any thread count or split.
+      uint64_t z = seed + static_cast<uint64_t>(i + 1) * 0x9E3779B97F4A7C15ull;
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+      z ^= z >> 31;
+      out[i] = (z >> 32) >= threshold ? kept : 0.f;
+    }
+  });
+  return mask;
 }
 
 EmbeddingNetImpl::EmbeddingNetImpl(const NetworkConfig& config) : config_(config) {

@@ -64,10 +64,20 @@ class EmbeddingNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(EmbeddingNet);
 
-// Dropout with its own mask RNG: x·mask/(1−p), mask ~ Bernoulli(1−p). Identity when
-// !active or p == 0. Differentiable (the mask is a constant).
+// Inverted dropout: x·mask, mask = Bernoulli(1−p)/(1−p). Identity when !active or p == 0.
+// Differentiable (the mask is a constant). On CPU the mask comes from DropoutMask with one
+// seed drawn from `generator` (reproducible) or libtorch's global generator (follows
+// torch::manual_seed): ~10x cheaper than libtorch's serial bernoulli_, which made up half
+// the extra cost of an MC-dropout family.
 torch::Tensor FunctionalDropout(const torch::Tensor& x, double p, bool active,
                                 std::optional<at::Generator> generator);
+
+// One 64-bit draw from a CPU generator (libtorch's global one when none is given).
+uint64_t DrawSeed(std::optional<at::Generator> generator);
+
+// A float dropout mask of the given shape: each entry 1/(1−p) with probability 1−p, else
+// 0, from a counter-based hash of (seed, index), so the mask depends only on the seed.
+torch::Tensor DropoutMask(at::IntArrayRef sizes, double p, uint64_t seed);
 
 // Total number of elements in the trunk's parameters (the head excluded).
 int64_t TrunkParameterCount(EmbeddingNetImpl& net);

@@ -96,6 +96,40 @@ TEST(NetworksTest, SeededDropoutIsReproducible) {
   EXPECT_TRUE(torch::equal(FunctionalDropout(x, 0.5, false, std::nullopt), x));
 }
 
+TEST(NetworksTest, DropoutMaskKeepsOneMinusPAndDependsOnlyOnTheSeed) {
+  for (double p : {0.1, 0.5, 0.9}) {
+    const auto mask = DropoutMask({1000, 1000}, p, 42);
+    const double kept = (mask > 0).sum().item<double>() / 1e6;
+    EXPECT_NEAR(kept, 1.0 - p, 0.002) << "p=" << p;  // 4 standard errors at p=0.5: 0.002
+    EXPECT_TRUE(torch::all((mask == 0) | (mask == static_cast<float>(1.0 / (1.0 - p))))
+                    .item<bool>());
+    // Inverted dropout keeps the mean: E[mask] = 1.
+    EXPECT_NEAR(mask.mean().item<double>(), 1.0, 0.01 * (1.0 / (1.0 - p))) << "p=" << p;
+  }
+  const int threads = torch::get_num_threads();
+  torch::set_num_threads(1);
+  const auto one = DropoutMask({300, 700}, 0.5, 9);
+  torch::set_num_threads(2);
+  const auto two = DropoutMask({300, 700}, 0.5, 9);
+  torch::set_num_threads(threads);
+  EXPECT_TRUE(torch::equal(one, two));
+  EXPECT_FALSE(torch::equal(one, DropoutMask({300, 700}, 0.5, 10)));
+  // Neighbouring entries and rows are not correlated: the two halves of a row agree about
+  // as often as chance (p = 0.5: half the time).
+  const auto a = one.slice(1, 0, 350) > 0, b = one.slice(1, 350, 700) > 0;
+  EXPECT_NEAR((a == b).to(torch::kFloat).mean().item<double>(), 0.5, 0.01);
+}
+
+TEST(NetworksTest, GlobalDropoutFollowsManualSeed) {
+  const auto x = torch::ones({8, 64});
+  torch::manual_seed(5);
+  const auto a = FunctionalDropout(x, 0.3, true, std::nullopt);
+  torch::manual_seed(5);
+  const auto b = FunctionalDropout(x, 0.3, true, std::nullopt);
+  EXPECT_TRUE(torch::equal(a, b));
+  EXPECT_FALSE(torch::equal(a, FunctionalDropout(x, 0.3, true, std::nullopt)));
+}
+
 TEST(ModelFolderTest, SaveLoadGivesIdenticalDeterministicEmbeddings) {
   const std::string dir = TempDir("roundtrip");
   EmbeddingNet net(Tiny("lite", 32, 16));
