@@ -16,6 +16,9 @@ data:
   MAX_QUEUE_DELAY_US: "4000"
   MAX_QUEUE: "256"
   EMBED_WORKERS: "1"
+  # Free tensor buffers a process keeps for its next batch (lib/model/tensor_memory_pool.h),
+  # in MiB: well inside the embedding pod's 2 GiB limit, beside the working set.
+  RADARPLACE_TENSOR_POOL_MB: "512"
   # Map shards: FAISS candidates re-ranked by KL divergence, and the default
   # acceptance thresholds for routes uploaded without calibration (0 = none).
   LOCALIZE_CANDIDATES: "50"
