@@ -1,5 +1,6 @@
 #include "lib/model/tensor_memory_pool.h"
 
+#include <malloc.h>
 #include <sys/mman.h>
 
 #include <algorithm>
@@ -26,7 +27,7 @@ constexpr size_t kPageBytes = 4096;
 // Every block starts with this header; the tensor's data follows, 64-byte aligned as
 // libtorch's own CPU allocator guarantees. The data pointer is also the deleter's context:
 // oneDNN allocates through raw_allocate/raw_deallocate, which require data == context.
-constexpr size_t kHeaderBytes = 64;
+constexpr size_t kHeaderBytes = kPooledBlockOverheadBytes;
 
 struct BlockHeader {
   size_t block_bytes;  // 0: a small block from libtorch's aligned malloc, not pooled
@@ -65,6 +66,10 @@ class TensorMemoryPool final : public c10::Allocator {
       std::lock_guard<std::mutex> lock(mu_);
       max_cached_bytes_ = bytes;
       TrimLocked(&drop);
+      // glibc keeps up to this much free memory at the top of its heap before giving it
+      // back (its default, 128 KiB, gave back every freed activation at once).
+      mallopt(M_TRIM_THRESHOLD, static_cast<int>(std::clamp<size_t>(
+                                    bytes, size_t{128} << 10, size_t{1} << 30)));
     }
     Unmap(drop);
   }
@@ -203,7 +208,7 @@ std::mutex install_mu;
 size_t TensorMemoryPoolBlockSize(size_t n) {
   // Steps of 1/16 of the enclosing power of two: a freed block serves every later request
   // of its class, and rounding up wastes at most 1/16.
-  const size_t total = n + kHeaderBytes;
+  const size_t total = n + kPooledBlockOverheadBytes;
   size_t power = kPageBytes;
   while (power < total) power <<= 1;
   return RoundUp(total, std::max(kPageBytes, power / 16));
@@ -212,6 +217,9 @@ size_t TensorMemoryPoolBlockSize(size_t n) {
 namespace {
 
 void InstallLocked(size_t max_cached_bytes) {
+  // Below 32 MiB, glibc's heap serves tensors (reused hot, no page faults); at 32 MiB and
+  // above (glibc's largest allowed threshold) the pool does.
+  mallopt(M_MMAP_THRESHOLD, static_cast<int>(kPooledTensorMinBytes));
   TensorMemoryPool::instance = new TensorMemoryPool();
   TensorMemoryPool::instance->set_max_cached_bytes(max_cached_bytes);
   // Priority above libtorch's registration so that a later re-registration of the

@@ -1,17 +1,20 @@
-// A process-wide cache of large CPU tensor buffers.
+// A process-wide cache of large CPU tensor buffers, and glibc told to keep the rest.
 //
-// Why: a training step or an embedding batch allocates the same large activation and
-// gradient buffers every time (tens to hundreds of MiB). glibc hands blocks above its mmap
-// threshold back to the kernel on free, so every step pays a page fault per 4 KiB page
-// to get them again; on the 2-core machines this project runs on, that tripled the time
-// of a lite training step. The pool keeps freed large buffers (by size class) for the
-// next request, backs them with transparent huge pages where the kernel allows it, and
-// leaves small allocations to libtorch's aligned malloc.
+// Why: a training step or an embedding batch allocates the same activation and gradient
+// buffers every time (megabytes to hundreds of MiB). By default glibc hands blocks above
+// its mmap threshold back to the kernel on free and trims its heap eagerly, so every step
+// pays a page fault per 4 KiB page to get the memory again; on the 2-core machines this
+// project runs on, that made a lite training step 2-3x slower. Installing the pool
+//  - raises glibc's mmap threshold to its maximum (32 MiB) and its trim threshold to the
+//    cap (at most 1 GiB), so buffers below 32 MiB stay in the heap, reused hot, and
+//  - serves requests of 32 MiB and more (glibc would always map those) from a cache of
+//    freed blocks by size class, backed by transparent huge pages where allowed.
 //
 // Installed once per process by the trainer (cap 8 GiB) and by LoadEmbedder (1 GiB); the
 // environment variable RADARPLACE_TENSOR_POOL_MB overrides the cap on cached (free, kept)
-// bytes for every caller, and 0 turns the pool off. Buffers in use are never limited by
-// the cap: it bounds only what is kept beyond the working set. Thread-safe. Torch-free.
+// bytes for every caller, and 0 turns the pool off. Memory in use is never limited by the
+// cap: it bounds what is kept beyond the working set (the pool's blocks, and the free top
+// of glibc's heap). Thread-safe. Torch-free.
 #pragma once
 
 #include <cstddef>
@@ -29,8 +32,12 @@ struct TensorMemoryPoolStats {
   uint64_t released = 0;       // freed blocks returned to the kernel (cache full)
 };
 
-// Requests of at least this many bytes are pooled; smaller ones go to libtorch's aligned malloc.
-inline constexpr size_t kPooledTensorMinBytes = size_t{1} << 20;
+// Requests of at least this many bytes are pooled; smaller ones go to libtorch's aligned
+// malloc (glibc's heap, once the pool has raised its mmap threshold to this value).
+inline constexpr size_t kPooledTensorMinBytes = size_t{32} << 20;
+
+// What a pooled block holds beyond the request: a 64-byte header.
+inline constexpr size_t kPooledBlockOverheadBytes = 64;
 
 // Installs the pool as libtorch's CPU allocator with the given cap, unless one is already
 // installed (then only the cap changes). Tensors allocated before keep their own deleter,
@@ -49,7 +56,7 @@ void ReleaseCachedTensorMemory();
 TensorMemoryPoolStats GetTensorMemoryPoolStats();
 
 // The size of the block the pool would use for an n-byte request (n ≥ kPooledTensorMinBytes),
-// header included. Exposed for tests: classes step by 1/16 of the enclosing power of two
+// overhead included. Exposed for tests: classes step by 1/16 of the enclosing power of two
 // (whole 4 KiB pages at least), so rounding wastes at most 1/16.
 size_t TensorMemoryPoolBlockSize(size_t n);
 

@@ -1,8 +1,10 @@
 // The tensor memory pool (lib/model/tensor_memory_pool): size classes, reuse, the cap,
-// libtorch's raw allocation path (oneDNN's), threads, and that reused (stale) memory never
-// changes what a network computes. Every test installs the pool itself, so the suite
+// glibc keeping mid-size buffers, libtorch's raw allocation path (oneDNN's), threads, and
+// that reused (stale) memory never changes what a network computes. Every test installs the pool itself, so the suite
 // passes whether CTest runs each test in its own process or all run in one.
 #include "lib/model/tensor_memory_pool.h"
+
+#include <malloc.h>
 
 #include <cmath>
 #include <cstring>
@@ -29,9 +31,9 @@ torch::Tensor TensorOfBytes(size_t bytes) {
 }
 
 TEST(TensorMemoryPoolTest, BlockSizesCoverTheRequestAndWasteAtMostOneSixteenth) {
-  EXPECT_EQ(TensorMemoryPoolBlockSize(kMiB), kMiB + 128 * 1024);  // class step 2 MiB / 16
-  EXPECT_EQ(TensorMemoryPoolBlockSize(2 * kMiB - 64), 2 * kMiB);  // header fits exactly
-  EXPECT_EQ(TensorMemoryPoolBlockSize(2 * kMiB - 63), 2 * kMiB + 256 * 1024);
+  EXPECT_EQ(TensorMemoryPoolBlockSize(32 * kMiB), 36 * kMiB);  // class step 64 MiB / 16
+  EXPECT_EQ(TensorMemoryPoolBlockSize(36 * kMiB - 64), 36 * kMiB);  // header fits exactly
+  EXPECT_EQ(TensorMemoryPoolBlockSize(36 * kMiB - 63), 40 * kMiB);
   EXPECT_EQ(TensorMemoryPoolBlockSize(64 * kMiB), 64 * kMiB + 8 * kMiB);
   std::mt19937_64 rng(7);
   for (int i = 0; i < 2000; ++i) {
@@ -50,23 +52,24 @@ TEST(TensorMemoryPoolTest, AFreedLargeBufferIsHandedOutAgain) {
   ASSERT_TRUE(before.installed);
   void* first = nullptr;
   {
-    auto t = TensorOfBytes(8 * kMiB);
+    auto t = TensorOfBytes(40 * kMiB);
     first = t.data_ptr();
     EXPECT_EQ(reinterpret_cast<uintptr_t>(first) % 64, 0u) << "libtorch expects 64-byte alignment";
-    EXPECT_GE(GetTensorMemoryPoolStats().in_use_bytes, before.in_use_bytes + 8 * kMiB);
+    EXPECT_GE(GetTensorMemoryPoolStats().in_use_bytes, before.in_use_bytes + 40 * kMiB);
   }
-  EXPECT_GE(GetTensorMemoryPoolStats().cached_bytes, 8 * kMiB);
-  auto again = TensorOfBytes(8 * kMiB);
+  EXPECT_GE(GetTensorMemoryPoolStats().cached_bytes, 40 * kMiB);
+  auto again = TensorOfBytes(40 * kMiB);
   EXPECT_EQ(again.data_ptr(), first);
   EXPECT_EQ(GetTensorMemoryPoolStats().reused, before.reused + 1);
 }
 
-TEST(TensorMemoryPoolTest, SmallTensorsBypassThePool) {
+TEST(TensorMemoryPoolTest, SmallerTensorsBypassThePool) {
   InstallTensorMemoryPool(kBigCap);
   const auto before = GetTensorMemoryPoolStats();
   {
     auto t = torch::ones({1000});
     EXPECT_EQ(t.sum().item<float>(), 1000.f);
+    auto mid = TensorOfBytes(kPooledTensorMinBytes - 4096);
     EXPECT_EQ(GetTensorMemoryPoolStats().in_use_bytes, before.in_use_bytes);
   }
   const auto after = GetTensorMemoryPoolStats();
@@ -74,23 +77,40 @@ TEST(TensorMemoryPoolTest, SmallTensorsBypassThePool) {
   EXPECT_EQ(after.reused, before.reused);
 }
 
+// Below the pool's threshold glibc serves tensors from its heap and keeps freed memory
+// for the next one instead of mapping and unmapping it (which costs a page fault per page).
+TEST(TensorMemoryPoolTest, GlibcKeepsFreedMidSizeBuffersInItsHeap) {
+  InstallTensorMemoryPool(kBigCap);
+  const size_t bytes = 8 * kMiB;
+  const auto before = mallinfo2();
+  void* p = std::malloc(bytes);
+  ASSERT_NE(p, nullptr);
+  std::memset(p, 1, bytes);
+  const auto during = mallinfo2();
+  EXPECT_LT(during.hblkhd - before.hblkhd, bytes) << "an 8 MiB block was mapped on its own";
+  std::free(p);
+  EXPECT_GE(mallinfo2().fordblks, bytes) << "glibc gave the freed 8 MiB back at once";
+}
+
 TEST(TensorMemoryPoolTest, TheCapBoundsWhatIsKeptNotWhatIsInUse) {
   InstallTensorMemoryPool(0);
   ReleaseCachedTensorMemory();
   const auto before = GetTensorMemoryPoolStats();
-  { auto t = TensorOfBytes(4 * kMiB); }
+  { auto t = TensorOfBytes(40 * kMiB); }
   EXPECT_EQ(GetTensorMemoryPoolStats().cached_bytes, 0u);
   EXPECT_EQ(GetTensorMemoryPoolStats().released, before.released + 1);
 
-  InstallTensorMemoryPool(64 * kMiB);
+  InstallTensorMemoryPool(100 * kMiB);
   {
     std::vector<torch::Tensor> live;
-    for (int i = 0; i < 10; ++i) live.push_back(TensorOfBytes(16 * kMiB));  // 160 MiB in use
-    EXPECT_GE(GetTensorMemoryPoolStats().in_use_bytes, 160 * kMiB);
+    for (int i = 0; i < 6; ++i) live.push_back(TensorOfBytes(40 * kMiB));  // 240 MiB in use
+    EXPECT_GE(GetTensorMemoryPoolStats().in_use_bytes, 240 * kMiB);
   }
-  EXPECT_LE(GetTensorMemoryPoolStats().cached_bytes, 64 * kMiB);
+  EXPECT_LE(GetTensorMemoryPoolStats().cached_bytes, 100 * kMiB);
   EXPECT_GT(GetTensorMemoryPoolStats().cached_bytes, 0u);
-  InstallTensorMemoryPool(8 * kMiB);  // lowering the cap trims at once
+  InstallTensorMemoryPool(50 * kMiB);  // lowering the cap trims at once
+  EXPECT_LE(GetTensorMemoryPoolStats().cached_bytes, 50 * kMiB);
+  InstallTensorMemoryPool(8 * kMiB);
   EXPECT_LE(GetTensorMemoryPoolStats().cached_bytes, 8 * kMiB);
   ReleaseCachedTensorMemory();
   EXPECT_EQ(GetTensorMemoryPoolStats().cached_bytes, 0u);
@@ -116,7 +136,7 @@ TEST(TensorMemoryPoolTest, RawAllocationRoundTripsForEverySize) {
 }
 
 TEST(TensorMemoryPoolTest, ConcurrentThreadsNeverShareALiveBuffer) {
-  InstallTensorMemoryPool(256 * kMiB);
+  InstallTensorMemoryPool(1024 * kMiB);
   const size_t in_use_before = GetTensorMemoryPoolStats().in_use_bytes;
   std::vector<std::thread> threads;
   std::vector<int> failures(4, 0);
@@ -124,8 +144,8 @@ TEST(TensorMemoryPoolTest, ConcurrentThreadsNeverShareALiveBuffer) {
     threads.emplace_back([w, &failures] {
       std::mt19937 rng(w);
       std::vector<torch::Tensor> live;
-      for (int i = 0; i < 150; ++i) {
-        const int64_t floats = (kMiB + rng() % (6 * kMiB)) / sizeof(float);
+      for (int i = 0; i < 24; ++i) {
+        const int64_t floats = (kPooledTensorMinBytes + rng() % (8 * kMiB)) / sizeof(float);
         live.push_back(torch::full({floats}, static_cast<float>(w * 1000 + i)));
         if (live.size() > 3) {
           // The oldest buffer must still hold what this thread wrote into it.
@@ -144,15 +164,16 @@ TEST(TensorMemoryPoolTest, ConcurrentThreadsNeverShareALiveBuffer) {
 
 // Kernels write every element they return, so a reused block's stale contents (here:
 // NaN) must not reach the loss. Training steps with fresh, zeroed pages (cap 0) and with
-// poisoned reused blocks must agree bit for bit.
+// poisoned reused blocks must agree bit for bit. (Mid-size buffers reused from glibc's
+// heap are stale too, in both runs.)
 std::vector<float> ThreeTrainingSteps() {
   torch::manual_seed(3);
-  NetworkConfig config;  // lite: W=128, so the first activations are pooled (8 MiB)
+  NetworkConfig config;  // lite, W=128: 40 images make the first activations pooled (40 MiB)
   EmbeddingNet net(config);
   net->train();
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(3e-4));
-  const auto x = torch::rand({8, 1, config.width, config.width});
-  const auto target = torch::nn::functional::normalize(torch::randn({8, config.dim}));
+  const auto x = torch::rand({40, 1, config.width, config.width});
+  const auto target = torch::nn::functional::normalize(torch::randn({40, config.dim}));
   std::vector<float> losses;
   for (int i = 0; i < 3; ++i) {
     auto loss = (net->forward(x, true) - target).pow(2).sum();
@@ -173,7 +194,7 @@ TEST(TensorMemoryPoolTest, ReusedStaleMemoryNeverChangesTrainingResults) {
   InstallTensorMemoryPool(kBigCap);
   {
     std::vector<torch::Tensor> poison;
-    for (size_t bytes = kPooledTensorMinBytes; bytes <= 24 * kMiB; bytes += kMiB / 4) {
+    for (size_t bytes = kPooledTensorMinBytes; bytes <= 48 * kMiB; bytes += kMiB) {
       poison.push_back(torch::full({static_cast<int64_t>(bytes / sizeof(float))}, NAN));
     }
   }
