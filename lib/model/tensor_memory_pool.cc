@@ -217,8 +217,9 @@ size_t TensorMemoryPoolBlockSize(size_t n) {
 namespace {
 
 void InstallLocked(size_t max_cached_bytes) {
-  // Below 32 MiB, glibc's heap serves tensors (reused hot, no page faults); at 32 MiB and
-  // above (glibc's largest allowed threshold) the pool does.
+  // Below 1 MiB glibc's heap serves tensors; from 1 MiB the pool does. A fixed threshold
+  // also keeps glibc from mapping 128 KiB-1 MiB blocks afresh: setting the trim threshold
+  // below turns off its own adaptive threshold, which would otherwise have grown.
   mallopt(M_MMAP_THRESHOLD, static_cast<int>(kPooledTensorMinBytes));
   TensorMemoryPool::instance = new TensorMemoryPool();
   TensorMemoryPool::instance->set_max_cached_bytes(max_cached_bytes);

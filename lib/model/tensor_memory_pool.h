@@ -5,10 +5,12 @@
 // its mmap threshold back to the kernel on free and trims its heap eagerly, so every step
 // pays a page fault per 4 KiB page to get the memory again; on the 2-core machines this
 // project runs on, that made a lite training step 2-3x slower. Installing the pool
-//  - raises glibc's mmap threshold to its maximum (32 MiB) and its trim threshold to the
-//    cap (at most 1 GiB), so buffers below 32 MiB stay in the heap, reused hot, and
-//  - serves requests of 32 MiB and more (glibc would always map those) from a cache of
-//    freed blocks by size class, backed by transparent huge pages where allowed.
+//  - serves requests of 1 MiB and more from a cache of freed blocks by size class, backed
+//    by transparent huge pages where allowed, on any thread (glibc's per-thread arenas are
+//    64 MiB heaps that it maps and unmaps as batches come and go: on a server's worker
+//    thread a 16-image lite batch took 71 ms with them, 20 ms with the pool), and
+//  - fixes glibc's mmap threshold at the same 1 MiB and raises its trim threshold to the
+//    cap (at most 1 GiB), so smaller buffers stay in the heap instead of being returned.
 //
 // Installed once per process by the trainer (cap 8 GiB) and by LoadEmbedder (1 GiB); the
 // environment variable RADARPLACE_TENSOR_POOL_MB overrides the cap on cached (free, kept)
@@ -33,8 +35,8 @@ struct TensorMemoryPoolStats {
 };
 
 // Requests of at least this many bytes are pooled; smaller ones go to libtorch's aligned
-// malloc (glibc's heap, once the pool has raised its mmap threshold to this value).
-inline constexpr size_t kPooledTensorMinBytes = size_t{32} << 20;
+// malloc (glibc's heap: the pool sets glibc's mmap threshold to this value).
+inline constexpr size_t kPooledTensorMinBytes = size_t{1} << 20;
 
 // What a pooled block holds beyond the request: a 64-byte header.
 inline constexpr size_t kPooledBlockOverheadBytes = 64;

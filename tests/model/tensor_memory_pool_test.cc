@@ -31,7 +31,8 @@ torch::Tensor TensorOfBytes(size_t bytes) {
 }
 
 TEST(TensorMemoryPoolTest, BlockSizesCoverTheRequestAndWasteAtMostOneSixteenth) {
-  EXPECT_EQ(TensorMemoryPoolBlockSize(32 * kMiB), 36 * kMiB);  // class step 64 MiB / 16
+  EXPECT_EQ(TensorMemoryPoolBlockSize(kMiB), kMiB + 128 * 1024);  // class step 2 MiB / 16
+  EXPECT_EQ(TensorMemoryPoolBlockSize(32 * kMiB), 36 * kMiB);       // class step 64 MiB / 16
   EXPECT_EQ(TensorMemoryPoolBlockSize(36 * kMiB - 64), 36 * kMiB);  // header fits exactly
   EXPECT_EQ(TensorMemoryPoolBlockSize(36 * kMiB - 63), 40 * kMiB);
   EXPECT_EQ(TensorMemoryPoolBlockSize(64 * kMiB), 64 * kMiB + 8 * kMiB);
@@ -81,15 +82,15 @@ TEST(TensorMemoryPoolTest, SmallerTensorsBypassThePool) {
 // for the next one instead of mapping and unmapping it (which costs a page fault per page).
 TEST(TensorMemoryPoolTest, GlibcKeepsFreedMidSizeBuffersInItsHeap) {
   InstallTensorMemoryPool(kBigCap);
-  const size_t bytes = 8 * kMiB;
+  const size_t bytes = kPooledTensorMinBytes - 4096;
   const auto before = mallinfo2();
   void* p = std::malloc(bytes);
   ASSERT_NE(p, nullptr);
   std::memset(p, 1, bytes);
   const auto during = mallinfo2();
-  EXPECT_LT(during.hblkhd - before.hblkhd, bytes) << "an 8 MiB block was mapped on its own";
+  EXPECT_LT(during.hblkhd - before.hblkhd, bytes) << "the block was mapped on its own";
   std::free(p);
-  EXPECT_GE(mallinfo2().fordblks, bytes) << "glibc gave the freed 8 MiB back at once";
+  EXPECT_GE(mallinfo2().fordblks, bytes) << "glibc gave the freed block back at once";
 }
 
 TEST(TensorMemoryPoolTest, TheCapBoundsWhatIsKeptNotWhatIsInUse) {
@@ -144,7 +145,7 @@ TEST(TensorMemoryPoolTest, ConcurrentThreadsNeverShareALiveBuffer) {
     threads.emplace_back([w, &failures] {
       std::mt19937 rng(w);
       std::vector<torch::Tensor> live;
-      for (int i = 0; i < 24; ++i) {
+      for (int i = 0; i < 100; ++i) {
         const int64_t floats = (kPooledTensorMinBytes + rng() % (8 * kMiB)) / sizeof(float);
         live.push_back(torch::full({floats}, static_cast<float>(w * 1000 + i)));
         if (live.size() > 3) {
@@ -168,12 +169,12 @@ TEST(TensorMemoryPoolTest, ConcurrentThreadsNeverShareALiveBuffer) {
 // heap are stale too, in both runs.)
 std::vector<float> ThreeTrainingSteps() {
   torch::manual_seed(3);
-  NetworkConfig config;  // lite, W=128: 40 images make the first activations pooled (40 MiB)
+  NetworkConfig config;  // lite, W=128: the first activations of 12 images are pooled (12 MiB)
   EmbeddingNet net(config);
   net->train();
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(3e-4));
-  const auto x = torch::rand({40, 1, config.width, config.width});
-  const auto target = torch::nn::functional::normalize(torch::randn({40, config.dim}));
+  const auto x = torch::rand({12, 1, config.width, config.width});
+  const auto target = torch::nn::functional::normalize(torch::randn({12, config.dim}));
   std::vector<float> losses;
   for (int i = 0; i < 3; ++i) {
     auto loss = (net->forward(x, true) - target).pow(2).sum();
@@ -194,7 +195,7 @@ TEST(TensorMemoryPoolTest, ReusedStaleMemoryNeverChangesTrainingResults) {
   InstallTensorMemoryPool(kBigCap);
   {
     std::vector<torch::Tensor> poison;
-    for (size_t bytes = kPooledTensorMinBytes; bytes <= 48 * kMiB; bytes += kMiB) {
+    for (size_t bytes = kPooledTensorMinBytes; bytes <= 16 * kMiB; bytes += kMiB / 4) {
       poison.push_back(torch::full({static_cast<int64_t>(bytes / sizeof(float))}, NAN));
     }
   }
