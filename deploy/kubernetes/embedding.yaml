@@ -142,7 +142,7 @@ spec:
     kind: Deployment
     name: radarplace-embedding
   minReplicas: 8
-  maxReplicas: 120
+  maxReplicas: 24
   metrics:
     - type: Resource
       resource:
