@@ -16,8 +16,8 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "cli/command.h"
+#include "cli/experiment_inputs.h"
 #include "lib/common/arg_parser.h"
-#include "lib/eval/recipe.h"
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
 #include "lib/model/embedder.h"
@@ -61,27 +61,15 @@ int RunAblation(const std::vector<std::string>& args) {
     return 2;
   };
 
-  eval::EvalOptions options;
-  int sc_candidates = 25;
-  std::vector<std::string> train = parser.GetList("train");
-  std::string map_dir = parser.Get("map"), query_dir = parser.Get("query");
-  std::string recipe_name;
-  if (parser.Has("recipe")) {
-    auto recipe = eval::ReadRecipe(parser.Get("recipe"));
-    if (!recipe.ok()) return Fail(recipe.status());
-    if (!parser.Has("data-root")) return usage("--recipe needs --data-root");
-    auto resolved = eval::ResolveRecipe(*recipe, parser.Get("data-root"), train.empty());
-    if (!resolved.ok()) return Fail(resolved.status());
-    options = recipe->eval;
-    sc_candidates = recipe->sc_candidates;
-    recipe_name = recipe->name;
-    if (map_dir.empty()) map_dir = resolved->map_dir;
-    if (query_dir.empty()) query_dir = resolved->query_dir;
-    if (train.empty()) train = resolved->train_dirs;
+  ExperimentInputs in;
+  std::string usage_error;
+  absl::Status error;
+  if (!ReadExperimentInputs(parser, /*with_train=*/true, &in, &usage_error, &error)) {
+    return usage_error.empty() ? Fail(error) : usage(usage_error);
   }
-  if (train.empty() || map_dir.empty() || query_dir.empty()) {
-    return usage("--train, --map and --query (or --recipe with --data-root) are required");
-  }
+  const std::vector<std::string>& train = in.train_dirs;
+  const std::string &map_dir = in.map_dir, &query_dir = in.query_dir;
+  const eval::EvalOptions& options = in.options;
   std::vector<std::string> strategies = parser.GetList("strategies");
   if (strategies.empty()) strategies = {"vR", "vT", "vTR", "vTR2"};
   auto epochs = parser.GetInt("epochs"), steps = parser.GetInt("steps"),
@@ -93,11 +81,6 @@ int RunAblation(const std::vector<std::string>& args) {
     if (!v->ok()) return usage(std::string(v->status().message()));
   }
   if (!lr.ok()) return usage(std::string(lr.status().message()));
-  if (parser.Has("sc-candidates")) {
-    auto v = parser.GetInt("sc-candidates");
-    if (!v.ok() || *v < 0) return usage("--sc-candidates: expected an integer ≥ 0");
-    sc_candidates = static_cast<int>(*v);
-  }
   const bool quiet = parser.GetBool("quiet");
   const std::string out = parser.Get("out");
   const auto t0 = std::chrono::steady_clock::now();
@@ -170,7 +153,7 @@ int RunAblation(const std::vector<std::string>& args) {
   }
   std::fprintf(stderr, "== evaluating Scan Context\n");
   baseline::ScanContextOptions sc;
-  sc.num_candidates = sc_candidates;
+  sc.num_candidates = in.sc_candidates;
   auto sc_result = eval::EvaluateScanContext(*map, *query, sc, options, "SC",
                                              static_cast<int>(*loader), !quiet);
   if (!sc_result.ok()) return Fail(sc_result.status());
@@ -184,14 +167,14 @@ int RunAblation(const std::vector<std::string>& args) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::string preamble = absl::StrCat(
-      recipe_name.empty() ? "" : absl::StrCat("Recipe: ", recipe_name, "\n\n"),
+      in.recipe_name.empty() ? "" : absl::StrCat("Recipe: ", in.recipe_name, "\n\n"),
       "- map: `", map_dir, "` (", map->size(), " scans)\n- query: `", query_dir, "` (",
       query->size(), " scans)\n- train: ", train.size(), " forays (",
       absl::StrJoin(train, ", "), ")\n- budget per strategy: preset ", parser.Get("preset"),
       ", ", *epochs, " epochs × ", *steps == 0 ? std::string("a full pass") : absl::StrCat(*steps, " steps"),
       ", batch ", *batch, ", lr ", *lr, ", seed ", *seed, "\n",
       "- strategies use cosine distance on deterministic embeddings; KL-vTR2 uses KL(query‖map) "
-      "on MC-dropout families of the vTR2 model; SC is Scan Context with ", sc_candidates,
+      "on MC-dropout families of the vTR2 model; SC is Scan Context with ", in.sc_candidates,
       " ring-key candidates (others never retrieved)\n",
       "- total time ", static_cast<int>(seconds), " s\n\nTraining:\n\n",
       absl::StrJoin(training_lines, "\n"), "\n");

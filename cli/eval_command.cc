@@ -12,8 +12,8 @@
 
 #include "absl/strings/numbers.h"
 #include "cli/command.h"
+#include "cli/experiment_inputs.h"
 #include "lib/common/arg_parser.h"
-#include "lib/eval/recipe.h"
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
 #include "lib/model/embedder.h"
@@ -70,21 +70,14 @@ int RunEval(const std::vector<std::string>& args) {
     return 2;
   };
 
-  eval::EvalOptions options;
-  int sc_candidates = 25;
-  std::string map_dir = parser.Get("map"), query_dir = parser.Get("query");
-  if (parser.Has("recipe")) {
-    auto recipe = eval::ReadRecipe(parser.Get("recipe"));
-    if (!recipe.ok()) return Fail(recipe.status());
-    if (!parser.Has("data-root")) return usage("--recipe needs --data-root");
-    auto resolved = eval::ResolveRecipe(*recipe, parser.Get("data-root"), false);
-    if (!resolved.ok()) return Fail(resolved.status());
-    options = recipe->eval;
-    sc_candidates = recipe->sc_candidates;
-    if (map_dir.empty()) map_dir = resolved->map_dir;
-    if (query_dir.empty()) query_dir = resolved->query_dir;
+  ExperimentInputs in;
+  std::string usage_error;
+  absl::Status error;
+  if (!ReadExperimentInputs(parser, /*with_train=*/false, &in, &usage_error, &error)) {
+    return usage_error.empty() ? Fail(error) : usage(usage_error);
   }
-  if (map_dir.empty() || query_dir.empty()) return usage("--map and --query (or --recipe) are required");
+  const std::string &map_dir = in.map_dir, &query_dir = in.query_dir;
+  eval::EvalOptions& options = in.options;
   if (parser.Has("boundaries")) {
     options.boundaries_m.clear();
     for (const std::string& v : parser.GetList("boundaries")) {
@@ -99,11 +92,6 @@ int RunEval(const std::vector<std::string>& args) {
     auto v = parser.GetDouble(flag);
     if (!v.ok() || !(*v > 0)) return usage(std::string("--") + flag + ": expected a positive number");
     *field = *v;
-  }
-  if (parser.Has("sc-candidates")) {
-    auto v = parser.GetInt("sc-candidates");
-    if (!v.ok() || *v < 0) return usage("--sc-candidates: expected an integer ≥ 0");
-    sc_candidates = static_cast<int>(*v);
   }
   auto samples = parser.GetInt("samples"), batch = parser.GetInt("batch"),
        threads = parser.GetInt("threads"), model_threads = parser.GetInt("model-threads"),
@@ -131,7 +119,7 @@ int RunEval(const std::vector<std::string>& args) {
   absl::StatusOr<eval::MethodResult> result;
   if (method == "scancontext") {
     baseline::ScanContextOptions sc;
-    sc.num_candidates = sc_candidates;
+    sc.num_candidates = in.sc_candidates;
     result = eval::EvaluateScanContext(*map, *query, sc, options,
                                        parser.Has("name") ? parser.Get("name") : "SC",
                                        static_cast<int>(*threads), !quiet);
