@@ -80,18 +80,6 @@ TEST(HealthMetricsTest, HealthIsServingForBothServices) {
             -static_cast<int>(grpc::StatusCode::NOT_FOUND));
 }
 
-int FreePort() {
-  int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t length = sizeof(address);
-  bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address));
-  getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
-  close(fd);
-  return ntohs(address.sin_port);
-}
-
 // A route whose index file is a FIFO holds the server in its loading phase until the
 // test writes the index into it: health must say NOT_SERVING (and calls UNAVAILABLE)
 // while the port is already bound, then SERVING.

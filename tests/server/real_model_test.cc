@@ -4,10 +4,7 @@
 // both); skipped without them.
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
-#include <arpa/inet.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -166,18 +163,6 @@ TEST(RealModelTest, EmbedsPreparedScansAlikeAndLocalizes) {
   }
   EXPECT_GT(answer.query_uncertainty(), 0.0);  // MC dropout spreads the family
   (*server)->Shutdown();
-}
-
-int FreePort() {
-  int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t length = sizeof(address);
-  bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address));
-  getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
-  close(fd);
-  return ntohs(address.sin_port);
 }
 
 pid_t Spawn(const std::vector<std::string>& args) {

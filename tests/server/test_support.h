@@ -31,6 +31,10 @@ int64_t PlaceTime(int i);
 // A fresh directory under the test temp dir.
 std::string MakeTempDir(const std::string& prefix);
 
+// A loopback TCP port the OS just reported free (bound to port 0, then released), for a
+// child process or an HTTP listener that must be told its port in advance.
+int FreePort();
+
 struct TestServerOptions {
   FakeEmbedderOptions embedder;
   std::string data_dir;  // empty: a fresh temp dir
