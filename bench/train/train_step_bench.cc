@@ -92,7 +92,9 @@ int main(int argc, char** argv) {
   const int batch = 12;
   NetworkConfig lite;  // lite preset: W=128, d=256
   if (const std::string child = parser.Get("child"); !child.empty()) {
-    if (child == "pool") radarplace::model::InstallTensorMemoryPool(size_t{8192} << 20);
+    if (child == "pool") {
+      radarplace::model::EnsureTensorMemoryPool(radarplace::model::kTrainingTensorPoolMiB);
+    }
     std::printf("images_per_s %.3f\n", 2 * batch / MedianStepSeconds(lite, batch, steps, 2));
     return 0;
   }
@@ -125,7 +127,7 @@ int main(int argc, char** argv) {
   }
   if (paper) {
     const NetworkConfig vgg = radarplace::model::PresetConfig("paper").value();
-    radarplace::model::InstallTensorMemoryPool(size_t{8192} << 20);
+    radarplace::model::EnsureTensorMemoryPool(radarplace::model::kTrainingTensorPoolMiB);
     // One warm-up step fills the pool, then one timed step: minutes on a CPU.
     const double s = MedianStepSeconds(vgg, batch, 1, 1);
     std::printf("paper preset training step (VGG-19, W=256, d=4096, batch %d, tensor memory "

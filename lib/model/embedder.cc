@@ -181,8 +181,8 @@ absl::StatusOr<std::unique_ptr<Embedder>> LoadEmbedder(const std::string& model_
   auto device = ParseDevice(options.device);
   if (!device.ok()) return device.status();
   ApplyThreads(options.threads);
-  // Embedding batches reuse the same activation buffers; keep up to 1 GiB of them.
-  EnsureTensorMemoryPool(/*default_mib=*/1024);
+  // Embedding batches reuse the same activation buffers; keep some of them free.
+  EnsureTensorMemoryPool(kEmbeddingTensorPoolMiB);
   if (manifest->runtime == "native") {
     auto net = LoadNativeNetwork(model_dir, *manifest);
     if (!net.ok()) return net.status();

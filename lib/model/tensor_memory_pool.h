@@ -38,6 +38,11 @@ struct TensorMemoryPoolStats {
 // malloc (glibc's heap: the pool sets glibc's mmap threshold to this value).
 inline constexpr size_t kPooledTensorMinBytes = size_t{1} << 20;
 
+// Default caps on kept free memory, in MiB: training allocates the largest buffers and runs
+// alone on its machine; an embedding service shares a pod's memory limit.
+inline constexpr size_t kTrainingTensorPoolMiB = 8192;
+inline constexpr size_t kEmbeddingTensorPoolMiB = 1024;
+
 // What a pooled block holds beyond the request: a 64-byte header.
 inline constexpr size_t kPooledBlockOverheadBytes = 64;
 

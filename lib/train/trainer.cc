@@ -235,7 +235,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   torch::set_num_threads(threads);
   // Every step allocates the same activation and gradient buffers; reusing them instead of
   // faulting fresh pages in from the kernel makes a CPU step 2-3x faster.
-  model::EnsureTensorMemoryPool(/*default_mib=*/8192);
+  model::EnsureTensorMemoryPool(model::kTrainingTensorPoolMiB);
   const torch::Device device(o.device == "cuda" ? torch::kCUDA : torch::kCPU);
   torch::manual_seed(o.seed);  // initial weights
   model::EmbeddingNet net(setup.config);
