@@ -4,6 +4,7 @@
 
 #include "gtest/gtest.h"
 #include "lib/eval/plot.h"
+#include "tests/common/scratch_dir.h"
 
 namespace radarplace::eval {
 namespace {
@@ -23,7 +24,7 @@ TEST(Figures, MatchMatrixColoursTruePositivesGreenAndFalseRed) {
   MatrixInput in{d.data(), &query, &map};
   const auto matches = MatchesAtThreshold(in, 0.25f);  // (0,0) true, (1,0) false
   ASSERT_EQ(matches.size(), 2u);
-  const std::string path = ::testing::TempDir() + "/match_figure_test.png";
+  const std::string path = radarplace::testing_util::ScratchPath("match_figure_test.png");
   ASSERT_TRUE(WriteMatchFigure(in, matches, 25, "test", path).ok());
   const cv::Mat img = cv::imread(path);
   ASSERT_FALSE(img.empty());
@@ -41,7 +42,7 @@ TEST(Figures, ChartsRejectUnwritablePaths) {
   chart.series.push_back({"a", {0, 1}, {0, 1}});
   EXPECT_FALSE(WriteLineChart(chart, "/nonexistent-dir/x.png").ok());
   BarChart bars{"t", "y", {"g"}, {"s"}, {{0.5}}, 1};
-  const std::string ok = ::testing::TempDir() + "/bar_test.png";
+  const std::string ok = radarplace::testing_util::ScratchPath("bar_test.png");
   ASSERT_TRUE(WriteBarChart(bars, ok).ok());
   const cv::Mat img = cv::imread(ok);
   EXPECT_EQ(img.cols, 1000);

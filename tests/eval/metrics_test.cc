@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "gtest/gtest.h"
+#include "tests/common/scratch_dir.h"
 
 namespace radarplace::eval {
 namespace {
@@ -145,7 +146,7 @@ TEST(Metrics, MatchesScikitLearnOracle) {
     samples.emplace_back(d, t);
     positives += t;
   }
-  const std::string csv = ::testing::TempDir() + "/pr_oracle_input.csv";
+  const std::string csv = radarplace::testing_util::ScratchPath("pr_oracle_input.csv");
   {
     std::ofstream f(csv);
     for (const auto& [d, t] : samples) f << d << "," << int(t) << "\n";

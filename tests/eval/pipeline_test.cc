@@ -8,6 +8,7 @@
 #include "gtest/gtest.h"
 #include "lib/eval/run_method.h"
 #include "lib/radar/cartesian.h"
+#include "tests/common/scratch_dir.h"
 #include "tests/eval/test_forays.h"
 
 namespace radarplace::eval {
@@ -75,8 +76,7 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
   EXPECT_GE(sc_result->evaluation.RecallN(Category::kRpt)->recall[0], 0.8);
   EXPECT_GE(sc_result->evaluation.RecallN(Category::kRev)->recall[0], 0.6);
 
-  const std::string out = ::testing::TempDir() + "/eval_pipeline_out";
-  std::filesystem::remove_all(out);
+  const std::string out = radarplace::testing_util::ScratchPath("eval_pipeline_out");
   ASSERT_TRUE(WriteEvalOutputs(*kl, out).ok());
   std::ifstream mj(out + "/metrics.json");
   const nlohmann::json j = nlohmann::json::parse(mj);
@@ -100,7 +100,7 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
   }
   EXPECT_TRUE(std::filesystem::exists(out + "/report.md"));
 
-  const std::string ab = ::testing::TempDir() + "/eval_pipeline_ablation";
+  const std::string ab = radarplace::testing_util::ScratchPath("eval_pipeline_ablation");
   ASSERT_TRUE(WriteAblationOutputs({&*kl, &*sc_result}, ab, "test").ok());
   std::ifstream md(ab + "/ablation.md");
   std::stringstream ss;
@@ -111,9 +111,7 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
 }
 
 TEST_F(PipelineTest, MissingGroundTruthIsAnError) {
-  const std::string dir = ::testing::TempDir() + "/eval_no_gt";
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const std::string dir = radarplace::testing_util::ScratchDir("eval_no_gt");
   std::filesystem::copy(*root_ + "/map", dir, std::filesystem::copy_options::recursive);
   std::filesystem::remove_all(dir + "/gps");
   auto bare = radar::Foray::Open(dir);

@@ -8,6 +8,7 @@
 
 #include "gtest/gtest.h"
 #include "lib/eval/run_method.h"
+#include "tests/common/scratch_dir.h"
 #include "tests/eval/test_forays.h"
 
 namespace radarplace::eval {
@@ -40,8 +41,7 @@ TEST(Recipe, ErrorsNameTheLine) {
 }
 
 TEST(Recipe, ResolvesMulRanSplitByPatterns) {
-  const std::string root = ::testing::TempDir() + "/recipe_mulran_root";
-  std::filesystem::remove_all(root);
+  const std::string root = radarplace::testing_util::ScratchPath("recipe_mulran_root");
   for (const char* d : {"DCC01", "DCC02", "KAIST03", "Sejong01", "Riverside01", "Riverside02", "Other"}) {
     std::filesystem::create_directories(root + "/" + d);
   }
@@ -59,9 +59,7 @@ TEST(Recipe, ResolvesMulRanSplitByPatterns) {
 // The Oxford recipe on hand-made forays laid out under the dataset's names, through the
 // library and through the `radarplace eval` command line.
 TEST(Recipe, OxfordRecipeRunsOnFoldersWithTheDatasetNames) {
-  const std::string root = ::testing::TempDir() + "/recipe_oxford_root";
-  std::filesystem::remove_all(root);
-  std::filesystem::create_directories(root);
+  const std::string root = radarplace::testing_util::ScratchDir("recipe_oxford_root");
   std::filesystem::copy(testing::CachedMapAndQuery(), root, std::filesystem::copy_options::recursive);
   std::filesystem::rename(root + "/map", root + "/2019-01-18-14-46-59-radar-oxford-10k");
   std::filesystem::rename(root + "/query", root + "/2019-01-18-15-20-12-radar-oxford-10k");
@@ -85,8 +83,7 @@ TEST(Recipe, OxfordRecipeRunsOnFoldersWithTheDatasetNames) {
   EXPECT_EQ(result->evaluation.RecallN(Category::kAll)->num_queries, 30);
 
   const std::string cli = std::string(RADARPLACE_BINARY_DIR) + "/cli/radarplace";
-  const std::string out = ::testing::TempDir() + "/recipe_oxford_eval";
-  std::filesystem::remove_all(out);
+  const std::string out = radarplace::testing_util::ScratchPath("recipe_oxford_eval");
   const std::string cmd = cli + " eval --recipe " + kRecipes + "/oxford.recipe --data-root " +
                           root + " --method scancontext --quiet --out " + out + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");

@@ -11,16 +11,12 @@
 #include "lib/model/model_folder.h"
 #include "lib/model/model_manifest.h"
 #include "lib/model/networks.h"
+#include "tests/common/scratch_dir.h"
 
 namespace radarplace::model {
 namespace {
 
-std::string TempDir(const std::string& name) {
-  const std::string dir = testing::TempDir() + "/model_test_" + name;
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
+std::string TempDir(const std::string& name) { return radarplace::testing_util::ScratchDir(name); }
 
 NetworkConfig Tiny(const std::string& backbone, int width = 32, int dim = 16) {
   NetworkConfig c;

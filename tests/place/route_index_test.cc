@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "gtest/gtest.h"
+#include "tests/common/scratch_dir.h"
 
 namespace radarplace::place {
 namespace {
@@ -131,7 +132,7 @@ TEST(RouteIndex, SerializeRoundTripAndCorruptionDetected) {
   EXPECT_FALSE(RouteIndex::Deserialize(bytes.substr(0, bytes.size() - 9)).ok());
   EXPECT_FALSE(RouteIndex::Deserialize("not an index").ok());
 
-  const std::string path = ::testing::TempDir() + "/route_index_test.idx";
+  const std::string path = radarplace::testing_util::ScratchPath("route_index_test.idx");
   ASSERT_TRUE(index.Save(path).ok());
   auto loaded = RouteIndex::Load(path);
   ASSERT_TRUE(loaded.ok()) << loaded.status();

@@ -8,14 +8,14 @@
 
 #include "lib/radar/azimuth_roll.h"
 #include "lib/radar/cartesian.h"
+#include "tests/common/scratch_dir.h"
 #include "tests/train/tiny_foray.h"
 
 namespace radarplace::train {
 namespace {
 
 TEST(BatchLoaderTest, ImagesAreRolledPolarScansRemappedInStepOrder) {
-  const std::string dir = ::testing::TempDir() + "/batch_loader_test_foray";
-  std::filesystem::remove_all(dir);
+  const std::string dir = radarplace::testing_util::ScratchPath("foray");
   testing_util::WriteTinyForay(dir, testing_util::EvenTimes(40));
   auto foray = radar::Foray::Open(dir);
   ASSERT_TRUE(foray.ok()) << foray.status();

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "lib/model/embedder.h"
+#include "tests/common/scratch_dir.h"
 #include "tests/train/tiny_foray.h"
 
 namespace radarplace::train {
@@ -17,11 +18,8 @@ namespace fs = std::filesystem;
 using testing_util::EvenTimes;
 using testing_util::WriteTinyForay;
 
-std::string Fresh(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/trainer_test_" + name;
-  fs::remove_all(dir);
-  return dir;
-}
+// Nothing at the returned path yet: the trainer makes its own output folder.
+std::string Fresh(const std::string& name) { return radarplace::testing_util::ScratchPath(name); }
 
 const std::string& TinyForay() {
   static const std::string dir = [] {
