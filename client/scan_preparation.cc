@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "lib/radar/cartesian.h"
@@ -46,7 +47,10 @@ v1::PolarScan ToWirePolar(const radar::PolarScan& scan, int max_bins) {
 }
 
 ScanPreparer::ScanPreparer(Preparation preparation, v1::ModelInfo model)
-    : preparation_(preparation), model_(std::move(model)) {}
+    : preparation_(preparation),
+      model_(std::move(model)),
+      tables_(radar::CartesianGeometry{static_cast<int>(model_.width()), model_.metres_per_pixel()},
+              /*max_tables=*/4) {}
 
 ScanPreparer::~ScanPreparer() = default;
 
@@ -64,34 +68,6 @@ int ScanPreparer::BinsToSend(const radar::PolarScan& scan) const {
   return std::min(needed, scan.num_bins);
 }
 
-std::shared_ptr<const radar::PolarToCartesian> ScanPreparer::ConverterFor(
-    const radar::PolarScan& scan) const {
-  // Same parameters the SDK (and the server) take from the scan itself.
-  const int a_count = scan.num_azimuths();
-  const double first = scan.azimuths_rad.empty() ? 0.0 : scan.azimuths_rad[0];
-  const double step = a_count >= 2 ? scan.azimuths_rad[1] - scan.azimuths_rad[0] : -1.0;
-  radar::CartesianGeometry geometry;
-  geometry.width = static_cast<int>(model_.width());
-  geometry.metres_per_pixel = model_.metres_per_pixel();
-  // Only the bins the image reaches go into the table (as the server builds it), so
-  // full and cropped scans of one sensor share a table.
-  const int bins_used = std::min(scan.num_bins, geometry.BinsNeeded(scan.range_resolution_m));
-  std::lock_guard<std::mutex> lock(mutex_);
-  for (const auto& c : converters_) {
-    if (c.num_azimuths == a_count && c.num_bins == bins_used &&
-        c.range_resolution_m == scan.range_resolution_m && c.first_azimuth_rad == first &&
-        c.azimuth_step_rad == step) {
-      return c.converter;
-    }
-  }
-  auto converter = std::make_shared<const radar::PolarToCartesian>(
-      geometry, a_count, bins_used, scan.range_resolution_m, first, step);
-  // A handful of sensor geometries at most; keep the newest few.
-  if (converters_.size() >= 4) converters_.erase(converters_.begin());
-  converters_.push_back({a_count, bins_used, scan.range_resolution_m, first, step, converter});
-  return converter;
-}
-
 absl::StatusOr<v1::Scan> ScanPreparer::Prepare(const radar::PolarScan& scan) const {
   if (absl::Status valid = scan.Validate(); !valid.ok()) return valid;
   v1::Scan out;
@@ -107,10 +83,9 @@ absl::StatusOr<v1::Scan> ScanPreparer::Prepare(const radar::PolarScan& scan) con
         return absl::FailedPreconditionError(
             "cartesian preparation needs the model's geometry (GetModelInfo returned width 0)");
       }
-      const auto converter = ConverterFor(scan);
       const int w = static_cast<int>(model_.width());
       std::vector<float> image(static_cast<size_t>(w) * w);
-      converter->Convert(scan.power.data(), scan.num_bins, image.data());
+      tables_.Tables(scan)->Convert(scan.power.data(), scan.num_bins, image.data());
       v1::CartesianImage* cart = out.mutable_cartesian();
       cart->set_timestamp_us(scan.timestamp_us);
       cart->set_width(w);

@@ -8,23 +8,17 @@
 // kCropped and kCartesian give the same embedding as kPolar up to the uint8
 // quantisation of the Cartesian pixels.
 //
-// Thread-safe: Prepare may be called concurrently (conversion tables are cached
-// under a mutex and shared read-only).
+// Thread-safe: Prepare may be called concurrently (conversion tables are cached in a
+// radar::PolarToCartesianCache and shared read-only).
 #pragma once
 
-#include <memory>
-#include <mutex>
 #include <string>
-#include <vector>
 
 #include "absl/status/statusor.h"
+#include "lib/radar/cartesian_cache.h"
 #include "lib/radar/polar_scan.h"
 #include "radarplace/v1/embedding.pb.h"
 #include "radarplace/v1/scan.pb.h"
-
-namespace radarplace::radar {
-class PolarToCartesian;
-}
 
 namespace radarplace::client {
 
@@ -48,20 +42,10 @@ class ScanPreparer {
   absl::StatusOr<v1::Scan> Prepare(const radar::PolarScan& scan) const;
 
  private:
-  std::shared_ptr<const radar::PolarToCartesian> ConverterFor(const radar::PolarScan& scan) const;
-
   Preparation preparation_;
   v1::ModelInfo model_;
-  mutable std::mutex mutex_;
-  struct CachedConverter {  // the table's parameters, which PolarToCartesian does not expose
-    int num_azimuths;
-    int num_bins;
-    double range_resolution_m;
-    double first_azimuth_rad;
-    double azimuth_step_rad;
-    std::shared_ptr<const radar::PolarToCartesian> converter;
-  };
-  mutable std::vector<CachedConverter> converters_;
+  // A vehicle has one sensor or a few, so a few tables.
+  mutable radar::PolarToCartesianCache tables_;
 };
 
 }  // namespace radarplace::client

@@ -19,10 +19,7 @@ absl::Status Bad(const std::string& field, const std::string& what) {
 }  // namespace
 
 ScanDecoder::ScanDecoder(int width, double metres_per_pixel, size_t max_cached_tables)
-    : max_cached_tables_(std::max<size_t>(1, max_cached_tables)) {
-  geometry_.width = width;
-  geometry_.metres_per_pixel = metres_per_pixel;
-}
+    : geometry_{width, metres_per_pixel}, tables_(geometry_, max_cached_tables) {}
 
 int ScanDecoder::BinsNeeded(double range_resolution_m) const {
   return geometry_.BinsNeeded(range_resolution_m);
@@ -34,10 +31,7 @@ int64_t ScanDecoder::Timestamp(const v1::Scan& scan) {
   return 0;
 }
 
-size_t ScanDecoder::cached_tables() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return tables_.size();
-}
+size_t ScanDecoder::cached_tables() const { return tables_.tables_cached(); }
 
 absl::Status ScanDecoder::Decode(const v1::Scan& scan, const std::string& field,
                                  float* out) const {
@@ -96,12 +90,8 @@ absl::Status ScanDecoder::DecodePolar(const v1::PolarScan& scan, const std::stri
     return Bad(field,
                absl::StrCat("valid: expected ", a, " bytes (or none), got ", scan.valid().size()));
   }
-  const int bins_used = static_cast<int>(std::min<int64_t>(b, BinsNeeded(res)));
-  // Angles are rounded into the key so float noise does not defeat the cache.
-  auto quantise = [](double v) { return std::round(v * 1e9) / 1e9; };
-  Key key{static_cast<int>(a), bins_used, quantise(res), quantise(first), quantise(step)};
-  auto table = Table(key);
-  table->Convert(reinterpret_cast<const uint8_t*>(scan.power().data()), static_cast<int>(b), out);
+  const radar::PolarLayout layout{static_cast<int>(a), static_cast<int>(b), res, first, step};
+  tables_.Tables(layout)->Convert(reinterpret_cast<const uint8_t*>(scan.power().data()), static_cast<int>(b), out);
   return absl::OkStatus();
 }
 
@@ -142,32 +132,6 @@ absl::Status ScanDecoder::DecodeCartesian(const v1::CartesianImage& image,
     default:
       return Bad(field, absl::StrCat("encoding: unknown value ", static_cast<int>(image.encoding())));
   }
-}
-
-std::shared_ptr<const radar::PolarToCartesian> ScanDecoder::Table(const Key& key) const {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    auto it = tables_.find(key);
-    if (it != tables_.end()) {
-      lru_.erase(std::find(lru_.begin(), lru_.end(), key));
-      lru_.push_back(key);
-      return it->second;
-    }
-  }
-  // Built outside the lock: other geometries keep converting meanwhile.
-  auto table = std::make_shared<const radar::PolarToCartesian>(
-      geometry_, std::get<0>(key), std::get<1>(key), std::get<2>(key), std::get<3>(key),
-      std::get<4>(key));
-  std::lock_guard<std::mutex> lock(mutex_);
-  auto [it, inserted] = tables_.emplace(key, table);
-  if (inserted) {
-    lru_.push_back(key);
-    while (tables_.size() > max_cached_tables_) {
-      tables_.erase(lru_.front());
-      lru_.erase(lru_.begin());
-    }
-  }
-  return it->second;
 }
 
 }  // namespace radarplace::server

@@ -11,15 +11,11 @@
 // Thread-safe: Decode may be called concurrently; the cache has its own lock.
 #pragma once
 
-#include <map>
-#include <memory>
-#include <mutex>
 #include <string>
-#include <tuple>
-#include <vector>
 
 #include "absl/status/status.h"
 #include "lib/radar/cartesian.h"
+#include "lib/radar/cartesian_cache.h"
 #include "radarplace/v1/scan.pb.h"
 
 namespace radarplace::server {
@@ -50,14 +46,9 @@ class ScanDecoder {
   absl::Status DecodePolar(const v1::PolarScan& scan, const std::string& field, float* out) const;
   absl::Status DecodeCartesian(const v1::CartesianImage& image, const std::string& field,
                                float* out) const;
-  using Key = std::tuple<int, int, double, double, double>;  // A, bins used, res, θ0, Δθ
-  std::shared_ptr<const radar::PolarToCartesian> Table(const Key& key) const;
 
   radar::CartesianGeometry geometry_;
-  size_t max_cached_tables_;
-  mutable std::mutex mutex_;
-  mutable std::map<Key, std::shared_ptr<const radar::PolarToCartesian>> tables_;
-  mutable std::vector<Key> lru_;  // least recently used first
+  mutable radar::PolarToCartesianCache tables_;  // thread-safe itself
 };
 
 }  // namespace radarplace::server

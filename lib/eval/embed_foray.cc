@@ -3,16 +3,15 @@
 #include <algorithm>
 #include <atomic>
 #include <future>
-#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
-#include <tuple>
 
 #include "absl/strings/str_cat.h"
 #include "lib/common/progress.h"
 #include "lib/radar/cartesian.h"
+#include "lib/radar/cartesian_cache.h"
 
 namespace radarplace::eval {
 
@@ -55,33 +54,6 @@ absl::Status ParallelFor(int64_t n, int threads,
   return first;
 }
 
-// Remap tables by scan geometry: the SDK derives θ0 and Δθ from each scan, so scans
-// whose encoder angles differ get their own (cheap, W² entries) table.
-class ConverterCache {
- public:
-  explicit ConverterCache(radar::CartesianGeometry g) : geometry_(g) {}
-  std::shared_ptr<const radar::PolarToCartesian> For(const radar::PolarScan& scan) {
-    const double theta0 = scan.azimuths_rad[0];
-    const double step = scan.num_azimuths() > 1 ? scan.azimuths_rad[1] - scan.azimuths_rad[0] : -1;
-    const Key key{scan.num_azimuths(), scan.num_bins, scan.range_resolution_m, theta0, step};
-    std::lock_guard<std::mutex> lock(mu_);
-    auto it = tables_.find(key);
-    if (it != tables_.end()) return it->second;
-    if (tables_.size() >= 64) tables_.clear();  // bounded: real forays jitter θ0 per scan
-    auto t = std::make_shared<const radar::PolarToCartesian>(
-        geometry_, scan.num_azimuths(), scan.num_bins, scan.range_resolution_m, theta0,
-        step > 0 ? step : -1.0);
-    tables_.emplace(key, t);
-    return t;
-  }
-
- private:
-  using Key = std::tuple<int, int, double, double, double>;
-  radar::CartesianGeometry geometry_;
-  std::mutex mu_;
-  std::map<Key, std::shared_ptr<const radar::PolarToCartesian>> tables_;
-};
-
 }  // namespace
 
 absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Embedder& embedder,
@@ -93,15 +65,15 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
   radar::CartesianGeometry geometry;
   geometry.width = w;
   geometry.metres_per_pixel = info.metres_per_pixel;
-  ConverterCache converters(geometry);
+  // Bounded: real forays' encoders start at a slightly different count scan by scan.
+  radar::PolarToCartesianCache converters(geometry, /*max_tables=*/64);
 
   auto prepare = [&](int64_t first, int count) -> absl::StatusOr<std::vector<float>> {
     std::vector<float> images(static_cast<size_t>(count) * w * w);
     absl::Status s = ParallelFor(count, options.threads, [&](int64_t k) -> absl::Status {
       auto scan = foray.ReadScan(first + k);
       if (!scan.ok()) return scan.status();
-      converters.For(*scan)->Convert(*scan, images.data() + k * w * w);
-      return absl::OkStatus();
+      return converters.Convert(*scan, images.data() + k * w * w);
     });
     if (!s.ok()) return s;
     return images;

@@ -16,34 +16,18 @@ uint64_t StepSeed(uint64_t seed, int64_t step) {
   return z ^ (z >> 31);
 }
 
-std::shared_ptr<const radar::PolarToCartesian> ImageRenderer::ConverterFor(
-    const radar::PolarScan& scan, int bins) {
-  // The SDK derives θ0 and Δθ from each scan's own azimuths; scans of one sensor share
-  // them, so tables are built once per distinct (A, bins, θ0, θ1, resolution).
-  const float theta0 = static_cast<float>(scan.azimuths_rad[0]);
-  const float theta1 = static_cast<float>(scan.azimuths_rad[1]);
-  const auto key = std::make_tuple(scan.num_azimuths(), bins, theta0, theta1,
-                                   scan.range_resolution_m);
-  std::lock_guard<std::mutex> lock(mu_);
-  auto it = converters_.find(key);
-  if (it != converters_.end()) return it->second;
-  auto converter = std::make_shared<const radar::PolarToCartesian>(
-      geometry_, scan.num_azimuths(), bins, scan.range_resolution_m, theta0,
-      static_cast<double>(theta1) - static_cast<double>(theta0));
-  converters_.emplace(key, converter);
-  return converter;
-}
-
 absl::Status ImageRenderer::Render(const radar::PolarScan& scan, int roll, float* out) {
   if (auto s = scan.Validate(); !s.ok()) return s;
   const int a_count = scan.num_azimuths();
-  const int bins = std::min(scan.num_bins, geometry_.BinsNeeded(scan.range_resolution_m));
+  const int bins = std::min(scan.num_bins, geometry().BinsNeeded(scan.range_resolution_m));
   // Crop to the bins the image can reach, then roll: far cheaper than rolling 3768 bins.
   std::vector<uint8_t> polar(static_cast<size_t>(a_count) * bins);
   for (int a = 0; a < a_count; ++a) std::memcpy(&polar[static_cast<size_t>(a) * bins], scan.row(a), bins);
   const int r = ((roll % a_count) + a_count) % a_count;
   if (r != 0) radar::RollAzimuthRows(polar.data(), a_count, bins, r);
-  ConverterFor(scan, bins)->Convert(polar.data(), bins, out);
+  // The tables read the same `bins` (the cache's BinsUsed) from the original angles:
+  // rolling moves the data, not the encoder readings.
+  tables_.Tables(scan)->Convert(polar.data(), bins, out);
   return absl::OkStatus();
 }
 

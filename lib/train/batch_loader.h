@@ -16,11 +16,11 @@
 #include <memory>
 #include <mutex>
 #include <thread>
-#include <tuple>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "lib/radar/cartesian.h"
+#include "lib/radar/cartesian_cache.h"
 #include "lib/radar/foray.h"
 #include "lib/radar/scan_cache.h"
 #include "lib/train/batch_sampler.h"
@@ -41,19 +41,15 @@ uint64_t StepSeed(uint64_t seed, int64_t step);
 // training-time image of a scan. Thread-safe.
 class ImageRenderer {
  public:
-  explicit ImageRenderer(radar::CartesianGeometry geometry) : geometry_(geometry) {}
-  const radar::CartesianGeometry& geometry() const { return geometry_; }
+  // Real forays' encoders start at slightly different counts from scan to scan, so
+  // tables are bounded (least recently used out) rather than one per start ever seen.
+  explicit ImageRenderer(radar::CartesianGeometry geometry) : tables_(geometry, /*max_tables=*/32) {}
+  const radar::CartesianGeometry& geometry() const { return tables_.geometry(); }
   // Writes W×W floats of `scan` rolled by `roll` rows into `out`.
   absl::Status Render(const radar::PolarScan& scan, int roll, float* out);
 
  private:
-  std::shared_ptr<const radar::PolarToCartesian> ConverterFor(const radar::PolarScan& scan,
-                                                              int bins);
-  radar::CartesianGeometry geometry_;
-  std::mutex mu_;
-  std::map<std::tuple<int, int, float, float, double>,
-           std::shared_ptr<const radar::PolarToCartesian>>
-      converters_;
+  radar::PolarToCartesianCache tables_;
 };
 
 class BatchLoader {

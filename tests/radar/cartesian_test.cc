@@ -1,5 +1,6 @@
 #include "lib/radar/cartesian.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -253,6 +254,69 @@ TEST(CartesianCacheTest, OneTableSetPerScanLayout) {
   PolarScan bad = a;
   bad.valid.clear();
   EXPECT_FALSE(cache.Convert(bad, out_a.data()).ok());
+}
+
+// The server hands the cache double angles straight off the wire and Δθ = θ1 − θ0 in
+// double; the trainer hands it the scan. Both must land on one table, the SDK's.
+TEST(CartesianCacheTest, WireAnglesAndScanAnglesShareTheSdkTable) {
+  PolarScan scan = MakeEmptyScan(400, 300, 0.0432);
+  for (int k = 0; k < 400; ++k) scan.azimuths_rad[k] = (k * 14 + 3) / 5600.0 * 2 * M_PI;
+  std::mt19937 rng(9);
+  for (auto& p : scan.power) p = static_cast<uint8_t>(rng());
+  const CartesianGeometry g{40, 1.0};
+  PolarToCartesianCache cache(g, 4);
+  const PolarLayout wire{400, 300, 0.0432, scan.azimuths_rad[0],
+                         scan.azimuths_rad[1] - scan.azimuths_rad[0]};
+  const auto from_wire = cache.Tables(wire);
+  const auto from_scan = cache.Tables(scan);
+  EXPECT_EQ(from_wire, from_scan);
+  EXPECT_EQ(cache.tables_built(), 1u);
+  std::vector<float> image(40 * 40);
+  from_wire->Convert(scan.power.data(), scan.num_bins, image.data());
+  EXPECT_EQ(image, PolarToCartesian::ForScan(g, scan).Convert(scan));
+}
+
+// Tables cover only the bins the image reaches: a whole sweep and its crop to those
+// bins share one and give the same image.
+TEST(CartesianCacheTest, WholeAndCroppedSweepsShareOneTable) {
+  const CartesianGeometry g{32, 1.0};
+  PolarScan whole = MakeEmptyScan(64, 900, 0.0432);
+  std::mt19937 rng(2);
+  for (auto& p : whole.power) p = static_cast<uint8_t>(rng());
+  PolarToCartesianCache cache(g, 4);
+  const int used = cache.BinsUsed(PolarLayout::Of(whole));
+  ASSERT_EQ(used, g.BinsNeeded(0.0432));
+  ASSERT_LT(used, 900);
+  PolarScan cropped = MakeEmptyScan(64, used, 0.0432);
+  for (int a = 0; a < 64; ++a) std::copy(whole.row(a), whole.row(a) + used, cropped.row(a));
+  std::vector<float> a(32 * 32), b(32 * 32);
+  ASSERT_TRUE(cache.Convert(whole, a.data()).ok());
+  ASSERT_TRUE(cache.Convert(cropped, b.data()).ok());
+  EXPECT_EQ(cache.tables_built(), 1u);
+  EXPECT_EQ(cache.Tables(whole)->num_bins(), used);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a, PolarToCartesian::ForScan(g, whole).Convert(whole));
+}
+
+// Bounded, least recently used out: a foray whose encoder start wanders scan by scan
+// does not grow the cache without limit.
+TEST(CartesianCacheTest, KeepsAtMostMaxTablesLeastRecentlyUsedOut) {
+  const CartesianGeometry g{16, 1.0};
+  PolarToCartesianCache cache(g, 2);
+  auto layout = [](int start) {
+    return PolarLayout{64, 40, 0.5, start / 5600.0 * 2 * M_PI, 14 / 5600.0 * 2 * M_PI};
+  };
+  const auto t0 = cache.Tables(layout(0));
+  cache.Tables(layout(1));
+  EXPECT_EQ(cache.Tables(layout(0)), t0);  // hit, and now the most recent
+  cache.Tables(layout(2));                 // evicts start 1
+  EXPECT_EQ(cache.tables_cached(), 2u);
+  EXPECT_EQ(cache.tables_built(), 3u);
+  EXPECT_EQ(cache.Tables(layout(0)), t0);
+  EXPECT_EQ(cache.tables_built(), 3u);
+  cache.Tables(layout(1));
+  EXPECT_EQ(cache.tables_built(), 4u);
+  EXPECT_EQ(cache.tables_cached(), 2u);
 }
 
 }  // namespace
