@@ -38,7 +38,7 @@ absl::StatusOr<Calibration> CalibrateFromRun(const std::vector<place::Place>& pl
   place::SearchOptions search;
   search.num_candidates = std::min(n, std::max(2, options.candidates));
   search.top_k = search.num_candidates;
-  search.rerank = place::Rerank::kKl;
+  search.rerank = options.rank_by;
 
   std::vector<double> nearest_other;
   for (int k = 0; k < held_out; ++k) {

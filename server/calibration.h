@@ -28,6 +28,8 @@ struct CalibrationOptions {
   double uncertainty_margin = 1.5;
   int max_held_out = 1000;  // evenly spaced places held out, bounding the cost
   int candidates = 256;     // FAISS candidates per held-out place
+  // The order localization uses; the nearest other place is the first of this order.
+  place::Rerank rank_by = place::Rerank::kKl;
 };
 
 struct Calibration {

@@ -48,7 +48,8 @@ absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& m
 absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
                                                     const v1::Embedding& query, uint32_t top_k,
                                                     int num_candidates,
-                                                    const DefaultThresholds& defaults) {
+                                                    const DefaultThresholds& defaults,
+                                                    place::Rerank rank_by) {
   if (top_k == 0) top_k = kDefaultTopK;
   if (top_k > kMaxTopK) {
     return absl::InvalidArgumentError(absl::StrCat("top_k: expected 0..", kMaxTopK, ", got ", top_k));
@@ -56,7 +57,7 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
   place::SearchOptions search;
   search.top_k = static_cast<int>(top_k);
   search.num_candidates = std::max(num_candidates, search.top_k);
-  search.rerank = place::Rerank::kKl;
+  search.rerank = rank_by;
   auto found = route.index->Search(query.mean().data(), query.variance().data(), search);
   if (!found.ok()) return found.status();
 

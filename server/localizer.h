@@ -27,10 +27,12 @@ inline constexpr uint32_t kMaxTopK = 100;
 absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& model_id, int dim,
                             const std::string& field);
 
-// Searches `route` with a validated family. top_k 0 → kDefaultTopK.
+// Searches `route` with a validated family; candidates come in `rank_by` order and the
+// first of them is the one acceptance judges. top_k 0 → kDefaultTopK.
 absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
                                                     const v1::Embedding& query, uint32_t top_k,
                                                     int num_candidates,
-                                                    const DefaultThresholds& defaults);
+                                                    const DefaultThresholds& defaults,
+                                                    place::Rerank rank_by = place::Rerank::kKl);
 
 }  // namespace radarplace::server

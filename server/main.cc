@@ -44,6 +44,9 @@ ArgParser MakeParser() {
       .Option("max-message-bytes", "BYTES", "largest gRPC message (a polar scan is ~1.5 MB)",
               "8388608")
       .Option("localize-candidates", "K", "FAISS candidates re-ranked by KL", "50")
+      .Option("rank-by", "ORDER",
+              "candidate order: kl (the paper's KL divergence of the families) or cosine "
+              "(of the means)", "kl")
       .Option("max-kl", "X", "default acceptance limit on the best KL (0 = none)", "0")
       .Option("max-uncertainty", "X", "default limit on the query's mean variance (0 = none)", "0")
       .Option("calibration-exclusion-s", "S",
@@ -139,6 +142,14 @@ int main(int argc, char** argv) {
   auto grace = parser.GetDouble("grace-s");
   for (const auto* v : {&max_kl, &max_uncertainty, &exclusion, &grace}) {
     if (!v->ok()) return Fail(std::string(v->status().message()));
+  }
+  const std::string rank_by = parser.Get("rank-by");
+  if (rank_by == "kl") {
+    o.rank_by = radarplace::place::Rerank::kKl;
+  } else if (rank_by == "cosine") {
+    o.rank_by = radarplace::place::Rerank::kCosine;
+  } else {
+    return Fail("--rank-by: expected kl or cosine, got '" + rank_by + "'");
   }
   o.default_thresholds.max_kl = *max_kl;
   o.default_thresholds.max_uncertainty = *max_uncertainty;

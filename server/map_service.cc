@@ -112,7 +112,7 @@ absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(const v1::Localize
     return s;
   }
   return LocalizeFamily(*route, query, request.top_k(), ctx_->options.localize_candidates,
-                        ctx_->options.default_thresholds);
+                        ctx_->options.default_thresholds, ctx_->options.rank_by);
 }
 
 grpc::Status MapServiceImpl::LocalizeScan(grpc::ServerContext* context,

@@ -262,6 +262,7 @@ absl::StatusOr<std::unique_ptr<Server>> StartServer(ServerOptions options) {
     ctx.embedding_source = server->embedding_source_.get();
     RouteStoreOptions store_options;
     store_options.calibration.exclusion_us = options.calibration_exclusion_us;
+    store_options.calibration.rank_by = options.rank_by;
     auto store = RouteStore::Open(options.data_dir, store_options, server->metrics_.get());
     if (!store.ok()) return store.status();
     server->routes_ = std::move(*store);

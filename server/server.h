@@ -15,6 +15,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
+#include "lib/place/route_index.h"
 
 namespace radarplace::model {
 class Embedder;
@@ -61,6 +62,10 @@ struct ServerOptions {
   std::string data_dir;
   // FAISS candidates over the means that are re-ranked by KL divergence.
   int localize_candidates = 50;
+  // How candidates are ordered: KL(query ‖ place), the paper's distributional
+  // similarity, or the means' cosine distance (FAISS's own order). Acceptance and
+  // calibration use the best candidate of this order either way.
+  place::Rerank rank_by = place::Rerank::kKl;
   DefaultThresholds default_thresholds;
   // A calibrated route ignores places closer than this in time to the held-out place.
   int64_t calibration_exclusion_us = 10'000'000;

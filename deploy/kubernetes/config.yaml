@@ -22,6 +22,9 @@ data:
   # Map shards: FAISS candidates re-ranked by KL divergence, and the default
   # acceptance thresholds for routes uploaded without calibration (0 = none).
   LOCALIZE_CANDIDATES: "50"
+  # Candidate order: kl (the paper's) or cosine; compare both with `radarplace eval`
+  # on the fleet's own forays before switching (docs/services.md).
+  RANK_BY: "kl"
   MAX_KL: "0"
   MAX_UNCERTAINTY: "0"
   # gRPC request threads: in-flight calls beyond this are refused (RESOURCE_EXHAUSTED).

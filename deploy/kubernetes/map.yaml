@@ -70,6 +70,7 @@ spec:
             - --tokens-file=/etc/radarplace/tokens/tokens.txt
             - --metrics-address=0.0.0.0:9090
             - --localize-candidates=$(LOCALIZE_CANDIDATES)
+            - --rank-by=$(RANK_BY)
             - --max-kl=$(MAX_KL)
             - --max-uncertainty=$(MAX_UNCERTAINTY)
             - --threads=$(GRPC_THREADS)

@@ -129,5 +129,29 @@ TEST(CalibrationTest, ThresholdsComeFromNonNeighbourPlaces) {
   EXPECT_EQ(CalibrateFromRun(places, 8, options).status().code(), absl::StatusCode::kFailedPrecondition);
 }
 
+// Calibration takes the nearest other place in the order localization uses. KL order
+// puts the smallest KL first, so every held-out place's value, and so the quantile, is
+// at least as large under cosine order.
+TEST(CalibrationTest, FollowsTheLocalizationOrder) {
+  auto places = RandomPlaces(80, 8, 11, "a");
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> spread(0.0005f, 0.1f);
+  for (auto& p : places) {
+    for (float& v : p.variance) v = spread(rng);
+  }
+  for (double quantile : {0.05, 0.5}) {
+    CalibrationOptions options;
+    options.exclusion_us = 2'500'000;
+    options.kl_quantile = quantile;
+    auto by_kl = CalibrateFromRun(places, 8, options);
+    options.rank_by = place::Rerank::kCosine;
+    auto by_cosine = CalibrateFromRun(places, 8, options);
+    ASSERT_TRUE(by_kl.ok() && by_cosine.ok());
+    EXPECT_GE(by_cosine->max_kl, by_kl->max_kl) << quantile;
+    if (quantile == 0.5) EXPECT_GT(by_cosine->max_kl, by_kl->max_kl);  // the orders differ
+    EXPECT_DOUBLE_EQ(by_cosine->max_uncertainty, by_kl->max_uncertainty);
+  }
+}
+
 }  // namespace
 }  // namespace radarplace::server
