@@ -43,7 +43,10 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("device", "NAME", "cpu or cuda", "cpu")
       .Option("threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("loader-threads", "N", "threads preparing batches in the background", "2")
-      .Option("cache-mb", "MB", "decoded scans kept in memory (0: decode every use)", "1024")
+      .Option("cache-mb", "MB",
+              "decoded scans kept in memory (-1: every training scan, at most a quarter of "
+              "this machine's memory; 0: decode every use)",
+              "-1")
       .Option("seed", "N", "random seed (weights, batches, dropout)", "1")
       .Flag("resume", "continue from DIR/checkpoint if it exists")
       .Flag("quiet", "no progress output");
@@ -103,6 +106,12 @@ int RunTrain(const std::vector<std::string>& args) {
   std::printf("epoch losses:%s\n", losses.c_str());
   std::printf("throughput:   %.1f images/s through the network\n", result->scans_per_second);
   std::printf("wall time:    %.1f s\n", result->seconds);
+  if (result->cache_hits + result->cache_misses > 0) {
+    std::printf("scan cache:   %.0f MiB budget, %.1f%% of %lld scan reads served from memory\n",
+                result->cache_budget_bytes / 1048576.0,
+                100.0 * result->cache_hits / (result->cache_hits + result->cache_misses),
+                static_cast<long long>(result->cache_hits + result->cache_misses));
+  }
   return 0;
 }
 

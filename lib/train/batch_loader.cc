@@ -41,12 +41,29 @@ BatchLoader::BatchLoader(const std::vector<radar::Foray>& forays, const BatchSam
       capacity_(std::max(1, capacity)),
       next_step_(first_step),
       consumed_step_(first_step) {
+  size_t total_scans = 0;
+  for (const auto& foray : forays) total_scans += foray.size();
   for (const auto& foray : forays) {
+    // Sampling is uniform over scans, so each foray gets the share its scans take.
+    const double share = total_scans == 0 ? 0.0 : static_cast<double>(foray.size()) / total_scans;
     caches_.push_back(std::make_unique<radar::CroppedScanCache>(
         std::make_shared<const radar::Foray>(foray), geometry,
-        cache_bytes / std::max<size_t>(1, forays.size())));
+        static_cast<size_t>(static_cast<double>(cache_bytes) * share)));
   }
   for (int t = 0; t < std::max(1, threads); ++t) workers_.emplace_back([this] { Work(); });
+}
+
+radar::CroppedScanCache::Stats BatchLoader::cache_stats() const {
+  radar::CroppedScanCache::Stats sum;
+  for (const auto& cache : caches_) {
+    const auto s = cache->stats();
+    sum.hits += s.hits;
+    sum.misses += s.misses;
+    sum.evictions += s.evictions;
+    sum.bytes_held += s.bytes_held;
+    sum.scans_held += s.scans_held;
+  }
+  return sum;
 }
 
 BatchLoader::~BatchLoader() {

@@ -56,7 +56,8 @@ class BatchLoader {
  public:
   // Prepares steps [first_step, end_step). `sampler` must outlive the loader. Decoded
   // scans, cropped to the bins the geometry reaches, are kept in per-foray LRU caches
-  // of cache_bytes / forays.size() bytes each (PNG decoding dominates otherwise).
+  // sharing cache_bytes in proportion to the forays' scan counts (PNG decoding
+  // dominates otherwise).
   BatchLoader(const std::vector<radar::Foray>& forays, const BatchSampler& sampler,
               radar::CartesianGeometry geometry, uint64_t seed, int64_t first_step,
               int64_t end_step, int threads, int capacity, size_t cache_bytes = 0);
@@ -69,6 +70,8 @@ class BatchLoader {
   absl::StatusOr<PreparedBatch> Next();
   // Seconds Next() spent waiting for workers so far (0 when prefetching keeps up).
   double wait_seconds() const { return wait_seconds_; }
+  // The scan caches' counters, summed over the forays.
+  radar::CroppedScanCache::Stats cache_stats() const;
 
  private:
   void Work();

@@ -16,6 +16,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "lib/common/progress.h"
+#include "lib/common/system_memory.h"
 #include "lib/model/model_folder.h"
 #include "lib/model/networks.h"
 #include "lib/model/tensor_memory_pool.h"
@@ -38,7 +39,17 @@ struct Setup {
   std::unique_ptr<BatchSampler> sampler;
   int steps_per_epoch = 0;
   size_t total_scans = 0;
+  size_t cropped_scan_bytes = 0;  // one scan in the cache (the first scan's shape)
 };
+
+// The scan cache's budget: the option, or with -1 room for every scan (plus the
+// cache's per-entry bookkeeping) up to a quarter of the memory this process may use.
+size_t ScanCacheBudget(const TrainOptions& o, const Setup& setup) {
+  if (o.cache_mb >= 0) return static_cast<size_t>(o.cache_mb) << 20;
+  constexpr size_t kEntryOverhead = 256;
+  const size_t everything = setup.total_scans * (setup.cropped_scan_bytes + kEntryOverhead);
+  return std::min(everything, UsableMemoryBytes() / 4);
+}
 
 struct StepRow {
   int epoch = 0;
@@ -92,10 +103,14 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
   if (!(o.temperature > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("temperature: expected > 0, got ", o.temperature));
   }
-  if (o.threads < 0 || o.loader_threads < 1 || o.prefetch_batches < 1 || o.cache_mb < 0) {
+  if (o.threads < 0 || o.loader_threads < 1 || o.prefetch_batches < 1) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "threads >= 0, loader_threads >= 1, prefetch_batches >= 1 and cache_mb >= 0 expected, "
-        "got ", o.threads, ", ", o.loader_threads, ", ", o.prefetch_batches, ", ", o.cache_mb));
+        "threads >= 0, loader_threads >= 1 and prefetch_batches >= 1 expected, got ", o.threads,
+        ", ", o.loader_threads, ", ", o.prefetch_batches));
+  }
+  if (o.cache_mb < -1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("cache_mb: expected -1 (automatic), 0 (off) or a size in MiB, got ", o.cache_mb));
   }
   if (auto s = CheckDevice(o.device); !s.ok()) return s;
   std::vector<std::vector<int64_t>> timestamps;
@@ -109,6 +124,9 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
       auto scan = foray->ReadScan(0);
       if (!scan.ok()) return scan.status();
       num_azimuths = scan->num_azimuths();
+      const radar::CartesianGeometry geometry{setup.config.width, setup.config.metres_per_pixel};
+      setup.cropped_scan_bytes = radar::CroppedScanCache::ScanBytes(
+          radar::CropBins(*scan, geometry.BinsNeeded(scan->range_resolution_m)));
     }
     setup.total_scans += foray->size();
     timestamps.push_back(foray->timestamps_us());
@@ -273,9 +291,10 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   double train_seconds = 0;
   int64_t steps_run = 0;
   if (first_step < end_step) {
+    result.cache_budget_bytes = ScanCacheBudget(o, setup);
     BatchLoader loader(setup.forays, *setup.sampler, {w, setup.config.metres_per_pixel}, o.seed,
                        first_step, end_step, o.loader_threads, o.prefetch_batches,
-                       static_cast<size_t>(std::max(0, o.cache_mb)) << 20);
+                       result.cache_budget_bytes);
     std::unique_ptr<Progress> progress;
     if (o.show_progress) {
       progress = std::make_unique<Progress>(absl::StrCat("train ", StrategyName(setup.strategy)),
@@ -326,10 +345,15 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
         }
       }
     }
+    const auto cache = loader.cache_stats();
+    result.cache_hits = cache.hits;
+    result.cache_misses = cache.misses;
     if (progress) {
-      progress->Finish(absl::StrFormat("loss %.4f, %.1f img/s, loader waited %.1fs", rows.back().loss,
-                                       images_per_step * steps_run / train_seconds,
-                                       loader.wait_seconds()));
+      const double lookups = static_cast<double>(std::max<int64_t>(1, cache.hits + cache.misses));
+      progress->Finish(absl::StrFormat(
+          "loss %.4f, %.1f img/s, loader waited %.1fs, scan cache %.0f%% hits",
+          rows.back().loss, images_per_step * steps_run / train_seconds, loader.wait_seconds(),
+          100.0 * cache.hits / lookups));
     }
   }
 

@@ -51,8 +51,12 @@ struct TrainOptions {
   int threads = 0;                 // libtorch intra-op threads; 0 = all cores
   int loader_threads = 2;          // background threads decoding/rolling/remapping scans
   int prefetch_batches = 4;        // bounded queue of prepared batches
-  int cache_mb = 1024;             // decoded scans kept in memory (cropped to the image's
-                                   // range), split over the forays; 0 = decode every use
+  // Decoded scans kept in memory (cropped to the image's range), shared by the forays
+  // in proportion to their scans; 0 = decode every use; -1 = enough for every training
+  // scan, at most a quarter of the memory this process may use (UsableMemoryBytes).
+  // A miss costs a PNG decode on a loader thread, which on a small machine takes CPU
+  // from the network (on 2 cores, decoding every use halves the training rate).
+  int cache_mb = -1;
   bool resume = false;             // continue from out_dir/checkpoint if present
   bool show_progress = true;       // progress bar / periodic lines on stderr
 
@@ -71,6 +75,9 @@ struct TrainResult {
   std::vector<double> epoch_losses;  // mean loss per epoch (including resumed ones)
   double seconds = 0;              // wall time of this call
   double scans_per_second = 0;     // images through the network per second of training
+  size_t cache_budget_bytes = 0;   // the scan cache's budget this call ran with
+  int64_t cache_hits = 0;          // scans served from the cache (this call)
+  int64_t cache_misses = 0;        // scans decoded from disk (this call)
 };
 
 // Checks options and forays (flags, strategies, windows against the forays' timestamps)

@@ -103,6 +103,29 @@ TEST(TrainerTest, SeededRunsAreReproducibleAndResumeMatchesOneRun) {
   EXPECT_NE(different->model_id, straight->model_id);
 }
 
+// By default the cache holds every training scan, so each is decoded once; with 0 every
+// read decodes. Either way the model is the same.
+TEST(TrainerTest, ScanCacheHoldsEveryScanByDefaultAndCanBeTurnedOff) {
+  auto cached = Tiny(Fresh("cache_auto"));
+  cached.epochs = 1;
+  cached.steps_per_epoch = 20;
+  ASSERT_EQ(cached.cache_mb, -1);
+  auto uncached = cached;
+  uncached.out_dir = Fresh("cache_off");
+  uncached.cache_mb = 0;
+  auto a = Train(cached);
+  auto b = Train(uncached);
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_TRUE(b.ok()) << b.status();
+  EXPECT_GT(a->cache_budget_bytes, 0u);
+  EXPECT_EQ(b->cache_budget_bytes, 0u);
+  EXPECT_EQ(b->cache_hits, 0);
+  EXPECT_EQ(a->cache_hits + a->cache_misses, b->cache_misses);
+  EXPECT_LE(a->cache_misses, 48);  // the foray's scans, each decoded once
+  EXPECT_GT(a->cache_hits, a->cache_misses);
+  EXPECT_EQ(a->model_id, b->model_id);
+}
+
 TEST(TrainerTest, EveryStrategyTrains) {
   for (const char* strategy : {"vR", "vT", "vTR"}) {
     auto o = Tiny(Fresh(std::string("s_") + strategy), strategy);
@@ -149,6 +172,10 @@ TEST(TrainerTest, BadOptionsFailBeforeTraining) {
   bad_batch.batch = 1;
   EXPECT_FALSE(ValidateTrainOptions(bad_batch).ok());
   EXPECT_FALSE(fs::exists(Fresh("bad7")));
+  auto bad_cache = Tiny(Fresh("bad8"));
+  bad_cache.cache_mb = -2;
+  EXPECT_THAT(std::string(ValidateTrainOptions(bad_cache).message()),
+              testing::HasSubstr("cache_mb"));
 }
 
 }  // namespace
