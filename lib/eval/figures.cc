@@ -6,11 +6,11 @@
 #include <limits>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
 #include "lib/eval/plot.h"
+#include "lib/radar/png_file.h"
 
 namespace radarplace::eval {
 namespace {
@@ -83,14 +83,7 @@ cv::Mat Framed(const cv::Mat& area, const MatrixFrame& f, const std::string& tit
   return img;
 }
 
-absl::Status Write(const cv::Mat& img, const std::string& path) {
-  try {
-    if (!cv::imwrite(path, img)) return absl::UnavailableError(absl::StrCat(path, ": cannot write PNG"));
-  } catch (const cv::Exception& e) {
-    return absl::UnavailableError(absl::StrCat(path, ": ", e.what()));
-  }
-  return absl::OkStatus();
-}
+absl::Status Write(const cv::Mat& img, const std::string& path) { return radar::WritePng(path, img); }
 
 }  // namespace
 

@@ -5,10 +5,10 @@
 #include <cstdio>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "lib/radar/png_file.h"
 
 namespace radarplace::eval {
 namespace {
@@ -113,14 +113,7 @@ void DrawLegend(cv::Mat& img, const std::vector<std::string>& names, int x, int 
   }
 }
 
-absl::Status Write(const cv::Mat& img, const std::string& path) {
-  try {
-    if (!cv::imwrite(path, img)) return absl::UnavailableError(absl::StrCat(path, ": cannot write PNG"));
-  } catch (const cv::Exception& e) {
-    return absl::UnavailableError(absl::StrCat(path, ": ", e.what()));
-  }
-  return absl::OkStatus();
-}
+absl::Status Write(const cv::Mat& img, const std::string& path) { return radar::WritePng(path, img); }
 
 }  // namespace
 

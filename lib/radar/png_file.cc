@@ -49,14 +49,13 @@ absl::StatusOr<GreyImage> ReadGreyPng(const std::string& path) {
   return out;
 }
 
-absl::Status WriteGreyPngAtomically(const std::string& path, const uint8_t* pixels, int rows,
-                                    int cols, int compression) {
-  // cv::Mat over the caller's bytes: no copy before encoding.
-  const cv::Mat image(rows, cols, CV_8UC1, const_cast<uint8_t*>(pixels));
+namespace {
+
+// Encodes `image` with `params` and moves the bytes into place via a temporary file.
+absl::Status EncodeAndWriteAtomically(const std::string& path, const cv::Mat& image,
+                                      const std::vector<int>& params) {
   std::vector<uchar> encoded;
   try {
-    std::vector<int> params;
-    if (compression != kPngFastPreset) params = {cv::IMWRITE_PNG_COMPRESSION, compression};
     if (!cv::imencode(".png", image, encoded, params)) {
       return absl::InternalError(absl::StrCat(path, ": PNG encoding failed"));
     }
@@ -88,4 +87,23 @@ absl::Status WriteGreyPngAtomically(const std::string& path, const uint8_t* pixe
   return absl::OkStatus();
 }
 
+}  // namespace
+
+absl::Status WriteGreyPngAtomically(const std::string& path, const uint8_t* pixels, int rows,
+                                    int cols, int compression) {
+  // cv::Mat over the caller's bytes: no copy before encoding.
+  const cv::Mat image(rows, cols, CV_8UC1, const_cast<uint8_t*>(pixels));
+  std::vector<int> params;
+  if (compression != kPngFastPreset) params = {cv::IMWRITE_PNG_COMPRESSION, compression};
+  return EncodeAndWriteAtomically(path, image, params);
+}
+
 }  // namespace radarplace::radar::internal
+
+namespace radarplace::radar {
+
+absl::Status WritePng(const std::string& path, const cv::Mat& image) {
+  return internal::EncodeAndWriteAtomically(path, image, {});
+}
+
+}  // namespace radarplace::radar

@@ -1,6 +1,7 @@
-// Shared PNG plumbing for the radar readers and writers: decode a file into an 8-bit
-// single-channel image with errors that name the file, and write an encoded image
-// atomically (temporary file in the same folder, then rename).
+// Shared PNG plumbing for the radar readers and writers (and the figures every tool
+// draws): decode a file into an 8-bit single-channel image with errors that name the
+// file, and write an encoded image atomically (temporary file in the same folder, then
+// rename), so a reader never sees a partial file.
 #pragma once
 
 #include <cstdint>
@@ -9,6 +10,18 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+
+namespace cv {
+class Mat;
+}
+
+namespace radarplace::radar {
+
+// Writes an 8-bit grey, BGR or BGRA image as a PNG at `path`, atomically. Errors name
+// the path: an image OpenCV cannot encode, a folder that cannot be written.
+absl::Status WritePng(const std::string& path, const cv::Mat& image);
+
+}  // namespace radarplace::radar
 
 namespace radarplace::radar::internal {
 

@@ -4,10 +4,10 @@
 #include <cmath>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "lib/radar/png_file.h"
 
 namespace radarplace::sim {
 namespace {
@@ -93,12 +93,7 @@ absl::Status WriteWorldImage(const std::string& path, const City& city, const st
                   cv::LINE_AA);
     }
   }
-  try {
-    if (!cv::imwrite(path, img)) return absl::InternalError(absl::StrCat("cannot write ", path));
-  } catch (const cv::Exception& e) {
-    return absl::InternalError(absl::StrCat("cannot write ", path, ": ", e.what()));
-  }
-  return absl::OkStatus();
+  return radar::WritePng(path, img);
 }
 
 }  // namespace radarplace::sim

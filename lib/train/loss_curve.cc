@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "lib/radar/png_file.h"
 
 namespace radarplace::train {
 
@@ -62,12 +62,7 @@ absl::Status DrawLossCurve(const std::vector<double>& losses, int steps_per_epoc
   cv::putText(img, absl::StrFormat("first %.4f  last %.4f  (blue: running mean of %d)",
                                    losses.front(), losses.back(), window),
               {left, height - 15}, font, 0.45, axis, 1, cv::LINE_AA);
-  try {
-    if (!cv::imwrite(path, img)) return absl::InternalError(absl::StrCat(path, ": cannot write PNG"));
-  } catch (const cv::Exception& e) {
-    return absl::InternalError(absl::StrCat(path, ": ", e.what()));
-  }
-  return absl::OkStatus();
+  return radar::WritePng(path, img);
 }
 
 }  // namespace radarplace::train
