@@ -1,10 +1,7 @@
 #include "tests/server/test_support.h"
 
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <stdlib.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -12,6 +9,7 @@
 #include <random>
 
 #include "spdlog/spdlog.h"
+#include "tests/common/free_port.h"
 
 namespace radarplace::server::testing {
 
@@ -55,17 +53,7 @@ v1::Scan MakeScan(int place, int64_t timestamp_us, int noise, uint64_t noise_see
 
 int64_t PlaceTime(int i) { return 1'600'000'000'000'000 + static_cast<int64_t>(i) * 1'000'000; }
 
-int FreePort() {
-  int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t length = sizeof(address);
-  bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address));
-  getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
-  close(fd);
-  return ntohs(address.sin_port);
-}
+int FreePort() { return radarplace::testing_util::FreeLoopbackPort(); }
 
 std::string MakeTempDir(const std::string& prefix) {
   std::string pattern = ::testing::TempDir() + "/" + prefix + "-XXXXXX";
