@@ -43,7 +43,7 @@ ArgParser MakeParser() {
       .Option("max-scans-per-request", "N", "scans per EmbedRequest", "64")
       .Option("max-message-bytes", "BYTES", "largest gRPC message (a polar scan is ~1.5 MB)",
               "8388608")
-      .Option("localize-candidates", "K", "FAISS candidates re-ranked by KL", "50")
+      .Option("localize-candidates", "K", "FAISS candidates (over the means) ordered by --rank-by", "50")
       .Option("rank-by", "ORDER",
               "candidate order: kl (the paper's KL divergence of the families) or cosine "
               "(of the means)", "kl")

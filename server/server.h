@@ -60,7 +60,7 @@ struct ServerOptions {
 
   // Routes live here (one directory per route); required for map_service.
   std::string data_dir;
-  // FAISS candidates over the means that are re-ranked by KL divergence.
+  // FAISS candidates over the means that are then ordered by `rank_by`.
   int localize_candidates = 50;
   // How candidates are ordered: KL(query ‖ place), the paper's distributional
   // similarity, or the means' cosine distance (FAISS's own order). Acceptance and

@@ -19,7 +19,7 @@ data:
   # Free tensor buffers a process keeps for its next batch (lib/model/tensor_memory_pool.h),
   # in MiB: well inside the embedding pod's 2 GiB limit, beside the working set.
   RADARPLACE_TENSOR_POOL_MB: "512"
-  # Map shards: FAISS candidates re-ranked by KL divergence, and the default
+  # Map shards: FAISS candidates ordered by RANK_BY (below), and the default
   # acceptance thresholds for routes uploaded without calibration (0 = none).
   LOCALIZE_CANDIDATES: "50"
   # Candidate order: kl (the paper's) or cosine; compare both with `radarplace eval`

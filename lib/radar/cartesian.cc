@@ -59,7 +59,8 @@ PolarToCartesian::PolarToCartesian(const CartesianGeometry& geometry, int num_az
   // A degenerate layout gets all-zero taps (an all-black image) rather than a crash.
   taps_.assign(static_cast<size_t>(w) * w, Tap{{0, 0}, {0, 0}, {0, 0, 0, 0}});
   if (w == 0 || a_count < 1 || num_bins < 1 || !(range_resolution_m > 0)) return;
-  if (azimuth_step_rad <= 0) azimuth_step_rad = 2.0 * M_PI / a_count;
+  // Not positive (or not a number): the scan carries no usable step; assume 2π/A.
+  if (!(azimuth_step_rad > 0)) azimuth_step_rad = 2.0 * M_PI / a_count;
   // Everything below is float32 arithmetic in the SDK's order of operations.
   const float res = static_cast<float>(range_resolution_m);
   const float half_res = res / 2.0f;

@@ -50,13 +50,16 @@ std::shared_ptr<const PolarToCartesian> PolarToCartesianCache::Tables(const Pola
       }
     }
   }
-  // Built outside the lock (milliseconds) so other layouts keep converting; a racing
-  // duplicate is harmless.
+  // Built outside the lock (milliseconds) so other layouts keep converting; a thread
+  // that loses a race for the same layout uses the winner's tables.
   auto tables = std::make_shared<const PolarToCartesian>(
       geometry_, layout.num_azimuths, std::get<1>(key), layout.range_resolution_m,
       layout.first_azimuth_rad, layout.azimuth_step_rad);
   std::lock_guard<std::mutex> lock(mu_);
   ++built_;
+  for (auto it = tables_.begin(); it != tables_.end(); ++it) {
+    if (it->first == key) return it->second;  // another thread built it meanwhile
+  }
   tables_.emplace_front(key, tables);
   while (tables_.size() > max_tables_) tables_.pop_back();
   return tables;

@@ -25,7 +25,7 @@ struct PolarLayout {
   int num_bins = 0;  // bins per row of the scan (the row stride)
   double range_resolution_m = 0;
   double first_azimuth_rad = 0;
-  double azimuth_step_rad = -1;  // ≤ 0: 2π/A, for a scan that carries no angles
+  double azimuth_step_rad = -1;  // not > 0: 2π/A, for a scan that carries no angles
 
   // θ0 and Δθ from rows 0 and 1, as the SDK takes them; no angles below two rows.
   static PolarLayout Of(const PolarScan& scan);

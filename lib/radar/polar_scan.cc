@@ -35,6 +35,12 @@ absl::Status PolarScan::Validate() const {
     return absl::InvalidArgumentError(absl::StrCat(
         "PolarScan: range_resolution_m is ", range_resolution_m, ", expected > 0"));
   }
+  for (size_t i = 0; i < a; ++i) {
+    if (!std::isfinite(azimuths_rad[i])) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("PolarScan: azimuths_rad[", i, "] is ", azimuths_rad[i], ", expected a finite angle"));
+    }
+  }
   return absl::OkStatus();
 }
 

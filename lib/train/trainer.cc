@@ -47,8 +47,12 @@ struct Setup {
 size_t ScanCacheBudget(const TrainOptions& o, const Setup& setup) {
   if (o.cache_mb >= 0) return static_cast<size_t>(o.cache_mb) << 20;
   constexpr size_t kEntryOverhead = 256;
+  // Sized from the first scan: forays of one sensor share a shape. A larger sensor's
+  // forays would fill it sooner (LRU then evicts; results do not change).
   const size_t everything = setup.total_scans * (setup.cropped_scan_bytes + kEntryOverhead);
-  return std::min(everything, UsableMemoryBytes() / 4);
+  const size_t usable = UsableMemoryBytes();
+  constexpr size_t kUnknownMachineBudget = size_t{1} << 30;  // memory size unreadable
+  return std::min(everything, usable > 0 ? usable / 4 : kUnknownMachineBudget);
 }
 
 struct StepRow {

@@ -1,7 +1,8 @@
 // A loopback TCP port that nothing listens on right now: bind port 0, read back the port
 // the kernel chose, close. For servers a test starts later and for addresses that must
-// refuse connections. (Another process could take the port in between; the kernel hands
-// ephemeral ports out in rotation, so in practice it does not.)
+// refuse connections. Another process could take the port in between (the kernel picks
+// ephemeral ports from a wide range, so a clash is rare). 0 when no socket could be
+// bound; a server given port 0 picks its own, a client cannot connect to it.
 #pragma once
 
 #include <arpa/inet.h>

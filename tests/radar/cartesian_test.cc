@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
@@ -296,6 +297,49 @@ TEST(CartesianCacheTest, WholeAndCroppedSweepsShareOneTable) {
   EXPECT_EQ(cache.Tables(whole)->num_bins(), used);
   EXPECT_EQ(a, b);
   EXPECT_EQ(a, PolarToCartesian::ForScan(g, whole).Convert(whole));
+}
+
+// A step that is not a positive number means "no usable angles" to the tables and to
+// the key alike, so such layouts share the 2π/A table instead of caching a black one.
+TEST(CartesianCacheTest, NonPositiveOrNanStepsShareTheDefaultTable) {
+  const CartesianGeometry g{16, 1.0};
+  PolarToCartesianCache cache(g, 4);
+  const auto by_default = cache.Tables(PolarLayout{64, 40, 0.5, 0.0, -1.0});
+  EXPECT_EQ(cache.Tables(PolarLayout{64, 40, 0.5, 0.0, 0.0}), by_default);
+  EXPECT_EQ(cache.Tables(PolarLayout{64, 40, 0.5, 0.0, std::nan("")}), by_default);
+  EXPECT_EQ(cache.tables_built(), 1u);
+  PolarScan scan = MakeEmptyScan(64, 40, 0.5);
+  scan.power.assign(scan.power.size(), 200);
+  std::vector<float> image(16 * 16);
+  by_default->Convert(scan.power.data(), 40, image.data());
+  EXPECT_GT(*std::max_element(image.begin(), image.end()), 0.5f);  // not a black table
+  const PolarToCartesian nan_step(g, 64, 40, 0.5, 0.0, std::nan(""));
+  EXPECT_EQ(nan_step.Convert(scan), image);
+}
+
+// Threads that miss on one new layout at once end up with one table between them.
+TEST(CartesianCacheTest, RacingThreadsShareOneTable) {
+  const CartesianGeometry g{96, 0.5};
+  PolarToCartesianCache cache(g, 4);
+  const PolarLayout layout{400, 300, 0.0432, 0.0, 2 * M_PI / 400};
+  std::vector<std::shared_ptr<const PolarToCartesian>> got(8);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 8; ++t) threads.emplace_back([&, t] { got[t] = cache.Tables(layout); });
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(cache.tables_cached(), 1u);
+  for (const auto& tables : got) EXPECT_EQ(tables, got[0]);
+}
+
+// Scans with an angle that is not a number are refused before any table is built.
+TEST(CartesianCacheTest, ScansWithNonFiniteAnglesAreRefused) {
+  PolarScan scan = MakeEmptyScan(64, 40, 0.5);
+  scan.azimuths_rad[1] = std::nan("");
+  PolarToCartesianCache cache(CartesianGeometry{16, 1.0}, 4);
+  std::vector<float> image(16 * 16);
+  const absl::Status status = cache.Convert(scan, image.data());
+  EXPECT_FALSE(status.ok());
+  EXPECT_NE(status.message().find("azimuths_rad[1]"), std::string::npos) << status;
+  EXPECT_EQ(cache.tables_built(), 0u);
 }
 
 // Bounded, least recently used out: a foray whose encoder start wanders scan by scan
