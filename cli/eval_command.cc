@@ -6,6 +6,7 @@
 //                   [--model DIR] [--samples T] --out DIR
 // or with the forays and settings from a recipe:
 //   radarplace eval --recipe recipes/oxford.recipe --data-root DIR --method ... --out DIR
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -58,6 +59,10 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("rpt-max-heading", "DEGREES", "rpt/rev split on heading difference (default 90)")
       .Option("sc-candidates", "K", "Scan Context ring-key candidates, 0 = all (default 25)")
       .Option("variance-floor", "V", "lower clamp of family variances in KL", "1e-6")
+      .Option("variance-prior-samples", "NU",
+              "KL: shrink each family's variances toward its mean variance by NU "
+              "pseudo-samples before the floor (0: raw variances)",
+              "0")
       .Option("batch", "N", "scans per model call", "16")
       .Option("threads", "N", "decode/describe worker threads", "2")
       .Option("model-threads", "N", "libtorch intra-op threads (0: all cores)", "0")
@@ -138,10 +143,14 @@ int RunEval(const std::vector<std::string>& args) {
     eo.show_progress = !quiet;
     auto floor = parser.GetDouble("variance-floor");
     if (!floor.ok() || !(*floor > 0)) return usage("--variance-floor: expected a positive number");
-    auto results = eval::EvaluateModel(
-        *map, *query, **embedder,
-        {{*metric, parser.Has("name") ? parser.Get("name") : method, static_cast<float>(*floor)}},
-        eo, options);
+    auto prior = parser.GetDouble("variance-prior-samples");
+    if (!prior.ok() || !(*prior >= 0) || !std::isfinite(*prior)) {
+      return usage("--variance-prior-samples: expected a number >= 0");
+    }
+    eval::NamedMetric named{*metric, parser.Has("name") ? parser.Get("name") : method,
+                            static_cast<float>(*floor)};
+    named.variance_prior_samples = *prior;
+    auto results = eval::EvaluateModel(*map, *query, **embedder, {named}, eo, options);
     if (!results.ok()) return Fail(results.status());
     result = std::move(results->front());
   }

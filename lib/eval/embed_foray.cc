@@ -119,6 +119,7 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
         return absl::InternalError(absl::StrCat("embedder returned inconsistent dims (", d,
                                                 " vs ", out.dim, ")"));
       }
+      if (!f.variance.empty()) out.samples = f.samples;
       out.deterministic.insert(out.deterministic.end(), f.deterministic.begin(),
                                f.deterministic.end());
       out.mean.insert(out.mean.end(), f.mean.begin(), f.mean.end());

@@ -23,6 +23,7 @@ namespace radarplace::eval {
 struct ForayEmbeddings {
   int dim = 0;
   int64_t rows = 0;
+  int samples = 0;  // T of the families (0 when only deterministic embeddings were made)
   std::vector<float> mean;
   std::vector<float> variance;
   std::vector<float> deterministic;

@@ -43,7 +43,8 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
                                                 const ForayEmbeddings& query_embeddings,
                                                 place::Metric metric, const std::string& name,
                                                 const EvalOptions& options,
-                                                float variance_floor) {
+                                                float variance_floor,
+                                                double variance_prior_samples) {
   if (auto s = RequireGroundTruth(map); !s.ok()) return s;
   if (auto s = RequireGroundTruth(query); !s.ok()) return s;
   if (map_embeddings.rows != static_cast<int64_t>(map.size()) ||
@@ -56,13 +57,32 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
   MethodResult r = Skeleton(map, query, name, place::MetricName(metric));
   place::DistanceMatrixOptions dm;
   dm.variance_floor = variance_floor;
+  place::EmbeddingView query_view = query_embeddings.View(metric);
+  place::EmbeddingView map_view = map_embeddings.View(metric);
+  std::vector<float> query_shrunk, map_shrunk;  // only with variance_prior_samples > 0
   if (place::MetricUsesVariance(metric)) {
+    if (variance_prior_samples != 0) {
+      query_shrunk = query_embeddings.variance;
+      map_shrunk = map_embeddings.variance;
+      for (auto [shrunk, e] : {std::pair{&query_shrunk, &query_embeddings},
+                               std::pair{&map_shrunk, &map_embeddings}}) {
+        if (auto s = place::ShrinkFamilyVariances(shrunk->data(), e->rows, e->dim, e->samples,
+                                                  variance_prior_samples);
+            !s.ok()) {
+          return s;
+        }
+      }
+      query_view.variance = query_shrunk.data();
+      map_view.variance = map_shrunk.data();
+      r.notes.push_back(absl::StrCat("variances shrunk toward each family's mean by ",
+                                     variance_prior_samples, " pseudo-samples (T = ",
+                                     map_embeddings.samples, ")"));
+    }
     r.notes.push_back(absl::StrCat("variance floor ", variance_floor));
     r.notes.push_back("map " + DescribeVariances(map_embeddings, variance_floor));
     r.notes.push_back("query " + DescribeVariances(query_embeddings, variance_floor));
   }
-  if (auto s = place::DistanceMatrix(metric, query_embeddings.View(metric),
-                                     map_embeddings.View(metric), &r.distances, dm);
+  if (auto s = place::DistanceMatrix(metric, query_view, map_view, &r.distances, dm);
       !s.ok()) {
     return s;
   }
@@ -110,7 +130,7 @@ absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
   std::vector<MethodResult> out;
   for (const NamedMetric& m : metrics) {
     auto r = EvaluateEmbeddings(map, query, *me, *qe, m.metric, m.name, options,
-                                m.variance_floor);
+                                m.variance_floor, m.variance_prior_samples);
     if (!r.ok()) return r.status();
     r->seconds += embed_seconds;
     out.push_back(std::move(*r));

@@ -29,7 +29,8 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
                                                 const ForayEmbeddings& query_embeddings,
                                                 place::Metric metric, const std::string& name,
                                                 const EvalOptions& options,
-                                                float variance_floor = place::kDefaultVarianceFloor);
+                                                float variance_floor = place::kDefaultVarianceFloor,
+                                                double variance_prior_samples = 0);
 
 // "family variance: median …, 10th/90th percentile …, share below the floor …": the scale
 // a variance floor must be judged against. Empty without families.
@@ -39,6 +40,9 @@ struct NamedMetric {
   place::Metric metric;
   std::string name;  // e.g. "vTR2" (cosine), "KL-vTR2" (kl)
   float variance_floor = place::kDefaultVarianceFloor;  // KL metrics only
+  // KL metrics only: pseudo-samples shrinking each family's variances toward its mean
+  // variance before the floor (place::ShrinkFamilyVariances); 0 = the raw variances.
+  double variance_prior_samples = 0;
 };
 // Embeds both forays once with `embedder` (families only when a metric needs them) and
 // scores every metric on those embeddings.

@@ -237,4 +237,27 @@ absl::Status NaiveDistanceMatrix(Metric metric, const EmbeddingView& queries,
   return absl::OkStatus();
 }
 
+absl::Status ShrinkFamilyVariances(float* variance, int64_t rows, int dim, int samples,
+                                   double prior_samples) {
+  if (samples < 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("variance shrinkage: families of ", samples, " samples have no variance"));
+  }
+  if (!(prior_samples >= 0) || !std::isfinite(prior_samples)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("variance shrinkage: prior samples must be >= 0, got ", prior_samples));
+  }
+  if (prior_samples == 0 || rows <= 0 || dim <= 0) return absl::OkStatus();
+  const double kept = samples - 1;
+  const double total = kept + prior_samples;
+  for (int64_t r = 0; r < rows; ++r) {
+    float* v = variance + r * dim;
+    double mean = 0;
+    for (int k = 0; k < dim; ++k) mean += v[k];
+    mean /= dim;
+    for (int k = 0; k < dim; ++k) v[k] = static_cast<float>((kept * v[k] + prior_samples * mean) / total);
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace radarplace::place

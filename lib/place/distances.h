@@ -78,6 +78,15 @@ absl::Status DistanceMatrix(Metric metric, const EmbeddingView& queries,
                             const EmbeddingView& map, std::vector<float>* out,
                             const DistanceMatrixOptions& options = {});
 
+// Shrinks each row's variances toward that row's mean variance, as if `prior_samples`
+// pseudo-samples at the row's mean variance joined the `samples` the family was drawn
+// from: σ̂² = ((T−1)·s² + ν·s̄²) / (T−1+ν). A dimension that was exactly 0 in all T
+// passes (a ReLU off throughout) gets a small positive variance on the family's own
+// scale instead of the fixed floor. ν = 0 leaves the variances as they are.
+// Errors: samples < 2, ν < 0 or not finite.
+absl::Status ShrinkFamilyVariances(float* variance, int64_t rows, int dim, int samples,
+                                   double prior_samples);
+
 // The reference: every pair through PairDistance, no BLAS. For tests and benchmarks.
 absl::Status NaiveDistanceMatrix(Metric metric, const EmbeddingView& queries,
                                  const EmbeddingView& map, std::vector<float>* out,

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "absl/strings/str_join.h"
 #include "gtest/gtest.h"
 #include "lib/eval/run_method.h"
 #include "lib/radar/cartesian.h"
@@ -67,6 +68,28 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
   EXPECT_EQ(rev->num_queries, 10);
   // The pooled image is not rotation invariant, but on the repeat it is near-identical.
   EXPECT_GE(rpt->recall[0], 0.8);
+  // Shrinkage is named in the report's notes. The test embedder gives every dimension
+  // the same variance, so shrinking leaves its divergences as they were; zeroing half
+  // the map's variances makes shrinkage matter.
+  auto shrunk = EvaluateEmbeddings(*map, *query, *me, *qe, place::Metric::kKl, "KL-shrunk", options,
+                                   place::kDefaultVarianceFloor, 4.0);
+  ASSERT_TRUE(shrunk.ok()) << shrunk.status();
+  EXPECT_EQ(shrunk->distances, kl->distances);
+  EXPECT_NE(absl::StrJoin(shrunk->notes, "\n").find("4 pseudo-samples (T = 24)"), std::string::npos)
+      << absl::StrJoin(shrunk->notes, "\n");
+  ForayEmbeddings uneven = *me;
+  for (size_t k = 0; k < uneven.variance.size(); k += 2) uneven.variance[k] = 0.0f;
+  auto raw_uneven = EvaluateEmbeddings(*map, *query, uneven, *qe, place::Metric::kKl, "raw",
+                                       options);
+  auto shrunk_uneven = EvaluateEmbeddings(*map, *query, uneven, *qe, place::Metric::kKl, "shrunk",
+                                          options, place::kDefaultVarianceFloor, 4.0);
+  ASSERT_TRUE(raw_uneven.ok() && shrunk_uneven.ok());
+  EXPECT_NE(shrunk_uneven->distances, raw_uneven->distances);
+  ForayEmbeddings no_samples = *me;
+  no_samples.samples = 0;
+  EXPECT_FALSE(EvaluateEmbeddings(*map, *query, no_samples, *qe, place::Metric::kKl, "x", options,
+                                  place::kDefaultVarianceFloor, 4.0)
+                   .ok());
 
   baseline::ScanContextOptions sc;
   sc.num_candidates = 10;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "gtest/gtest.h"
 
@@ -36,6 +37,22 @@ TEST(Distances, VarianceFloorKeepsZeroVarianceFinite) {
   // Only dim 1 differs: ½ · (0.1² / 1e-4) = 50.
   EXPECT_NEAR(kl, 50.0f, 1e-2);
   EXPECT_TRUE(std::isfinite(KlDivergence(m1, zero, m2, zero, 2, 1e-6f)));
+}
+
+TEST(Distances, ShrinkageMovesVariancesTowardTheFamilysMean) {
+  // Two families of T = 4 samples (3 degrees of freedom), one pseudo-sample.
+  std::vector<float> v = {0.0f, 0.3f, 0.2f, 0.2f};
+  ASSERT_TRUE(ShrinkFamilyVariances(v.data(), 2, 2, 4, 1.0).ok());
+  EXPECT_NEAR(v[0], (3 * 0.0 + 0.15) / 4, 1e-7);  // a dead dimension gets the family's scale
+  EXPECT_NEAR(v[1], (3 * 0.3 + 0.15) / 4, 1e-7);
+  EXPECT_NEAR(v[2], 0.2, 1e-7);  // already at its mean: unchanged
+  EXPECT_NEAR(v[3], 0.2, 1e-7);
+  std::vector<float> raw = {0.0f, 0.3f};
+  ASSERT_TRUE(ShrinkFamilyVariances(raw.data(), 1, 2, 4, 0.0).ok());
+  EXPECT_EQ(raw, (std::vector<float>{0.0f, 0.3f}));
+  EXPECT_FALSE(ShrinkFamilyVariances(raw.data(), 1, 2, 1, 1.0).ok());  // no variance from T = 1
+  EXPECT_FALSE(ShrinkFamilyVariances(raw.data(), 1, 2, 4, -1.0).ok());
+  EXPECT_FALSE(ShrinkFamilyVariances(raw.data(), 1, 2, 4, std::nan("")).ok());
 }
 
 TEST(Distances, ParseMetric) {
