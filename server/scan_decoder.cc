@@ -19,10 +19,10 @@ absl::Status Bad(const std::string& field, const std::string& what) {
 }  // namespace
 
 ScanDecoder::ScanDecoder(int width, double metres_per_pixel, size_t max_cached_tables)
-    : geometry_{width, metres_per_pixel}, tables_(geometry_, max_cached_tables) {}
+    : tables_(radar::CartesianGeometry{width, metres_per_pixel}, max_cached_tables) {}
 
 int ScanDecoder::BinsNeeded(double range_resolution_m) const {
-  return geometry_.BinsNeeded(range_resolution_m);
+  return tables_.geometry().BinsNeeded(range_resolution_m);
 }
 
 int64_t ScanDecoder::Timestamp(const v1::Scan& scan) {
@@ -91,19 +91,20 @@ absl::Status ScanDecoder::DecodePolar(const v1::PolarScan& scan, const std::stri
                absl::StrCat("valid: expected ", a, " bytes (or none), got ", scan.valid().size()));
   }
   const radar::PolarLayout layout{static_cast<int>(a), static_cast<int>(b), res, first, step};
-  tables_.Tables(layout)->Convert(reinterpret_cast<const uint8_t*>(scan.power().data()), static_cast<int>(b), out);
+  tables_.Tables(layout)->Convert(reinterpret_cast<const uint8_t*>(scan.power().data()),
+                                  static_cast<int>(b), out);
   return absl::OkStatus();
 }
 
 absl::Status ScanDecoder::DecodeCartesian(const v1::CartesianImage& image,
                                           const std::string& field, float* out) const {
-  const int w = geometry_.width;
+  const int w = width();
   if (static_cast<int>(image.width()) != w) {
     return Bad(field, absl::StrCat("width: the model takes ", w, " pixels, got ", image.width()));
   }
-  if (!(std::fabs(image.metres_per_pixel() - geometry_.metres_per_pixel) <= 1e-6)) {
+  if (!(std::fabs(image.metres_per_pixel() - metres_per_pixel()) <= 1e-6)) {
     return Bad(field, absl::StrCat("metres_per_pixel: the model takes ",
-                                   geometry_.metres_per_pixel, ", got ", image.metres_per_pixel()));
+                                   metres_per_pixel(), ", got ", image.metres_per_pixel()));
   }
   const size_t pixels = static_cast<size_t>(w) * w;
   const std::string& data = image.pixels();

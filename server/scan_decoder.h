@@ -29,8 +29,8 @@ class ScanDecoder {
   // Images are width × width at metres_per_pixel.
   ScanDecoder(int width, double metres_per_pixel, size_t max_cached_tables = 16);
 
-  int width() const { return geometry_.width; }
-  double metres_per_pixel() const { return geometry_.metres_per_pixel; }
+  int width() const { return tables_.geometry().width; }
+  double metres_per_pixel() const { return tables_.geometry().metres_per_pixel; }
   // Range bins the conversion reads at `range_resolution_m`.
   int BinsNeeded(double range_resolution_m) const;
 
@@ -47,8 +47,8 @@ class ScanDecoder {
   absl::Status DecodeCartesian(const v1::CartesianImage& image, const std::string& field,
                                float* out) const;
 
-  radar::CartesianGeometry geometry_;
-  mutable radar::PolarToCartesianCache tables_;  // thread-safe itself
+  // The model's image geometry lives in the cache (tables_.geometry()). Thread-safe itself.
+  mutable radar::PolarToCartesianCache tables_;
 };
 
 }  // namespace radarplace::server

@@ -36,6 +36,19 @@ class CroppedScanCache {
     int64_t evictions = 0;
     size_t bytes_held = 0;
     size_t scans_held = 0;
+
+    // Share of lookups served from memory; 0 before any lookup.
+    double HitRate() const {
+      return hits + misses == 0 ? 0.0 : static_cast<double>(hits) / static_cast<double>(hits + misses);
+    }
+    Stats& operator+=(const Stats& other) {
+      hits += other.hits;
+      misses += other.misses;
+      evictions += other.evictions;
+      bytes_held += other.bytes_held;
+      scans_held += other.scans_held;
+      return *this;
+    }
   };
 
   // Crops to geometry.BinsNeeded(foray's range resolution) bins; holds at most

@@ -55,14 +55,7 @@ BatchLoader::BatchLoader(const std::vector<radar::Foray>& forays, const BatchSam
 
 radar::CroppedScanCache::Stats BatchLoader::cache_stats() const {
   radar::CroppedScanCache::Stats sum;
-  for (const auto& cache : caches_) {
-    const auto s = cache->stats();
-    sum.hits += s.hits;
-    sum.misses += s.misses;
-    sum.evictions += s.evictions;
-    sum.bytes_held += s.bytes_held;
-    sum.scans_held += s.scans_held;
-  }
+  for (const auto& cache : caches_) sum += cache->stats();
   return sum;
 }
 

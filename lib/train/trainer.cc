@@ -353,11 +353,10 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     result.cache_hits = cache.hits;
     result.cache_misses = cache.misses;
     if (progress) {
-      const double lookups = static_cast<double>(std::max<int64_t>(1, cache.hits + cache.misses));
       progress->Finish(absl::StrFormat(
           "loss %.4f, %.1f img/s, loader waited %.1fs, scan cache %.0f%% hits",
           rows.back().loss, images_per_step * steps_run / train_seconds, loader.wait_seconds(),
-          100.0 * cache.hits / lookups));
+          100.0 * cache.HitRate()));
     }
   }
 
