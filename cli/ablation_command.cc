@@ -144,8 +144,7 @@ int RunAblation(const std::vector<std::string>& args) {
     eval::EmbedForayOptions eo;
     eo.samples = static_cast<int>(*samples);
     eo.threads = static_cast<int>(*loader);
-    eo.seed = static_cast<uint64_t>(*seed);
-    eo.show_progress = !quiet;
+    eo.show_progress = !quiet;  // dropout masks from each scan's content, as the server
     std::fprintf(stderr, "== evaluating %s\n", strategy.c_str());
     auto evaluated = eval::EvaluateModel(*map, *query, **embedder, metrics, eo, options);
     if (!evaluated.ok()) return Fail(evaluated.status());

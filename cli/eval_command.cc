@@ -67,7 +67,7 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("threads", "N", "decode/describe worker threads", "2")
       .Option("model-threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("device", "NAME", "cpu or cuda", "cpu")
-      .Option("seed", "N", "dropout seed", "1")
+      .Option("seed", "N", "dropout masks: 0 = from each scan's content, as the server; N = seeded per batch", "0")
       .Flag("quiet", "no progress output");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   auto usage = [&](const std::string& msg) {

@@ -25,9 +25,11 @@ int RunTrain(const std::vector<std::string>& args) {
   parser.List("train", "FORAY", "training forays (Oxford or MulRan layout)", true)
       .Option("out", "DIR", "output model folder", "", true)
       .Option("strategy", "NAME", "batch strategy: vR, vT, vTR or vTR2", "vTR2")
-      .Option("preset", "NAME", "lite (W=128, 1 m/px, d=256) or paper (VGG-19, W=256, 0.5 m/px, "
+      .Option("preset", "NAME", "ring (heading-invariant polar trunk, W=128, 1 m/px, d=256), lite "
+                                "(W=128, 1 m/px, d=256) or paper (VGG-19, W=256, 0.5 m/px, "
                                 "d=4096)", "lite")
-      .Option("backbone", "NAME", "vgg19, resnet152 or lite (default: the preset's)")
+      .Option("backbone", "NAME", "vgg19, resnet152, lite or ring (default: the preset's)")
+      .Option("head", "NAME", "classifier (the paper's) or projection (default: the preset's)")
       .Option("width", "PIXELS", "Cartesian image side W (default: the preset's)")
       .Option("resolution", "METRES", "metres per pixel (default: the preset's)")
       .Option("dim", "D", "embedding size d (default: the preset's)")
@@ -48,6 +50,9 @@ int RunTrain(const std::vector<std::string>& args) {
               "this machine's memory; 0: decode every use)",
               "-1")
       .Option("seed", "N", "random seed (weights, batches, dropout)", "1")
+      .Option("val-map", "FORAY", "held-out map foray of a city not trained on (with --val-query)")
+      .Option("val-query", "FORAY", "held-out query foray: Recall@1 logged, best weights kept")
+      .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
       .Flag("resume", "continue from DIR/checkpoint if it exists")
       .Flag("quiet", "no progress output");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
@@ -57,6 +62,9 @@ int RunTrain(const std::vector<std::string>& args) {
   o.strategy = parser.Get("strategy");
   o.preset = parser.Get("preset");
   o.backbone = parser.Get("backbone");
+  o.head = parser.Get("head");
+  o.val_map = parser.Get("val-map");
+  o.val_query = parser.Get("val-query");
   o.resume = parser.GetBool("resume");
   o.show_progress = !parser.GetBool("quiet");
   o.device = parser.Get("device");
@@ -67,7 +75,7 @@ int RunTrain(const std::vector<std::string>& args) {
   for (IntOpt opt : {IntOpt{"epochs", &o.epochs}, IntOpt{"steps", &o.steps_per_epoch},
                      IntOpt{"batch", &o.batch}, IntOpt{"threads", &o.threads},
                      IntOpt{"loader-threads", &o.loader_threads}, IntOpt{"width", &o.width},
-                     IntOpt{"dim", &o.dim},
+                     IntOpt{"dim", &o.dim}, IntOpt{"validate-every", &o.validate_every},
                      IntOpt{"cache-mb", &o.cache_mb}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetInt(opt.name);
@@ -106,6 +114,12 @@ int RunTrain(const std::vector<std::string>& args) {
   std::printf("epoch losses:%s\n", losses.c_str());
   std::printf("throughput:   %.1f images/s through the network\n", result->scans_per_second);
   std::printf("wall time:    %.1f s\n", result->seconds);
+  if (result->best_step >= 0) {
+    std::printf("validation:   best Recall@1 %.4f (rpt %.4f, rev %.4f) at step %lld of %d "
+                "validations; the model folder holds those weights\n",
+                result->best_recall1_all, result->best_recall1_rpt, result->best_recall1_rev,
+                static_cast<long long>(result->best_step + 1), result->validations);
+  }
   if (result->cache_hits + result->cache_misses > 0) {
     std::printf("scan cache:   %.0f MiB budget, %.1f%% of %lld scan reads served from memory\n",
                 result->cache_budget_bytes / 1048576.0,

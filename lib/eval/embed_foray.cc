@@ -97,7 +97,7 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
       pending = std::async(std::launch::async, prepare, next,
                            static_cast<int>(std::min<int64_t>(bs, n - next)));
     }
-    eo.seed = options.seed + static_cast<uint64_t>(first / bs);
+    eo.seed = options.seed == 0 ? 0 : options.seed + static_cast<uint64_t>(first / bs);
     auto families = embedder.Embed(images->data(), count, eo);
     if (!families.ok()) {
       if (pending.valid()) pending.wait();

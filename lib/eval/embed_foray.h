@@ -37,7 +37,9 @@ struct EmbedForayOptions {
   bool deterministic_only = false;
   int batch_size = 16;           // scans per Embed call
   int threads = 2;               // decode/convert workers
-  uint64_t seed = 1;             // dropout masks: batch b uses seed + b (reproducible)
+  // Dropout masks: 0 = from each scan's content and the model id (what the server does,
+  // so offline families equal served ones); N = batch b uses seed N + b.
+  uint64_t seed = 0;
   bool show_progress = true;
   std::string label = "embed";   // progress-bar label
 };

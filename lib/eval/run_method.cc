@@ -123,7 +123,8 @@ absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
   auto me = EmbedForay(map, embedder, eo);
   if (!me.ok()) return me.status();
   eo.label = "embed query";
-  eo.seed = embed_options.seed + 1000003;  // different dropout masks from the map's
+  // Seeded runs: different dropout masks from the map's (content seeds differ anyway).
+  if (eo.seed != 0) eo.seed = embed_options.seed + 1000003;
   auto qe = EmbedForay(query, embedder, eo);
   if (!qe.ok()) return qe.status();
   const double embed_seconds = SecondsSince(t0);

@@ -67,6 +67,13 @@ void FamilyStatistics(const float* samples, int t_count, int d, EmbeddingFamily*
   f->samples = t_count;
 }
 
+// FNV-1a over bytes, continuing from `h`.
+uint64_t Fnv1a(const void* data, size_t size, uint64_t h = 0xcbf29ce484222325ull) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < size; ++i) h = (h ^ p[i]) * 0x100000001b3ull;
+  return h;
+}
+
 // Shared MC-dropout bookkeeping: given a way to compute the trunk features, the
 // deterministic embedding and T stochastic samples of a chunk, fill the families.
 class EmbedderBase : public Embedder {
@@ -83,6 +90,8 @@ class EmbedderBase : public Embedder {
     std::vector<EmbeddingFamily> families(n);
     std::optional<at::Generator> generator;
     if (options.seed != 0) generator = at::make_generator<at::CPUGeneratorImpl>(options.seed);
+    const uint64_t model_hash = Fnv1a(info_.model_id.data(), info_.model_id.size());
+    const size_t pixels = static_cast<size_t>(w) * w;
     try {
       c10::InferenceMode inference;
       for (int start = 0; start < n; start += kChunk) {
@@ -90,8 +99,15 @@ class EmbedderBase : public Embedder {
         auto x = torch::from_blob(const_cast<float*>(images) + static_cast<size_t>(start) * w * w,
                                   {count, 1, w, w}, torch::kFloat32)
                      .to(device_);
+        std::vector<uint64_t> image_seeds;
+        if (options.seed == 0) {
+          for (int i = 0; i < count; ++i) {
+            image_seeds.push_back(Fnv1a(images + (start + i) * pixels, pixels * sizeof(float),
+                                        model_hash));
+          }
+        }
         torch::Tensor det, stoch;
-        Run(x, options.deterministic_only ? 0 : samples, generator, &det, &stoch);
+        Run(x, options.deterministic_only ? 0 : samples, generator, image_seeds, &det, &stoch);
         det = det.to(torch::kCPU).contiguous();
         if (stoch.defined()) stoch = stoch.to(torch::kCPU).contiguous();
         for (int i = 0; i < count; ++i) {
@@ -111,9 +127,11 @@ class EmbedderBase : public Embedder {
 
  protected:
   // det: [n, d] deterministic embeddings; stoch (when samples > 0): [n·T, d], sample t of
-  // image i at row i·T + t. Both L2-normalised.
+  // image i at row i·T + t. Both L2-normalised. Non-empty `image_seeds` (one per image)
+  // fix each image's dropout masks; else masks come from `generator` or the global RNG.
   virtual void Run(const torch::Tensor& x, int samples, std::optional<at::Generator> generator,
-                   torch::Tensor* det, torch::Tensor* stoch) = 0;
+                   const std::vector<uint64_t>& image_seeds, torch::Tensor* det,
+                   torch::Tensor* stoch) = 0;
 
   ModelInfo info_;
   torch::Device device_;
@@ -129,12 +147,15 @@ class NativeEmbedder : public EmbedderBase {
 
  protected:
   void Run(const torch::Tensor& x, int samples, std::optional<at::Generator> generator,
-           torch::Tensor* det, torch::Tensor* stoch) override {
+           const std::vector<uint64_t>& image_seeds, torch::Tensor* det,
+           torch::Tensor* stoch) override {
     // fc6 sits before the first dropout, so it is shared by all T samples too.
     const auto hidden = net_->HeadPre(net_->Trunk(x));
     *det = net_->HeadPost(hidden, false);
     if (samples > 0) {
-      *stoch = net_->HeadPost(hidden.repeat_interleave(samples, 0), true, generator);
+      const auto repeated = hidden.repeat_interleave(samples, 0);
+      *stoch = image_seeds.empty() ? net_->HeadPost(repeated, true, generator)
+                                   : net_->HeadPostSeeded(repeated, image_seeds);
     }
   }
 
@@ -144,8 +165,8 @@ class NativeEmbedder : public EmbedderBase {
 
 // Convention (docs/model-format.md): trunk(x: Tensor[n,1,W,W]) -> Tensor[n,F];
 // head(features: Tensor[n,F], stochastic: bool) -> Tensor[n,d]. Outputs are
-// L2-normalised here whether or not the module already does it. The seed of
-// EmbedOptions is not applied (the module draws masks from libtorch's global RNG).
+// L2-normalised here whether or not the module already does it. Seeds are not applied
+// (the module draws masks from libtorch's global RNG), so its families vary per call.
 class ScriptedEmbedder : public EmbedderBase {
  public:
   ScriptedEmbedder(ModelInfo info, torch::Device device, torch::jit::Module module)
@@ -156,7 +177,7 @@ class ScriptedEmbedder : public EmbedderBase {
 
  protected:
   void Run(const torch::Tensor& x, int samples, std::optional<at::Generator>,
-           torch::Tensor* det, torch::Tensor* stoch) override {
+           const std::vector<uint64_t>&, torch::Tensor* det, torch::Tensor* stoch) override {
     const auto features = module_.get_method("trunk")({x}).toTensor();
     auto head = module_.get_method("head");
     *det = Normalise(head({features, false}).toTensor());

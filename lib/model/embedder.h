@@ -16,12 +16,13 @@ namespace radarplace::model {
 // What a trained model is and what input it takes (also written as model.json).
 struct ModelInfo {
   std::string model_id;          // content hash of the weights; embeddings carry it
-  std::string backbone;          // "vgg19", "resnet152" or "lite"
+  std::string backbone;          // "vgg19", "resnet152", "lite" or "ring"
   int width = 128;               // W: Cartesian input is W×W
   double metres_per_pixel = 1.0;
   int dim = 0;                   // d: embedding length
   int default_samples = 24;      // T for families when the caller passes 0
   double dropout = 0.5;          // p of the head's dropout layers
+  std::string head = "classifier";  // "classifier" or "projection" (NetworkConfig::head)
   std::string strategy;          // batch strategy it was trained with
 };
 
@@ -38,7 +39,11 @@ struct EmbeddingFamily {
 struct EmbedOptions {
   int samples = 0;               // T; 0 = ModelInfo::default_samples
   bool deterministic_only = false;
-  uint64_t seed = 0;             // dropout masks are drawn from this seed when non-zero
+  // Dropout masks. 0: each image's masks derive from a hash of its pixels and the model
+  // id, so a scan's family is a function of the scan (the same answer on every call,
+  // server and restart, whatever else shares its batch). Non-zero: drawn from this seed
+  // for the whole call (reproducible for the same batch).
+  uint64_t seed = 0;
 };
 
 struct RuntimeOptions {

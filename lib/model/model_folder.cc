@@ -111,6 +111,7 @@ NetworkConfig ConfigFromInfo(const ModelInfo& info) {
   config.metres_per_pixel = info.metres_per_pixel;
   config.dim = info.dim;
   config.dropout = info.dropout;
+  config.head = info.head;
   return config;
 }
 
@@ -127,6 +128,7 @@ absl::StatusOr<ModelManifest> SaveModelFolder(const std::string& dir, EmbeddingN
   manifest.info.metres_per_pixel = c.metres_per_pixel;
   manifest.info.dim = c.dim;
   manifest.info.dropout = c.dropout;
+  manifest.info.head = c.head;
   manifest.info.model_id = WeightsHash(net);
   if (auto s = SaveWeights(net, dir + "/" + kWeightsFile); !s.ok()) return s;
   if (auto s = WriteManifest(dir, manifest); !s.ok()) return s;

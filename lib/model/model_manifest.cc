@@ -45,6 +45,7 @@ absl::Status WriteManifest(const std::string& dir, const ModelManifest& m) {
   j["metres_per_pixel"] = m.info.metres_per_pixel;
   j["dim"] = m.info.dim;
   j["dropout"] = m.info.dropout;
+  j["head"] = m.info.head;
   j["default_samples"] = m.info.default_samples;
   j["strategy"] = m.info.strategy;
   j["input"] = {{"channels", 1}, {"layout", "NCHW"}, {"range", {0.0, 1.0}},
@@ -97,6 +98,8 @@ absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {
   if (auto s = Field(j, "metres_per_pixel", path, &m.info.metres_per_pixel); !s.ok()) return s;
   if (auto s = Field(j, "dim", path, &m.info.dim); !s.ok()) return s;
   if (auto s = Field(j, "dropout", path, &m.info.dropout); !s.ok()) return s;
+  m.info.head = "classifier";  // folders written before heads were selectable
+  if (auto s = Field(j, "head", path, &m.info.head, false); !s.ok()) return s;
   if (auto s = Field(j, "default_samples", path, &m.info.default_samples, false); !s.ok()) {
     return s;
   }

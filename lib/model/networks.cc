@@ -39,6 +39,43 @@ nn::Sequential MakeVggFeatures(const int (&layers)[N], int* out_channels) {
   return seq;
 }
 
+// The ring trunk's stages: the lite widths, each conv3×3 + ReLU + max-pool. Convolutions
+// pad range with zeros here and azimuth circularly in RingTrunk; pools halve azimuth
+// five times but range only three (range cells stay metres apart).
+nn::Sequential MakeRingFeatures(int* out_channels) {
+  constexpr int kChannels[] = {16, 32, 64, 128, 128};
+  constexpr int kRangePool[] = {2, 2, 2, 1, 1};
+  nn::Sequential seq;
+  int in = 1;
+  for (int s = 0; s < 5; ++s) {
+    auto conv = nn::Conv2d(nn::Conv2dOptions(in, kChannels[s], 3).padding({0, 1}));
+    nn::init::kaiming_normal_(conv->weight, 0.0, torch::kFanOut, torch::kReLU);
+    nn::init::zeros_(conv->bias);
+    seq->push_back(conv);
+    seq->push_back(nn::ReLU(nn::ReLUOptions(true)));
+    seq->push_back(nn::MaxPool2d(nn::MaxPool2dOptions({2, kRangePool[s]}).stride({2, kRangePool[s]})));
+    in = kChannels[s];
+  }
+  *out_channels = in;
+  return seq;
+}
+
+// grid_sample coordinates of the polar cells: azimuth a (θ = 2πa/A, clockwise from
+// "ahead" = image row 0) and ring r (centre (r + ½)/R of the half-width), [1, A, R, 2].
+torch::Tensor PolarGrid(int azimuths, int rings) {
+  auto grid = torch::empty({1, azimuths, rings, 2}, torch::kFloat32);
+  auto g = grid.accessor<float, 4>();
+  for (int a = 0; a < azimuths; ++a) {
+    const double theta = 2.0 * M_PI * a / azimuths;
+    for (int r = 0; r < rings; ++r) {
+      const double rho = (r + 0.5) / rings;
+      g[0][a][r][0] = static_cast<float>(rho * std::sin(theta));   // x: column
+      g[0][a][r][1] = static_cast<float>(-rho * std::cos(theta));  // y: row (−1 = ahead)
+    }
+  }
+  return grid;
+}
+
 nn::Conv2d ResNetConv(int in, int out, int kernel, int stride) {
   auto conv = nn::Conv2d(
       nn::Conv2dOptions(in, out, kernel).stride(stride).padding(kernel / 2).bias(false));
@@ -115,6 +152,29 @@ torch::Tensor DropoutMask(at::IntArrayRef sizes, double p, uint64_t seed) {
   return mask;
 }
 
+torch::Tensor GroupedDropoutMask(at::IntArrayRef sizes, double p,
+                                 const std::vector<uint64_t>& seeds) {
+  const int64_t groups = static_cast<int64_t>(seeds.size());
+  if (sizes.empty() || groups == 0 || sizes[0] % groups != 0) {
+    throw std::invalid_argument("GroupedDropoutMask: rows must split into the seeds' groups");
+  }
+  auto mask = torch::empty(sizes, torch::kFloat32);
+  const int64_t rows = sizes[0] / groups;
+  std::vector<int64_t> block(sizes.begin(), sizes.end());
+  block[0] = rows;
+  for (int64_t g = 0; g < groups; ++g) {
+    mask.narrow(0, g * rows, rows).copy_(DropoutMask(block, p, seeds[g]));
+  }
+  return mask;
+}
+
+uint64_t LayerSeed(uint64_t base, int layer) {
+  uint64_t z = base + static_cast<uint64_t>(layer + 1) * 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
 EmbeddingNetImpl::EmbeddingNetImpl(const NetworkConfig& config) : config_(config) {
   const auto valid = config.Validate();
   if (!valid.ok()) throw std::invalid_argument(std::string(valid.message()));
@@ -126,6 +186,11 @@ EmbeddingNetImpl::EmbeddingNetImpl(const NetworkConfig& config) : config_(config
     const int pooled = vgg ? 7 : 4;
     avgpool_ = register_module("avgpool", nn::AdaptiveAvgPool2d(pooled));
     feature_dim_ = static_cast<int64_t>(channels) * pooled * pooled;
+  } else if (config.backbone == "ring") {
+    int channels = 0;
+    features_ = register_module("features", MakeRingFeatures(&channels));
+    polar_grid_ = PolarGrid(config.width, config.width / 2);
+    feature_dim_ = 2 * static_cast<int64_t>(channels) * (config.width / 2 / 8);
   } else {  // resnet152: blocks [3, 8, 36, 3]
     conv1_ = register_module("conv1", nn::Conv2d(nn::Conv2dOptions(1, 64, 7)
                                                      .stride(2).padding(3).bias(false)));
@@ -155,8 +220,27 @@ EmbeddingNetImpl::EmbeddingNetImpl(const NetworkConfig& config) : config_(config
                      nn::Dropout(config.dropout)));
 }
 
+torch::Tensor EmbeddingNetImpl::RingTrunk(const torch::Tensor& images) {
+  namespace F = torch::nn::functional;
+  const auto grid = polar_grid_.to(images.device()).expand({images.size(0), -1, -1, -1});
+  auto x = F::grid_sample(images, grid, F::GridSampleFuncOptions()
+                                            .mode(torch::kBilinear)
+                                            .padding_mode(torch::kZeros)
+                                            .align_corners(true));  // [n, 1, A, R]
+  for (auto& layer : *features_) {
+    if (layer.ptr()->as<nn::Conv2dImpl>() != nullptr) {
+      // Azimuth wraps around: pad rows circularly (range is zero-padded by the conv).
+      x = torch::cat({x.narrow(2, x.size(2) - 1, 1), x, x.narrow(2, 0, 1)}, 2);
+    }
+    x = layer.forward(x);
+  }
+  // Pool over azimuth: what remains is per channel and ring, whatever the heading.
+  return torch::cat({std::get<0>(x.max(2)), x.mean(2)}, 1).flatten(1);
+}
+
 torch::Tensor EmbeddingNetImpl::Trunk(const torch::Tensor& images) {
   torch::Tensor x;
+  if (config_.backbone == "ring") return RingTrunk(images);
   if (features_) {
     x = avgpool_(features_->forward(images));
   } else {
@@ -172,12 +256,28 @@ torch::Tensor EmbeddingNetImpl::HeadPre(const torch::Tensor& features) {
   return torch::relu(fc6_(features));
 }
 
+torch::Tensor EmbeddingNetImpl::HeadTail(
+    torch::Tensor x, const std::function<torch::Tensor(torch::Tensor, int)>& drop) {
+  x = fc7_(drop(std::move(x), 0));
+  if (config_.head == "classifier") x = drop(torch::relu(x), 1);
+  return x / x.norm(2, {1}, true).clamp_min(1e-12);
+}
+
 torch::Tensor EmbeddingNetImpl::HeadPost(const torch::Tensor& hidden, bool stochastic,
                                          std::optional<at::Generator> generator) {
-  auto x = FunctionalDropout(hidden, config_.dropout, stochastic, generator);
-  x = torch::relu(fc7_(x));
-  x = FunctionalDropout(x, config_.dropout, stochastic, generator);
-  return x / x.norm(2, {1}, true).clamp_min(1e-12);
+  return HeadTail(hidden, [&](torch::Tensor x, int) {
+    return FunctionalDropout(x, config_.dropout, stochastic, generator);
+  });
+}
+
+torch::Tensor EmbeddingNetImpl::HeadPostSeeded(const torch::Tensor& hidden,
+                                               const std::vector<uint64_t>& group_seeds) {
+  return HeadTail(hidden, [&](torch::Tensor x, int layer) {
+    if (config_.dropout <= 0) return x;
+    std::vector<uint64_t> seeds(group_seeds.size());
+    for (size_t g = 0; g < seeds.size(); ++g) seeds[g] = LayerSeed(group_seeds[g], layer);
+    return x * GroupedDropoutMask(x.sizes(), config_.dropout, seeds).to(x.device());
+  });
 }
 
 torch::Tensor EmbeddingNetImpl::Head(const torch::Tensor& features, bool stochastic,

@@ -5,9 +5,17 @@
 //              `avgpool` (7×7), flattened to 25088.
 //   resnet152: torchvision's ResNet-152 up to `avgpool` (conv1 takes 1 channel), 2048.
 //   lite:      five conv3×3(+ReLU)+maxpool2 stages 16-32-64-128-128, adaptive 4×4 pool, 2048.
+//   ring:      the W×W image resampled (bilinear) to a polar grid of W azimuths × W/2
+//              rings of one pixel, then the lite stages with convolutions circular in
+//              azimuth (zero-padded in range) and pools 2×2, 2×2, 2×2, 2×1, 2×1
+//              (azimuth × range); finally max and mean over azimuth per channel and
+//              ring: 2·128·W/16 features. A heading change is a circular shift of the
+//              polar grid, which the azimuth pooling removes, so reversed roads need no
+//              training to match (Kidnapped Radar's cylindrical convolutions, in spirit).
 //   head:      `classifier` = fc6 → ReLU → Dropout → fc7 → ReLU → Dropout (the shape of
-//              torchvision's VGG classifier without its last layer), both fc layers d wide,
-//              then L2 normalisation.
+//              torchvision's VGG classifier without its last layer), or with head
+//              "projection" fc6 → ReLU → Dropout → fc7; both fc layers d wide, then L2
+//              normalisation. Parameters keep the indices 0 (fc6) and 3 (fc7) either way.
 // Parameter and buffer names are torchvision's ("features.0.weight", "layer1.0.bn1.
 // running_mean", "classifier.0.weight") so that state dicts travel to Python unchanged.
 //
@@ -17,7 +25,9 @@
 // from many threads; training is single-threaded.
 #pragma once
 
+#include <functional>
 #include <optional>
+#include <vector>
 
 #include <torch/torch.h>
 
@@ -37,10 +47,16 @@ class EmbeddingNetImpl : public torch::nn::Module {
   torch::Tensor Trunk(const torch::Tensor& images);
   // fc6 → ReLU: the deterministic part of the head (dropout comes after it).
   torch::Tensor HeadPre(const torch::Tensor& features);
-  // Dropout → fc7 → ReLU → Dropout → L2 normalise. Dropout is active iff `stochastic`;
-  // masks come from `generator` when given (reproducible), else the global RNG.
+  // Dropout → fc7 (→ ReLU → Dropout for "classifier") → L2 normalise. Dropout is active
+  // iff `stochastic`; masks come from `generator` when given (reproducible), else the
+  // global RNG.
   torch::Tensor HeadPost(const torch::Tensor& hidden, bool stochastic,
                          std::optional<at::Generator> generator = std::nullopt);
+  // Stochastic HeadPost whose rows fall into group_seeds.size() equal consecutive groups,
+  // group g's masks drawn from group_seeds[g] alone: a group's output depends only on
+  // its rows and its seed, not on the other groups in the batch (CPU only).
+  torch::Tensor HeadPostSeeded(const torch::Tensor& hidden,
+                               const std::vector<uint64_t>& group_seeds);
   // The whole head: HeadPost(HeadPre(features)).
   torch::Tensor Head(const torch::Tensor& features, bool stochastic,
                      std::optional<at::Generator> generator = std::nullopt);
@@ -50,8 +66,13 @@ class EmbeddingNetImpl : public torch::nn::Module {
  private:
   NetworkConfig config_;
   int64_t feature_dim_ = 0;
-  // vgg19 / lite
+  torch::Tensor RingTrunk(const torch::Tensor& images);
+  torch::Tensor HeadTail(torch::Tensor x, const std::function<torch::Tensor(torch::Tensor, int)>& drop);
+
+  // vgg19 / lite / ring
   torch::nn::Sequential features_{nullptr};
+  // ring: grid_sample coordinates [1, A, R, 2] of the polar cells (not a parameter)
+  torch::Tensor polar_grid_;
   torch::nn::AdaptiveAvgPool2d avgpool_{nullptr};
   // resnet152
   torch::nn::Conv2d conv1_{nullptr};
@@ -78,6 +99,14 @@ uint64_t DrawSeed(std::optional<at::Generator> generator);
 // A float dropout mask of the given shape: each entry 1/(1−p) with probability 1−p, else
 // 0, from a counter-based hash of (seed, index), so the mask depends only on the seed.
 torch::Tensor DropoutMask(at::IntArrayRef sizes, double p, uint64_t seed);
+
+// DropoutMask for a tensor whose rows fall into seeds.size() equal consecutive groups,
+// group g's block being DropoutMask(block shape, p, seeds[g]).
+torch::Tensor GroupedDropoutMask(at::IntArrayRef sizes, double p,
+                                 const std::vector<uint64_t>& seeds);
+
+// A seed for dropout layer `layer` derived from a base seed (SplitMix64 of both).
+uint64_t LayerSeed(uint64_t base, int layer);
 
 // Total number of elements in the trunk's parameters (the head excluded).
 int64_t TrunkParameterCount(EmbeddingNetImpl& net);

@@ -12,9 +12,11 @@
 namespace radarplace::train {
 
 absl::Status DrawLossCurve(const std::vector<double>& losses, int steps_per_epoch,
-                           const std::string& title, const std::string& path) {
+                           const std::string& title, const std::string& path,
+                           const std::vector<std::pair<int64_t, double>>& validation) {
   if (losses.empty()) return absl::InvalidArgumentError("loss curve: no losses to draw");
-  const int width = 900, height = 450, left = 70, right = 20, top = 40, bottom = 50;
+  const int width = 900, height = 450, left = 70, right = validation.empty() ? 20 : 60,
+            top = 40, bottom = 50;
   cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
   double lo = *std::min_element(losses.begin(), losses.end());
   double hi = *std::max_element(losses.begin(), losses.end());
@@ -47,9 +49,33 @@ absl::Status DrawLossCurve(const std::vector<double>& losses, int steps_per_epoc
   }
   cv::polylines(img, raw, false, grey, 1, cv::LINE_AA);
   cv::polylines(img, mean, false, blue, 2, cv::LINE_AA);
+  const auto font = cv::FONT_HERSHEY_SIMPLEX;
+  if (!validation.empty()) {
+    const cv::Scalar green(40, 150, 40);
+    auto pr = [&](double recall) {
+      return top + static_cast<int>(std::lround((1.0 - recall) * (height - top - bottom)));
+    };
+    std::vector<cv::Point> points;
+    for (const auto& [step, recall] : validation) {
+      points.emplace_back(px(static_cast<double>(step)), pr(recall));
+      cv::circle(img, points.back(), 3, green, cv::FILLED, cv::LINE_AA);
+    }
+    cv::polylines(img, points, false, green, 2, cv::LINE_AA);
+    cv::line(img, {width - right, top}, {width - right, height - bottom}, green, 1);
+    for (int k = 0; k <= 4; ++k) {
+      const double v = k / 4.0;
+      cv::line(img, {width - right, pr(v)}, {width - right + 5, pr(v)}, green, 1);
+      cv::putText(img, absl::StrFormat("%.2f", v), {width - right + 8, pr(v) + 5}, font, 0.45,
+                  green, 1, cv::LINE_AA);
+    }
+    const auto best = std::max_element(validation.begin(), validation.end(),
+                                       [](const auto& a, const auto& b) { return a.second < b.second; });
+    cv::putText(img, absl::StrFormat("green: held-out R@1, best %.3f @ %d", best->second,
+                                     static_cast<int>(best->first) + 1),
+                {width - right - 310, height - 15}, font, 0.45, green, 1, cv::LINE_AA);
+  }
   cv::line(img, {left, top}, {left, height - bottom}, axis, 1);
   cv::line(img, {left, height - bottom}, {width - right, height - bottom}, axis, 1);
-  const auto font = cv::FONT_HERSHEY_SIMPLEX;
   for (int k = 0; k <= 4; ++k) {
     const double v = lo + (hi - lo) * k / 4.0;
     cv::line(img, {left - 5, py(v)}, {left, py(v)}, axis, 1);

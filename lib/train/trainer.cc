@@ -25,6 +25,7 @@
 #include "lib/train/batch_sampler.h"
 #include "lib/train/instance_loss.h"
 #include "lib/train/loss_curve.h"
+#include "lib/train/validation.h"
 
 namespace radarplace::train {
 namespace {
@@ -37,6 +38,7 @@ struct Setup {
   Strategy strategy = Strategy::kVTR2;
   std::vector<radar::Foray> forays;
   std::unique_ptr<BatchSampler> sampler;
+  std::unique_ptr<Validator> validator;  // null without a validation pair
   int steps_per_epoch = 0;
   size_t total_scans = 0;
   size_t cropped_scan_bytes = 0;  // one scan in the cache (the first scan's shape)
@@ -60,12 +62,15 @@ struct StepRow {
   int64_t step = 0;
   double loss = 0;
   double images_per_s = 0;
+  bool validated = false;          // the fields below hold a held-out score
+  ValidationScore validation;
 };
 
 absl::StatusOr<model::NetworkConfig> ResolveConfig(const TrainOptions& o) {
   auto config = model::PresetConfig(o.preset);
   if (!config.ok()) return config.status();
   if (!o.backbone.empty()) config->backbone = o.backbone;
+  if (!o.head.empty()) config->head = o.head;
   if (o.width > 0) config->width = o.width;
   if (o.metres_per_pixel > 0) config->metres_per_pixel = o.metres_per_pixel;
   if (o.dim > 0) config->dim = o.dim;
@@ -117,6 +122,18 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
         absl::StrCat("cache_mb: expected -1 (automatic), 0 (off) or a size in MiB, got ", o.cache_mb));
   }
   if (auto s = CheckDevice(o.device); !s.ok()) return s;
+  if (o.val_map.empty() != o.val_query.empty()) {
+    return absl::InvalidArgumentError("validation: give both a map and a query foray, or neither");
+  }
+  if (o.validate_every < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("validate_every: expected >= 0 steps, got ", o.validate_every));
+  }
+  if (!o.val_map.empty()) {
+    auto validator = Validator::Open(o.val_map, o.val_query, o.train_forays);
+    if (!validator.ok()) return validator.status();
+    setup.validator = std::make_unique<Validator>(*std::move(validator));
+  }
   std::vector<std::vector<int64_t>> timestamps;
   int num_azimuths = 0;
   for (const auto& dir : o.train_forays) {
@@ -150,7 +167,8 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
 }
 
 json ConfigJson(const TrainOptions& o, const Setup& s) {
-  return {{"backbone", s.config.backbone},   {"width", s.config.width},
+  return {{"backbone", s.config.backbone},   {"head", s.config.head},
+          {"width", s.config.width},
           {"metres_per_pixel", s.config.metres_per_pixel}, {"dim", s.config.dim},
           {"dropout", s.config.dropout},     {"strategy", StrategyName(s.strategy)},
           {"batch", o.batch},                {"steps_per_epoch", s.steps_per_epoch},
@@ -172,9 +190,49 @@ absl::Status WriteText(const std::string& path, const std::string& text) {
   return absl::OkStatus();
 }
 
-std::string CsvHeader() { return "epoch,step,loss,images_per_s\n"; }
+std::string CsvHeader() {
+  return "epoch,step,loss,images_per_s,val_recall1_all,val_recall1_rpt,val_recall1_rev\n";
+}
 std::string CsvRow(const StepRow& r) {
-  return absl::StrFormat("%d,%d,%.6f,%.2f\n", r.epoch, r.step, r.loss, r.images_per_s);
+  std::string row = absl::StrFormat("%d,%d,%.6f,%.2f", r.epoch, r.step, r.loss, r.images_per_s);
+  if (r.validated) {
+    absl::StrAppendFormat(&row, ",%.6f,%.6f,%.6f\n", r.validation.recall1_all,
+                          r.validation.recall1_rpt, r.validation.recall1_rev);
+  } else {
+    row += ",,,\n";
+  }
+  return row;
+}
+
+json RowJson(const StepRow& r) {
+  json row = {r.epoch, r.step, r.loss, r.images_per_s};
+  if (r.validated) {
+    for (double v : {r.validation.recall1_all, r.validation.recall1_rpt, r.validation.recall1_rev}) {
+      row.push_back(v);
+    }
+  }
+  return row;
+}
+
+StepRow RowFromJson(const json& r) {
+  StepRow row{r.at(0).get<int>(), r.at(1).get<int64_t>(), r.at(2).get<double>(),
+              r.at(3).get<double>()};
+  if (r.size() >= 7) {
+    row.validated = true;
+    row.validation = {r.at(4).get<double>(), r.at(5).get<double>(), r.at(6).get<double>()};
+  }
+  return row;
+}
+
+// The best validated row so far (the earliest among equals), or null.
+const StepRow* BestRow(const std::vector<StepRow>& rows) {
+  const StepRow* best = nullptr;
+  for (const auto& r : rows) {
+    if (r.validated && (best == nullptr || r.validation.recall1_all > best->validation.recall1_all)) {
+      best = &r;
+    }
+  }
+  return best;
 }
 
 class Checkpoint {
@@ -196,7 +254,7 @@ class Checkpoint {
     }
     json j = {{"config", config}, {"epochs_done", epochs_done}, {"epoch_losses", epoch_losses}};
     json r = json::array();
-    for (const auto& row : rows) r.push_back({row.epoch, row.step, row.loss, row.images_per_s});
+    for (const auto& row : rows) r.push_back(RowJson(row));
     j["steps"] = r;
     return WriteText(dir_ + "/state.json", j.dump() + "\n");  // written last: marks completeness
   }
@@ -216,10 +274,7 @@ class Checkpoint {
       *epochs_done = j.at("epochs_done").get<int>();
       *epoch_losses = j.at("epoch_losses").get<std::vector<double>>();
       rows->clear();
-      for (const auto& r : j.at("steps")) {
-        rows->push_back({r.at(0).get<int>(), r.at(1).get<int64_t>(), r.at(2).get<double>(),
-                         r.at(3).get<double>()});
-      }
+      for (const auto& r : j.at("steps")) rows->push_back(RowFromJson(r));
     } catch (const json::exception& e) {
       return absl::InvalidArgumentError(absl::StrCat(path, ": unreadable checkpoint state: ", e.what()));
     }
@@ -290,6 +345,32 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
 
   TrainResult result;
   result.model_dir = o.out_dir;
+  const std::string best_weights = o.out_dir + "/best_weights.pt";
+  // Scores the current weights on the held-out pair into `row`; keeps them in
+  // best_weights.pt when they beat every earlier validation of this run.
+  auto validate = [&](StepRow* row) -> absl::Status {
+    const StepRow* previous_best = BestRow(rows);
+    const double to_beat = previous_best ? previous_best->validation.recall1_all : -1;
+    const std::string dir = o.out_dir + "/validation";
+    net->eval();
+    net->to(torch::kCPU);
+    model::ModelManifest manifest;
+    manifest.info.strategy = StrategyName(setup.strategy);
+    auto saved = model::SaveModelFolder(dir, *net, manifest);
+    absl::StatusOr<ValidationScore> score =
+        saved.ok() ? setup.validator->Score(dir, threads) : saved.status();
+    if (score.ok() && score->recall1_all > to_beat) {
+      if (auto s = model::SaveWeights(*net, best_weights); !s.ok()) score = s;
+    }
+    net->to(device);
+    net->train();
+    if (!score.ok()) return score.status();
+    row->validated = true;
+    row->validation = *score;
+    ++result.validations;
+    return absl::OkStatus();
+  };
+  std::string last_validation;
   const int images_per_step = 2 * o.batch;
   const int w = setup.config.width;
   double train_seconds = 0;
@@ -326,7 +407,13 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
         return absl::InternalError(absl::StrCat("loss became ", value, " at step ", step));
       }
       const int epoch = static_cast<int>(step / spe);
-      rows.push_back({epoch, step, value, images_per_step / std::max(dt, 1e-9)});
+      StepRow row{epoch, step, value, images_per_step / std::max(dt, 1e-9)};
+      const int64_t every = o.validate_every > 0 ? o.validate_every : spe;
+      if (setup.validator && ((step + 1) % every == 0 || step + 1 == end_step)) {
+        if (auto s = validate(&row); !s.ok()) return s;
+        last_validation = absl::StrFormat(" val R@1 %.3f", row.validation.recall1_all);
+      }
+      rows.push_back(row);
       csv << CsvRow(rows.back());
       csv.flush();
       epoch_sum += value;
@@ -334,8 +421,9 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
       if (o.on_step) o.on_step(epoch, step, value);
       if (progress) {
         progress->Update(step - first_step + 1,
-                         absl::StrFormat("epoch %d/%d loss %.4f %.1f img/s", epoch + 1, o.epochs,
-                                         value, images_per_step * steps_run / train_seconds));
+                         absl::StrFormat("epoch %d/%d loss %.4f %.1f img/s%s", epoch + 1, o.epochs,
+                                         value, images_per_step * steps_run / train_seconds,
+                                         last_validation));
       }
       if ((step + 1) % spe == 0) {  // end of an epoch: checkpoint
         epoch_losses.push_back(epoch_sum / epoch_count);
@@ -360,9 +448,17 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     }
   }
 
-  // The model folder: weights, model.json, loss curve.
+  // The model folder: weights (the best validated ones when validated), model.json, loss curve.
   net->eval();
   net->to(torch::kCPU);
+  const StepRow* best = BestRow(rows);
+  if (best != nullptr) {
+    if (auto s = model::LoadWeights(*net, best_weights); !s.ok()) return s;
+    result.best_step = best->step;
+    result.best_recall1_all = best->validation.recall1_all;
+    result.best_recall1_rpt = best->validation.recall1_rpt;
+    result.best_recall1_rev = best->validation.recall1_rev;
+  }
   model::ModelManifest manifest;
   manifest.info.strategy = StrategyName(setup.strategy);
   json training = config;
@@ -370,17 +466,29 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   training["steps"] = static_cast<int64_t>(rows.size());
   training["epoch_losses"] = epoch_losses;
   training["device"] = o.device;
+  if (best != nullptr) {
+    training["validation"] = {{"map", o.val_map},
+                              {"query", o.val_query},
+                              {"best_step", best->step},
+                              {"recall1_all", best->validation.recall1_all},
+                              {"recall1_rpt", best->validation.recall1_rpt},
+                              {"recall1_rev", best->validation.recall1_rev}};
+  }
   manifest.training_json = training.dump();
   auto saved = model::SaveModelFolder(o.out_dir, *net, manifest);
   if (!saved.ok()) return saved.status();
   std::vector<double> step_losses;
-  for (const auto& r : rows) step_losses.push_back(r.loss);
+  std::vector<std::pair<int64_t, double>> validation_points;
+  for (const auto& r : rows) {
+    step_losses.push_back(r.loss);
+    if (r.validated) validation_points.emplace_back(r.step, r.validation.recall1_all);
+  }
   if (!step_losses.empty()) {
     const auto title = absl::StrFormat("%s  %s  W=%d  d=%d  batch %d  lr %g",
                                        StrategyName(setup.strategy), setup.config.backbone, w,
                                        setup.config.dim, o.batch, o.learning_rate);
     if (auto s = DrawLossCurve(step_losses, static_cast<int>(spe), title,
-                               o.out_dir + "/loss_curve.png");
+                               o.out_dir + "/loss_curve.png", validation_points);
         !s.ok()) {
       return s;
     }

@@ -27,10 +27,12 @@ struct TrainOptions {
   std::string out_dir;
 
   std::string strategy = "vTR2";  // "vR", "vT", "vTR" or "vTR2"
+  // "ring" (heading-invariant polar trunk, W=128, 1.0 m/px, d=256, projection head),
   // "lite" (W=128, 1.0 m/px, narrow VGG-style, d=256) or "paper" (VGG-19, W=256,
   // 0.5 m/px, d=4096). The fields below override the preset when set (non-empty / > 0).
   std::string preset = "lite";
-  std::string backbone;            // "vgg19", "resnet152" or "lite"
+  std::string backbone;            // "vgg19", "resnet152", "lite" or "ring"
+  std::string head;                // "classifier" or "projection"
   int width = 0;                   // W
   double metres_per_pixel = 0;     // Cartesian resolution
   int dim = 0;                     // d
@@ -58,6 +60,12 @@ struct TrainOptions {
   // from the network (on 2 cores, decoding every use halves the training rate).
   int cache_mb = -1;
   bool resume = false;             // continue from out_dir/checkpoint if present
+  // Held-out validation pair (both or neither; see validation.h): scored every
+  // `validate_every` steps and after the last, logged in train_log.csv and the loss curve;
+  // the model folder then keeps the weights that scored best (ties: the earlier step).
+  std::string val_map;
+  std::string val_query;
+  int validate_every = 0;          // steps; 0 = at the end of every epoch
   bool show_progress = true;       // progress bar / periodic lines on stderr
 
   // Optional: called after every step (epoch, global step, loss). Runs on the
@@ -78,6 +86,11 @@ struct TrainResult {
   size_t cache_budget_bytes = 0;   // the scan cache's budget this call ran with
   int64_t cache_hits = 0;          // scans served from the cache (this call)
   int64_t cache_misses = 0;        // scans decoded from disk (this call)
+  // With validation: the step (0-based) whose weights the model folder holds, and its
+  // held-out Recall@1 (all / rpt / rev); best_step is -1 without validation.
+  int64_t best_step = -1;
+  double best_recall1_all = 0, best_recall1_rpt = 0, best_recall1_rev = 0;
+  int validations = 0;             // validations run by this call
 };
 
 // Checks options and forays (flags, strategies, windows against the forays' timestamps)

@@ -246,13 +246,19 @@ TEST(ModelFolderTest, ErrorsNameTheFileAndField) {
 
 // C++ → Python (torch.load of weights.pt, strict load_state_dict, torch.jit.script)
 // → C++ (TorchScript runtime): deterministic embeddings agree.
-TEST(PythonInteropTest, ScriptedExportRoundTrip) {
+class PythonInteropTest : public testing::TestWithParam<std::pair<const char*, const char*>> {};
+
+TEST_P(PythonInteropTest, ScriptedExportRoundTrip) {
   if (std::system("/usr/bin/python3 -c 'import torch, torchvision' 2>/dev/null") != 0) {
     GTEST_SKIP() << "Debian python3-torch not available";
   }
-  const std::string src = TempDir("py_src");
-  const std::string dst = TempDir("py_dst");
-  EmbeddingNet net(Tiny("lite", 32, 16));
+  const auto [backbone, head] = GetParam();
+  const std::string name = std::string(backbone) + "_" + head;
+  const std::string src = TempDir("py_src_" + name);
+  const std::string dst = TempDir("py_dst_" + name);
+  NetworkConfig config = Tiny(backbone, 32, 16);
+  config.head = head;
+  EmbeddingNet net(config);
   ASSERT_TRUE(SaveModelFolder(src, *net, {}).ok());
   const std::string cmd = std::string("/usr/bin/python3 ") + RADARPLACE_SOURCE_DIR +
                           "/python/export_torchscript.py " + src + " " + dst + " >/dev/null";
@@ -273,6 +279,10 @@ TEST(PythonInteropTest, ScriptedExportRoundTrip) {
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Backbones, PythonInteropTest,
+                         testing::Values(std::make_pair("lite", "classifier"),
+                                         std::make_pair("ring", "projection")));
 
 }  // namespace
 }  // namespace radarplace::model

@@ -1,0 +1,144 @@
+// Held-out validation during training: the logged score, the kept weights, the refusals.
+#include "lib/train/validation.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "absl/strings/str_split.h"
+
+#include "lib/eval/embed_foray.h"
+#include "lib/model/embedder.h"
+#include "lib/place/distances.h"
+#include "lib/train/trainer.h"
+#include "tests/common/scratch_dir.h"
+#include "tests/eval/test_forays.h"
+#include "tests/train/tiny_foray.h"
+
+namespace radarplace::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Recall@1 at 25 m written out by hand from the definition: the nearest map scan by cosine
+// distance of the deterministic embeddings is within 25 m; for rpt/rev only map scans of
+// the other category's true pairs are hidden (|Δyaw| < 90° is rpt).
+ValidationScore HandRecall(const std::string& model_dir, const std::string& root) {
+  auto embedder = model::LoadEmbedder(model_dir, {.threads = 1});
+  auto map = radar::Foray::Open(root + "/map");
+  auto query = radar::Foray::Open(root + "/query");
+  eval::EmbedForayOptions eo;
+  eo.deterministic_only = true;
+  eo.show_progress = false;
+  auto me = eval::EmbedForay(*map, **embedder, eo);
+  auto qe = eval::EmbedForay(*query, **embedder, eo);
+  const int d = me->dim;
+  double score[3] = {0, 0, 0};
+  for (int category = 0; category < 3; ++category) {  // all, rpt, rev
+    int counted = 0, correct = 0;
+    for (int64_t q = 0; q < qe->rows; ++q) {
+      const auto& qp = query->poses()[q];
+      float best = INFINITY;
+      bool best_true = false, any_true = false;
+      for (int64_t m = 0; m < me->rows; ++m) {
+        const auto& mp = map->poses()[m];
+        const bool near = std::hypot(qp.x - mp.x, qp.y - mp.y) <= 25.0;
+        const double dyaw = std::abs(std::remainder(qp.yaw - mp.yaw, 2 * M_PI));
+        const bool rpt = dyaw < M_PI / 2;
+        if (near && ((category == 1 && !rpt) || (category == 2 && rpt))) continue;  // masked
+        any_true |= near;
+        const float dist = place::CosineDistance(&qe->deterministic[q * d], &me->deterministic[m * d], d);
+        if (dist < best) {
+          best = dist;
+          best_true = near;
+        }
+      }
+      if (!any_true) continue;
+      ++counted;
+      correct += best_true;
+    }
+    score[category] = counted ? static_cast<double>(correct) / counted : 0;
+  }
+  return {score[0], score[1], score[2]};
+}
+
+TrainOptions ValidatedRun(const std::string& out, const std::string& root) {
+  static const std::string foray = [] {
+    const std::string d = radarplace::testing_util::ScratchPath("val_train_foray");
+    testing_util::WriteTinyForay(d, testing_util::EvenTimes(48));
+    return d;
+  }();
+  TrainOptions o;
+  o.train_forays = {foray};
+  o.out_dir = out;
+  o.width = 32;
+  o.dim = 16;
+  o.epochs = 2;
+  o.steps_per_epoch = 3;
+  o.batch = 4;
+  o.threads = 1;
+  o.seed = 3;
+  o.show_progress = false;
+  o.val_map = root + "/map";
+  o.val_query = root + "/query";
+  o.validate_every = 2;
+  return o;
+}
+
+TEST(ValidationTest, ScoresExactlyWhatTheDefinitionGivesAndKeepsTheBestWeights) {
+  const std::string& root = eval::testing::CachedMapAndQuery();
+  const std::string out = radarplace::testing_util::ScratchPath("validated");
+  auto result = Train(ValidatedRun(out, root));
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->validations, 3);  // steps 2, 4, 6 (the last)
+  ASSERT_GE(result->best_step, 0);
+
+  // The log has one score per validation, and its best is what the model folder holds.
+  std::ifstream csv(out + "/train_log.csv");
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "epoch,step,loss,images_per_s,val_recall1_all,val_recall1_rpt,val_recall1_rev");
+  int validated = 0;
+  double best = -1;
+  while (std::getline(csv, line)) {
+    const std::vector<std::string> fields = absl::StrSplit(line, ',');
+    ASSERT_EQ(fields.size(), 7u) << line;
+    if (fields[4].empty()) continue;  // not validated at this step
+    ++validated;
+    best = std::max(best, std::stod(fields[4]));
+  }
+  EXPECT_EQ(validated, 3);
+  EXPECT_NEAR(best, result->best_recall1_all, 1e-6);  // the log keeps 6 decimals
+
+  auto validator = Validator::Open(root + "/map", root + "/query", {});
+  ASSERT_TRUE(validator.ok()) << validator.status();
+  auto score = validator->Score(out, 1);
+  ASSERT_TRUE(score.ok()) << score.status();
+  EXPECT_DOUBLE_EQ(score->recall1_all, result->best_recall1_all);
+  EXPECT_DOUBLE_EQ(score->recall1_rpt, result->best_recall1_rpt);
+  EXPECT_DOUBLE_EQ(score->recall1_rev, result->best_recall1_rev);
+  const ValidationScore hand = HandRecall(out, root);
+  EXPECT_DOUBLE_EQ(score->recall1_all, hand.recall1_all);
+  EXPECT_DOUBLE_EQ(score->recall1_rpt, hand.recall1_rpt);
+  EXPECT_DOUBLE_EQ(score->recall1_rev, hand.recall1_rev);
+  EXPECT_TRUE(fs::exists(out + "/best_weights.pt"));
+}
+
+TEST(ValidationTest, RefusesTrainingForaysAndHalfPairs) {
+  const std::string& root = eval::testing::CachedMapAndQuery();
+  auto same = Validator::Open(root + "/map", root + "/query", {root + "/map/"});
+  ASSERT_FALSE(same.ok());
+  EXPECT_NE(same.status().message().find("also a training foray"), std::string::npos);
+  auto o = ValidatedRun(radarplace::testing_util::ScratchPath("half"), root);
+  o.val_query.clear();
+  const auto half = ValidateTrainOptions(o);
+  EXPECT_NE(half.message().find("both a map and a query"), std::string::npos) << half;
+  o = ValidatedRun(radarplace::testing_util::ScratchPath("no_gt"), root);
+  o.val_map = o.train_forays[0] + "_missing";
+  EXPECT_FALSE(ValidateTrainOptions(o).ok());
+}
+
+}  // namespace
+}  // namespace radarplace::train
