@@ -42,7 +42,9 @@ int RunAblation(const std::vector<std::string>& args) {
       .Option("recipe", "FILE", "experiment recipe (recipes/*.recipe)")
       .Option("data-root", "DIR", "folder holding the recipe's forays")
       .List("strategies", "NAME", "strategies to train (default vR vT vTR vTR2)")
-      .Option("preset", "NAME", "model preset: lite or paper", "lite")
+      .Option("preset", "NAME", "model preset: ring, lite or paper", "lite")
+      .Option("offset", "METRES", "positives also shifted by up to this much (lateral tolerance; "
+                                  "0: the paper's strategies)", "0")
       .Option("epochs", "N", "epochs per strategy", "10")
       .Option("steps", "N", "steps per epoch (0: scans / batch)", "0")
       .Option("batch", "M", "instances per batch", "12")
@@ -76,11 +78,13 @@ int RunAblation(const std::vector<std::string>& args) {
        batch = parser.GetInt("batch"), seed = parser.GetInt("seed"),
        samples = parser.GetInt("samples"), threads = parser.GetInt("threads"),
        loader = parser.GetInt("loader-threads");
-  auto lr = parser.GetDouble("lr");
+  auto lr = parser.GetDouble("lr"), offset = parser.GetDouble("offset");
   for (const auto* v : {&epochs, &steps, &batch, &seed, &samples, &threads, &loader}) {
     if (!v->ok()) return usage(std::string(v->status().message()));
   }
-  if (!lr.ok()) return usage(std::string(lr.status().message()));
+  for (const auto* v : {&lr, &offset}) {
+    if (!v->ok()) return usage(std::string(v->status().message()));
+  }
   const bool quiet = parser.GetBool("quiet");
   const std::string out = parser.Get("out");
   const auto t0 = std::chrono::steady_clock::now();
@@ -103,6 +107,7 @@ int RunAblation(const std::vector<std::string>& args) {
     o.steps_per_epoch = static_cast<int>(*steps);
     o.batch = static_cast<int>(*batch);
     o.learning_rate = *lr;
+    o.offset_m = *offset;
     o.seed = static_cast<uint64_t>(*seed);
     o.device = parser.Get("device");
     o.threads = static_cast<int>(*threads);

@@ -42,6 +42,8 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("temperature", "TAU", "instance-loss temperature", "0.1")
       .Option("d-min", "SECONDS", "positive window (vT/vTR) and nearest partner (vTR2)", "2")
       .Option("d-max", "SECONDS", "farthest vTR2 partner", "6")
+      .Option("offset", "METRES", "positives also shifted by up to this much in x and y (lateral "
+                                  "tolerance; 0: the paper's strategies)", "0")
       .Option("device", "NAME", "cpu or cuda", "cpu")
       .Option("threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("loader-threads", "N", "threads preparing batches in the background", "2")
@@ -53,6 +55,8 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("val-map", "FORAY", "held-out map foray of a city not trained on (with --val-query)")
       .Option("val-query", "FORAY", "held-out query foray: Recall@1 logged, best weights kept")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
+      .Flag("one-foray-batches", "draw every batch from one foray (no place of two forays is "
+                                 "its own negative)")
       .Flag("resume", "continue from DIR/checkpoint if it exists")
       .Flag("quiet", "no progress output");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
@@ -66,6 +70,7 @@ int RunTrain(const std::vector<std::string>& args) {
   o.val_map = parser.Get("val-map");
   o.val_query = parser.Get("val-query");
   o.resume = parser.GetBool("resume");
+  o.one_foray_per_batch = parser.GetBool("one-foray-batches");
   o.show_progress = !parser.GetBool("quiet");
   o.device = parser.Get("device");
   // Numeric options: each parse error names its option.
@@ -84,6 +89,7 @@ int RunTrain(const std::vector<std::string>& args) {
   }
   for (RealOpt opt : {RealOpt{"lr", &o.learning_rate}, RealOpt{"temperature", &o.temperature},
                       RealOpt{"d-min", &o.d_min_s}, RealOpt{"d-max", &o.d_max_s},
+                      RealOpt{"offset", &o.offset_m},
                       RealOpt{"dropout", &o.dropout}, RealOpt{"resolution", &o.metres_per_pixel}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetDouble(opt.name);

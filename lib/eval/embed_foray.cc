@@ -12,12 +12,13 @@
 #include "lib/common/progress.h"
 #include "lib/radar/cartesian.h"
 #include "lib/radar/cartesian_cache.h"
+#include "lib/radar/quarter_turn.h"
 
 namespace radarplace::eval {
 
 place::EmbeddingView ForayEmbeddings::View(place::Metric metric) const {
   place::EmbeddingView v;
-  v.rows = rows;
+  v.rows = rows * headings;
   v.dim = dim;
   if (place::MetricUsesVariance(metric)) {
     v.mean = mean.data();
@@ -60,6 +61,11 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
                                            const EmbedForayOptions& options) {
   const model::ModelInfo& info = embedder.info();
   const int w = info.width;
+  const int headings = options.headings;
+  if (headings != 1 && headings != 2 && headings != 4) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("headings: expected 1, 2 or 4, got ", headings));
+  }
   const int64_t n = static_cast<int64_t>(foray.size());
   const int bs = std::max(1, options.batch_size);
   radar::CartesianGeometry geometry;
@@ -69,11 +75,17 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
   radar::PolarToCartesianCache converters(geometry, /*max_tables=*/64);
 
   auto prepare = [&](int64_t first, int count) -> absl::StatusOr<std::vector<float>> {
-    std::vector<float> images(static_cast<size_t>(count) * w * w);
+    const size_t pixels = static_cast<size_t>(w) * w;
+    std::vector<float> images(static_cast<size_t>(count) * headings * pixels);
     absl::Status s = ParallelFor(count, options.threads, [&](int64_t k) -> absl::Status {
       auto scan = foray.ReadScan(first + k);
       if (!scan.ok()) return scan.status();
-      return converters.Convert(*scan, images.data() + k * w * w);
+      float* as_driven = images.data() + k * headings * pixels;
+      if (auto c = converters.Convert(*scan, as_driven); !c.ok()) return c;
+      for (int h = 1; h < headings; ++h) {
+        radar::TurnQuarters(as_driven, w, h * 4 / headings, as_driven + h * pixels);
+      }
+      return absl::OkStatus();
     });
     if (!s.ok()) return s;
     return images;
@@ -81,6 +93,7 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
 
   ForayEmbeddings out;
   out.rows = n;
+  out.headings = headings;
   std::optional<Progress> progress;  // absent when quiet: Progress prints on destruction
   if (options.show_progress) progress.emplace(options.label, n, "scans");
   model::EmbedOptions eo;
@@ -98,17 +111,17 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
                            static_cast<int>(std::min<int64_t>(bs, n - next)));
     }
     eo.seed = options.seed == 0 ? 0 : options.seed + static_cast<uint64_t>(first / bs);
-    auto families = embedder.Embed(images->data(), count, eo);
+    auto families = embedder.Embed(images->data(), count * headings, eo);
     if (!families.ok()) {
       if (pending.valid()) pending.wait();
       return absl::Status(families.status().code(),
                           absl::StrCat(foray.dir(), ": embedding scans ", first, "..",
                                        first + count - 1, ": ", families.status().message()));
     }
-    if (static_cast<int>(families->size()) != count) {
+    if (static_cast<int>(families->size()) != count * headings) {
       if (pending.valid()) pending.wait();
       return absl::InternalError(absl::StrCat("embedder returned ", families->size(),
-                                              " families for ", count, " images"));
+                                              " families for ", count * headings, " images"));
     }
     for (const model::EmbeddingFamily& f : *families) {
       const int d = static_cast<int>(f.deterministic.empty() ? f.mean.size() : f.deterministic.size());

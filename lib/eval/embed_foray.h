@@ -19,10 +19,12 @@
 namespace radarplace::eval {
 
 // Row-major per-scan embeddings of one foray. `variance` is empty when only
-// deterministic embeddings were computed.
+// deterministic embeddings were computed. With headings H > 1 each scan has H rows,
+// scan i at heading h (h quarter turns of H = 4, or h half turns of H = 2) at row i·H + h.
 struct ForayEmbeddings {
   int dim = 0;
-  int64_t rows = 0;
+  int64_t rows = 0;      // scans (the matrices hold rows × headings rows)
+  int headings = 1;
   int samples = 0;  // T of the families (0 when only deterministic embeddings were made)
   std::vector<float> mean;
   std::vector<float> variance;
@@ -35,6 +37,10 @@ struct ForayEmbeddings {
 struct EmbedForayOptions {
   int samples = 0;               // T; 0 = the model's default
   bool deterministic_only = false;
+  // Headings each scan is embedded at: 1 (as driven), 2 (and turned 180°) or 4 (every
+  // quarter turn). A query tried at several headings matches a place revisited at another
+  // heading with a network that is not rotation-invariant (heading search).
+  int headings = 1;
   int batch_size = 16;           // scans per Embed call
   int threads = 2;               // decode/convert workers
   // Dropout masks: 0 = from each scan's content and the model id (what the server does,

@@ -1,4 +1,4 @@
-// The paper's place-recognition metrics (DESIGN.md §1, paper §IV-C/D) on a full
+// The paper's place-recognition metrics (paper §IV-C/D) on a full
 // query×map distance matrix with ground-truth poses.
 //
 // Ground truth: query i and map scan j are the same place inside boundary b when the

@@ -53,6 +53,10 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
         "evaluation: embeddings (", query_embeddings.rows, " query, ", map_embeddings.rows,
         " map) do not match the forays (", query.size(), ", ", map.size(), " scans)"));
   }
+  if (map_embeddings.headings != 1) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "evaluation: the map is embedded as driven (1 heading), got ", map_embeddings.headings));
+  }
   const auto t0 = std::chrono::steady_clock::now();
   MethodResult r = Skeleton(map, query, name, place::MetricName(metric));
   place::DistanceMatrixOptions dm;
@@ -85,6 +89,21 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
   if (auto s = place::DistanceMatrix(metric, query_view, map_view, &r.distances, dm);
       !s.ok()) {
     return s;
+  }
+  if (const int h = query_embeddings.headings; h > 1) {
+    // Heading search: a query's distance to a place is its nearest over the headings.
+    const int64_t nq = query_embeddings.rows, nm = map_embeddings.rows;
+    std::vector<float> nearest(static_cast<size_t>(nq) * nm);
+    for (int64_t q = 0; q < nq; ++q) {
+      for (int64_t m = 0; m < nm; ++m) {
+        float best = r.distances[(q * h) * nm + m];
+        for (int k = 1; k < h; ++k) best = std::min(best, r.distances[(q * h + k) * nm + m]);
+        nearest[q * nm + m] = best;
+      }
+    }
+    r.distances = std::move(nearest);
+    r.notes.push_back(absl::StrCat("heading search: each query at ", h,
+                                   " headings, its distance to a place the nearest of them"));
   }
   r.evaluation = Evaluate(r.input(), options);
   r.seconds = SecondsSince(t0);
@@ -120,9 +139,11 @@ absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
     return place::MetricUsesVariance(m.metric);
   });
   eo.label = "embed map";
+  eo.headings = 1;  // places as driven; only queries search over headings
   auto me = EmbedForay(map, embedder, eo);
   if (!me.ok()) return me.status();
   eo.label = "embed query";
+  eo.headings = embed_options.headings;
   // Seeded runs: different dropout masks from the map's (content seeds differ anyway).
   if (eo.seed != 0) eo.seed = embed_options.seed + 1000003;
   auto qe = EmbedForay(query, embedder, eo);

@@ -1,6 +1,6 @@
 // The map service's index of one route: every taught place with its MC-dropout family.
 //
-// Search is two-stage, as DESIGN.md §3 describes: FAISS (exact inner product over the
+// Search is two-stage: FAISS (exact inner product over the
 // L2-normalised means, i.e. cosine) proposes `num_candidates` places, then those are
 // re-ranked by KL(query ‖ place) using the stored variances (see distances.h for the
 // direction). Each result carries both distances so callers can threshold either.

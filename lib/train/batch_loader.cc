@@ -16,6 +16,20 @@ uint64_t StepSeed(uint64_t seed, int64_t step) {
   return z ^ (z >> 31);
 }
 
+void ShiftImage(float* image, int w, int dx, int dy) {
+  if (dx == 0 && dy == 0) return;
+  std::vector<float> shifted(static_cast<size_t>(w) * w, 0.f);
+  for (int r = 0; r < w; ++r) {
+    const int from_r = r - dy;
+    if (from_r < 0 || from_r >= w) continue;
+    for (int c = 0; c < w; ++c) {
+      const int from_c = c - dx;
+      if (from_c >= 0 && from_c < w) shifted[r * w + c] = image[from_r * w + from_c];
+    }
+  }
+  std::copy(shifted.begin(), shifted.end(), image);
+}
+
 absl::Status ImageRenderer::Render(const radar::PolarScan& scan, int roll, float* out) {
   if (auto s = scan.Validate(); !s.ok()) return s;
   const int a_count = scan.num_azimuths();
@@ -123,8 +137,9 @@ absl::StatusOr<PreparedBatch> BatchLoader::Prepare(int64_t step) {
       if (!scan.ok()) return scan.status();
       it = decoded.emplace(key, *std::move(scan)).first;
     }
-    auto s = renderer_.Render(*it->second, specs[i].roll,
-                              batch.images.data() + static_cast<size_t>(i) * w * w);
+    float* image = batch.images.data() + static_cast<size_t>(i) * w * w;
+    auto s = renderer_.Render(*it->second, specs[i].roll, image);
+    if (s.ok()) ShiftImage(image, w, specs[i].dx, specs[i].dy);
     if (!s.ok()) {
       return absl::InvalidArgumentError(
           absl::StrCat(caches_[key.first]->foray().scan_path(key.second), ": ", s.message()));

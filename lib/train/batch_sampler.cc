@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <random>
+#include <tuple>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -32,7 +33,12 @@ const char* StrategyName(Strategy strategy) {
 
 absl::StatusOr<BatchSampler> BatchSampler::Create(Strategy strategy, SamplingWindows windows,
                                                   std::vector<std::vector<int64_t>> timestamps_us,
-                                                  int num_azimuths, int batch) {
+                                                  int num_azimuths, int batch, int max_offset_px,
+                                                  bool one_foray_per_batch) {
+  if (max_offset_px < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("offset: expected >= 0 pixels, got ", max_offset_px));
+  }
   if (!(windows.d_min_s > 0) || !(windows.d_max_s >= windows.d_min_s)) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "windows: expected 0 < d_min <= d_max, got d_min=%g s, d_max=%g s", windows.d_min_s,
@@ -60,6 +66,8 @@ absl::StatusOr<BatchSampler> BatchSampler::Create(Strategy strategy, SamplingWin
   s.timestamps_us_ = std::move(timestamps_us);
   s.num_azimuths_ = num_azimuths;
   s.batch_ = batch;
+  s.max_offset_px_ = max_offset_px;
+  s.one_foray_per_batch_ = one_foray_per_batch;
   for (int f = 0; f < static_cast<int>(s.timestamps_us_.size()); ++f) {
     for (int i = 0; i < static_cast<int>(s.timestamps_us_[f].size()); ++i) {
       bool ok = true;
@@ -70,6 +78,8 @@ absl::StatusOr<BatchSampler> BatchSampler::Create(Strategy strategy, SamplingWin
       if (ok && strategy == Strategy::kVTR2) ok = !s.PartnerCandidates(f, i).empty();
       if (ok) s.anchors_.emplace_back(f, i);
     }
+    const int end = static_cast<int>(s.anchors_.size());
+    s.foray_anchors_.emplace_back(s.foray_anchors_.empty() ? 0 : s.foray_anchors_.back().second, end);
   }
   if (s.anchors_.empty()) {
     std::vector<std::string> durations;
@@ -129,9 +139,14 @@ BatchPlan BatchSampler::Sample(uint64_t seed) const {
   BatchPlan plan;
   std::vector<ImageSpec> chosen;
 
+  // Where instances are drawn from: every anchor, or one foray's (chosen by an anchor).
+  int lo = 0, hi = static_cast<int>(anchors_.size());
+  if (one_foray_per_batch_) {
+    std::tie(lo, hi) = foray_anchors_[anchors_[uniform(hi)].first];
+  }
   // A random instance, kept ≥ d_min from those already chosen in its foray (32 tries).
   auto draw_instance = [&]() {
-    std::pair<int, int> pick = anchors_[uniform(static_cast<int>(anchors_.size()))];
+    std::pair<int, int> pick = anchors_[lo + uniform(hi - lo)];
     for (int attempt = 0; attempt < 32; ++attempt) {
       bool clash = false;
       for (const auto& c : chosen) {
@@ -143,7 +158,7 @@ BatchPlan BatchSampler::Sample(uint64_t seed) const {
         }
       }
       if (!clash) break;
-      pick = anchors_[uniform(static_cast<int>(anchors_.size()))];
+      pick = anchors_[lo + uniform(hi - lo)];
     }
     return ImageSpec{pick.first, pick.second, 0};
   };
@@ -155,6 +170,10 @@ BatchPlan BatchSampler::Sample(uint64_t seed) const {
       p.scan = w.first + uniform(w.second - w.first);
     }
     if (UsesRoll()) p.roll = uniform(num_azimuths_);
+    if (max_offset_px_ > 0) {
+      p.dx = uniform(2 * max_offset_px_ + 1) - max_offset_px_;
+      p.dy = uniform(2 * max_offset_px_ + 1) - max_offset_px_;
+    }
     return p;
   };
   auto add = [&](const ImageSpec& x) {

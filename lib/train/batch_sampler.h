@@ -1,4 +1,4 @@
-// The paper's batch strategies (DESIGN.md §1): which scans and rotations make up the
+// The paper's batch strategies: which scans and rotations make up the
 // 2m images of one training batch. Torch-free; sampling works on timestamps only.
 //
 //   vR    x̂_i = R(x_i, r)                    spin augmenting
@@ -7,7 +7,9 @@
 //   vTR2  half the instances random, each with a partner x_j at d_min ≤ |Δt| ≤ d_max
 //         (a near but distinct place: a hard negative); every instance gets its own
 //         vTR positive.
-// r is uniform over all A azimuth rows. Windows are in seconds of scan time, so a
+// r is uniform over all A azimuth rows. With a positive offset bound k (an addition to
+// the paper's strategies, for tolerance to a lane's lateral offset), every positive is
+// also shifted by (dx, dy) pixels, each uniform in [−k, k], on the Cartesian image. Windows are in seconds of scan time, so a
 // stopped vehicle or a dropped scan does not change what counts as "near in time".
 // Random instances of one batch are kept at least d_min apart in time within a foray
 // where possible, so two instances are rarely views of the same moment.
@@ -33,13 +35,16 @@ struct SamplingWindows {
   double d_max_s = 6.0;
 };
 
-// One image of a batch: scan `scan` of foray `foray`, rolled by `roll` azimuth rows.
+// One image of a batch: scan `scan` of foray `foray`, rolled by `roll` azimuth rows,
+// then shifted by (dx, dy) Cartesian pixels (columns, rows).
 struct ImageSpec {
   int foray = 0;
   int scan = 0;
   int roll = 0;
+  int dx = 0;
+  int dy = 0;
   bool operator==(const ImageSpec& o) const {
-    return foray == o.foray && scan == o.scan && roll == o.roll;
+    return foray == o.foray && scan == o.scan && roll == o.roll && dx == o.dx && dy == o.dy;
   }
 };
 
@@ -56,9 +61,14 @@ class BatchSampler {
   // windows (d_min ≤ 0, d_max < d_min), batch < 2 (vTR2: < 2 as well), no foray, or no
   // scan that can serve as an anchor under the strategy (a foray too short or too sparse
   // for the windows) — the message names the strategy, the windows and the durations.
+  // `max_offset_px` ≥ 0 bounds the positives' shifts (0: none, the paper's strategies).
+  // `one_foray_per_batch`: every instance of a batch comes from one foray (drawn in
+  // proportion to its anchors), so a place that two forays of a city both pass is never
+  // a negative of itself (fewer false negatives; the paper draws from all forays).
   static absl::StatusOr<BatchSampler> Create(Strategy strategy, SamplingWindows windows,
                                              std::vector<std::vector<int64_t>> timestamps_us,
-                                             int num_azimuths, int batch);
+                                             int num_azimuths, int batch, int max_offset_px = 0,
+                                             bool one_foray_per_batch = false);
 
   Strategy strategy() const { return strategy_; }
   int batch() const { return batch_; }
@@ -82,7 +92,10 @@ class BatchSampler {
   std::vector<std::vector<int64_t>> timestamps_us_;
   int num_azimuths_ = 400;
   int batch_ = 12;
-  std::vector<std::pair<int, int>> anchors_;  // (foray, scan)
+  int max_offset_px_ = 0;
+  bool one_foray_per_batch_ = false;
+  std::vector<std::pair<int, int>> anchors_;  // (foray, scan), foray-major
+  std::vector<std::pair<int, int>> foray_anchors_;  // per foray: [first, last) in anchors_
 };
 
 }  // namespace radarplace::train

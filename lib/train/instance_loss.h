@@ -1,5 +1,5 @@
 // INTERNAL (libtorch). Ye et al.'s invariant & spreading instance loss (CVPR 2019), as
-// their reference code computes it (DESIGN.md §1).
+// their reference code computes it.
 //
 // `embeddings` is [2m, d]: rows 0..m−1 are x_1..x_m, rows m..2m−1 their positives
 // x̂_1..x̂_m. Rows are L2-normalised; s_ik = f_i·f_k; for every row i (all 2m are

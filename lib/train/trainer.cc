@@ -153,8 +153,12 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
     timestamps.push_back(foray->timestamps_us());
     setup.forays.push_back(*std::move(foray));
   }
+  if (!(o.offset_m >= 0)) {
+    return absl::InvalidArgumentError(absl::StrCat("offset: expected >= 0 metres, got ", o.offset_m));
+  }
+  const int offset_px = static_cast<int>(std::lround(o.offset_m / setup.config.metres_per_pixel));
   auto sampler = BatchSampler::Create(setup.strategy, {o.d_min_s, o.d_max_s}, std::move(timestamps),
-                                      num_azimuths, o.batch);
+                                      num_azimuths, o.batch, offset_px, o.one_foray_per_batch);
   if (!sampler.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(
         sampler.status().message(), " (forays: ", absl::StrJoin(o.train_forays, ", "), ")"));
@@ -174,6 +178,7 @@ json ConfigJson(const TrainOptions& o, const Setup& s) {
           {"batch", o.batch},                {"steps_per_epoch", s.steps_per_epoch},
           {"learning_rate", o.learning_rate}, {"temperature", o.temperature},
           {"d_min_s", o.d_min_s},            {"d_max_s", o.d_max_s},
+          {"offset_m", o.offset_m},          {"one_foray_per_batch", o.one_foray_per_batch},
           {"seed", o.seed},                  {"forays", o.train_forays}};
 }
 
@@ -215,8 +220,11 @@ json RowJson(const StepRow& r) {
 }
 
 StepRow RowFromJson(const json& r) {
-  StepRow row{r.at(0).get<int>(), r.at(1).get<int64_t>(), r.at(2).get<double>(),
-              r.at(3).get<double>()};
+  StepRow row;
+  row.epoch = r.at(0).get<int>();
+  row.step = r.at(1).get<int64_t>();
+  row.loss = r.at(2).get<double>();
+  row.images_per_s = r.at(3).get<double>();
   if (r.size() >= 7) {
     row.validated = true;
     row.validation = {r.at(4).get<double>(), r.at(5).get<double>(), r.at(6).get<double>()};
@@ -235,9 +243,12 @@ const StepRow* BestRow(const std::vector<StepRow>& rows) {
   return best;
 }
 
+// The checkpoint keeps its own copy of best_weights.pt, so that after a resume the best
+// weights always belong to a validation the checkpoint's rows record.
 class Checkpoint {
  public:
-  explicit Checkpoint(const std::string& out_dir) : dir_(out_dir + "/checkpoint") {}
+  explicit Checkpoint(const std::string& out_dir)
+      : dir_(out_dir + "/checkpoint"), best_(out_dir + "/best_weights.pt") {}
   bool exists() const { return fs::exists(dir_ + "/state.json"); }
 
   absl::Status Save(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer, const json& config,
@@ -247,6 +258,10 @@ class Checkpoint {
     fs::create_directories(dir_, ec);
     if (ec) return absl::InternalError(absl::StrCat(dir_, ": ", ec.message()));
     if (auto s = model::SaveWeights(net, dir_ + "/weights.pt"); !s.ok()) return s;
+    if (fs::exists(best_)) {
+      fs::copy_file(best_, dir_ + "/best_weights.pt", fs::copy_options::overwrite_existing, ec);
+      if (ec) return absl::InternalError(absl::StrCat(dir_, "/best_weights.pt: ", ec.message()));
+    }
     try {
       torch::save(optimizer, dir_ + "/optimizer.pt");
     } catch (const c10::Error& e) {
@@ -279,6 +294,13 @@ class Checkpoint {
       return absl::InvalidArgumentError(absl::StrCat(path, ": unreadable checkpoint state: ", e.what()));
     }
     if (auto s = model::LoadWeights(net, dir_ + "/weights.pt"); !s.ok()) return s;
+    std::error_code ec;
+    if (fs::exists(dir_ + "/best_weights.pt")) {
+      fs::copy_file(dir_ + "/best_weights.pt", best_, fs::copy_options::overwrite_existing, ec);
+    } else {
+      fs::remove(best_, ec);
+    }
+    if (ec) return absl::InternalError(absl::StrCat(best_, ": ", ec.message()));
     try {
       torch::load(optimizer, dir_ + "/optimizer.pt");
     } catch (const c10::Error& e) {
@@ -290,6 +312,7 @@ class Checkpoint {
 
  private:
   std::string dir_;
+  std::string best_;
 };
 
 }  // namespace
@@ -407,7 +430,11 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
         return absl::InternalError(absl::StrCat("loss became ", value, " at step ", step));
       }
       const int epoch = static_cast<int>(step / spe);
-      StepRow row{epoch, step, value, images_per_step / std::max(dt, 1e-9)};
+      StepRow row;
+      row.epoch = epoch;
+      row.step = step;
+      row.loss = value;
+      row.images_per_s = images_per_step / std::max(dt, 1e-9);
       const int64_t every = o.validate_every > 0 ? o.validate_every : spe;
       if (setup.validator && ((step + 1) % every == 0 || step + 1 == end_step)) {
         if (auto s = validate(&row); !s.ok()) return s;

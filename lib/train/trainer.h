@@ -1,4 +1,4 @@
-// Unsupervised training of the radar embedding network (paper §III; DESIGN.md §1):
+// Unsupervised training of the radar embedding network (paper §III):
 // batches of instance pairs drawn from radar forays by one of the batch strategies
 // vR / vT / vTR / vTR2, Ye et al.'s invariant & spreading instance loss, Adam.
 //
@@ -47,6 +47,11 @@ struct TrainOptions {
   double temperature = 0.1;        // τ of the instance loss
   double d_min_s = 2.0;            // vT/vTR positive window (0, d_min], vTR2 partner [d_min, d_max]
   double d_max_s = 6.0;
+  // Positives are also shifted by up to ± offset_m in x and y on the Cartesian image (an
+  // addition to the paper, for tolerance to a lane's lateral offset); 0 = the paper's.
+  double offset_m = 0;
+  // Every batch from one foray (see BatchSampler::Create); false = the paper's sampling.
+  bool one_foray_per_batch = false;
   uint64_t seed = 1;               // same seed + same data ⇒ same model (on one device)
 
   std::string device = "cpu";      // "cpu" or "cuda"

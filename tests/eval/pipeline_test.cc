@@ -133,6 +133,52 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
   EXPECT_FALSE(cv::imread(ab + "/ablation_recall_at_p.png").empty());
 }
 
+// Heading search: a query's distance to a place is the nearest over its headings, which
+// finds the reversed stretch with an embedding that is not rotation-invariant.
+TEST_F(PipelineTest, HeadingSearchTakesTheNearestHeadingAndFindsReversedPlaces) {
+  auto map = radar::Foray::Open(*root_ + "/map");
+  auto query = radar::Foray::Open(*root_ + "/query");
+  ASSERT_TRUE(map.ok() && query.ok());
+  testing::PoolingEmbedder embedder;
+  EmbedForayOptions eo;
+  eo.show_progress = false;
+  eo.deterministic_only = true;
+  auto me = EmbedForay(*map, embedder, eo);
+  auto plain = EmbedForay(*query, embedder, eo);
+  eo.headings = 2;
+  auto turned = EmbedForay(*query, embedder, eo);
+  ASSERT_TRUE(me.ok() && plain.ok() && turned.ok());
+  ASSERT_EQ(turned->rows, plain->rows);
+  ASSERT_EQ(turned->deterministic.size(), 2 * plain->deterministic.size());
+  const int d = plain->dim;
+  for (int64_t q = 0; q < plain->rows; ++q) {  // heading 0 is the scan as driven
+    for (int k = 0; k < d; ++k) {
+      EXPECT_EQ(turned->deterministic[(2 * q) * d + k], plain->deterministic[q * d + k]);
+    }
+  }
+  EvalOptions options;
+  auto one = EvaluateEmbeddings(*map, *query, *me, *plain, place::Metric::kCosine, "h1", options);
+  auto two = EvaluateEmbeddings(*map, *query, *me, *turned, place::Metric::kCosine, "h2", options);
+  ASSERT_TRUE(one.ok() && two.ok()) << two.status();
+  const int64_t nm = me->rows;
+  for (int64_t q = 0; q < plain->rows; ++q) {
+    for (int64_t m = 0; m < nm; ++m) {
+      const float back = place::CosineDistance(&turned->deterministic[(2 * q + 1) * d],
+                                               &me->deterministic[m * d], d);
+      // The matrix comes from BLAS, the check from a plain loop: equal to float rounding.
+      EXPECT_NEAR(two->distances[q * nm + m], std::min(one->distances[q * nm + m], back), 1e-5);
+    }
+  }
+  const double rev_one = one->evaluation.RecallN(Category::kRev)->recall[0];
+  const double rev_two = two->evaluation.RecallN(Category::kRev)->recall[0];
+  EXPECT_GT(rev_two, rev_one + 0.3) << rev_one << " -> " << rev_two;
+  auto bad = eo;
+  bad.headings = 3;
+  EXPECT_FALSE(EmbedForay(*query, embedder, bad).ok());
+  EXPECT_FALSE(EvaluateEmbeddings(*map, *query, *turned, *plain, place::Metric::kCosine, "x",
+                                  options).ok());  // the map is embedded as driven
+}
+
 TEST_F(PipelineTest, MissingGroundTruthIsAnError) {
   const std::string dir = radarplace::testing_util::ScratchDir("eval_no_gt");
   std::filesystem::copy(*root_ + "/map", dir, std::filesystem::copy_options::recursive);

@@ -150,3 +150,48 @@ TEST(BatchSamplerTest, ShortOrEmptyForaysAreClearErrors) {
 
 }  // namespace
 }  // namespace radarplace::train
+
+namespace radarplace::train {
+namespace {
+
+TEST(BatchSamplerTest, OffsetsShiftOnlyPositivesWithinTheBound) {
+  auto plain = BatchSampler::Create(Strategy::kVTR2, {2.0, 6.0}, {KnownTimestamps()}, 400, 12);
+  auto shifted = BatchSampler::Create(Strategy::kVTR2, {2.0, 6.0}, {KnownTimestamps()}, 400, 12, 3);
+  ASSERT_TRUE(plain.ok() && shifted.ok());
+  std::set<std::pair<int, int>> seen;
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    const auto a = plain->Sample(seed), b = shifted->Sample(seed);
+    for (size_t i = 0; i < a.anchors.size(); ++i) {
+      EXPECT_EQ(a.positives[i].dx, 0);
+      EXPECT_EQ(a.positives[i].dy, 0);
+      EXPECT_EQ(b.anchors[i].dx, 0);
+      EXPECT_EQ(b.anchors[i].dy, 0);
+      EXPECT_LE(std::abs(b.positives[i].dx), 3);
+      EXPECT_LE(std::abs(b.positives[i].dy), 3);
+      seen.insert({b.positives[i].dx, b.positives[i].dy});
+    }
+  }
+  EXPECT_GT(seen.size(), 30u);  // most of the 49 shifts occur
+  EXPECT_FALSE(BatchSampler::Create(Strategy::kVT, {2.0, 6.0}, {KnownTimestamps()}, 400, 12, -1).ok());
+}
+
+TEST(BatchSamplerTest, OneForayPerBatchDrawsEveryInstanceFromOneForay) {
+  auto sampler = BatchSampler::Create(Strategy::kVTR2, {2.0, 6.0},
+                                      {KnownTimestamps(), KnownTimestamps(), KnownTimestamps()},
+                                      400, 6, 0, /*one_foray_per_batch=*/true);
+  ASSERT_TRUE(sampler.ok()) << sampler.status();
+  std::set<int> forays_seen;
+  for (uint64_t seed = 1; seed <= 30; ++seed) {
+    const auto plan = sampler->Sample(seed);
+    const int f = plan.anchors[0].foray;
+    forays_seen.insert(f);
+    for (size_t i = 0; i < plan.anchors.size(); ++i) {
+      EXPECT_EQ(plan.anchors[i].foray, f);
+      EXPECT_EQ(plan.positives[i].foray, f);
+    }
+  }
+  EXPECT_EQ(forays_seen.size(), 3u);  // every foray gets batches
+}
+
+}  // namespace
+}  // namespace radarplace::train

@@ -19,7 +19,7 @@ std::vector<double> Unit(std::vector<double> v) {
   return v;
 }
 
-// Straight transcription of DESIGN.md §1 in doubles. Row i's term uses `anchor[i]`
+// Straight transcription of the loss as lib/train/instance_loss.h states it, in doubles. Row i's term uses `anchor[i]`
 // against `other[k]`; with anchor == other it is the loss itself, and varying only
 // `anchor` gives the stop-gradient loss whose gradient the implementation returns.
 double ReferenceLoss(const Matrix& anchor, const Matrix& other, double tau) {

@@ -126,6 +126,30 @@ TEST(ValidationTest, ScoresExactlyWhatTheDefinitionGivesAndKeepsTheBestWeights) 
   EXPECT_TRUE(fs::exists(out + "/best_weights.pt"));
 }
 
+TEST(ValidationTest, ResumedRunKeepsTheSameBestWeights) {
+  const std::string& root = eval::testing::CachedMapAndQuery();
+  // Validated at epoch ends only, so the shorter first run validates where the
+  // uninterrupted one does.
+  auto options = [&](const std::string& out) {
+    auto o = ValidatedRun(out, root);
+    o.validate_every = 0;
+    return o;
+  };
+  auto straight = Train(options(radarplace::testing_util::ScratchPath("straight")));
+  ASSERT_TRUE(straight.ok()) << straight.status();
+  const std::string out = radarplace::testing_util::ScratchPath("resumed");
+  auto first = options(out);
+  first.epochs = 1;
+  ASSERT_TRUE(Train(first).ok());
+  auto second = options(out);
+  second.resume = true;
+  auto resumed = Train(second);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  EXPECT_EQ(resumed->best_step, straight->best_step);
+  EXPECT_DOUBLE_EQ(resumed->best_recall1_all, straight->best_recall1_all);
+  EXPECT_EQ(resumed->model_id, straight->model_id);
+}
+
 TEST(ValidationTest, RefusesTrainingForaysAndHalfPairs) {
   const std::string& root = eval::testing::CachedMapAndQuery();
   auto same = Validator::Open(root + "/map", root + "/query", {root + "/map/"});
