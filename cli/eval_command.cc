@@ -6,6 +6,9 @@
 //                   [--model DIR] [--samples T] --out DIR
 // or with the forays and settings from a recipe:
 //   radarplace eval --recipe recipes/oxford.recipe --data-root DIR --method ... --out DIR
+// Sequence methods: `--sequence` runs the per-trajectory filter on the method's distances
+// (OUT holds the filter's result, OUT/single the method's own); `--method seqslam --base
+// METHOD` runs SeqSLAM over METHOD's distance matrix (OUT/single likewise).
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -17,6 +20,7 @@
 #include "lib/common/arg_parser.h"
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
+#include "lib/eval/sequence_eval.h"
 #include "lib/model/embedder.h"
 
 namespace radarplace::cli {
@@ -47,7 +51,8 @@ int RunEval(const std::vector<std::string>& args) {
                    "Evaluate a place-recognition method (paper metrics, figures, report).");
   parser.Option("map", "FORAY", "map foray (or from --recipe)")
       .Option("query", "FORAY", "query foray (or from --recipe)")
-      .Option("method", "NAME", "kl, symmetric_kl, cosine, l2 or scancontext", "", true)
+      .Option("method", "NAME", "kl, symmetric_kl, cosine, l2, scancontext or seqslam", "", true)
+      .Option("base", "NAME", "seqslam: the method whose distance matrix it searches", "kl")
       .Option("model", "DIR", "trained model folder (all methods but scancontext)")
       .Option("samples", "T", "MC-dropout samples per family (0: the model's default)", "0")
       .Option("out", "DIR", "output folder", "", true)
@@ -68,6 +73,12 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("model-threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("device", "NAME", "cpu or cuda", "cpu")
       .Option("seed", "N", "dropout seed", "1")
+      .Flag("sequence", "run the sequence filter on the method's distances (OUT/single: without)")
+      .Flag("sequence-odometry", "sequence: feed odometry from the query's ground truth")
+      .Option("sequence-accept", "C", "sequence: accept estimates with confidence >= C", "0.9")
+      .Option("seqslam-window", "N", "seqslam: query scans per sequence", "16")
+      .Option("seqslam-min-velocity", "V", "seqslam: slowest map scans per query scan", "0.4")
+      .Option("seqslam-max-velocity", "V", "seqslam: fastest map scans per query scan", "2.0")
       .Flag("quiet", "no progress output");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   auto usage = [&](const std::string& msg) {
@@ -108,7 +119,31 @@ int RunEval(const std::vector<std::string>& args) {
     return usage("--samples ≥ 0, --batch ≥ 1, --threads ≥ 1, --model-threads ≥ 0");
   }
   const bool quiet = parser.GetBool("quiet");
-  const std::string method = parser.Get("method");
+  const bool seqslam = parser.Get("method") == "seqslam";
+  const bool sequence = parser.GetBool("sequence");
+  const std::string method = seqslam ? parser.Get("base") : parser.Get("method");
+  if (seqslam && sequence) return usage("--sequence and --method seqslam are two methods; pick one");
+  if (seqslam && method == "seqslam") return usage("--base: expected the method SeqSLAM searches, got seqslam");
+  if (sequence && method == "scancontext") {
+    return usage("--sequence calibrates from embeddings; use it with kl, symmetric_kl, cosine or l2");
+  }
+  auto accept = parser.GetDouble("sequence-accept");
+  if (!accept.ok() || !(*accept >= 0 && *accept <= 1)) {
+    return usage("--sequence-accept: expected a confidence in [0, 1]");
+  }
+  sequence::SeqSlamOptions seqslam_options;
+  {
+    auto w = parser.GetInt("seqslam-window");
+    auto lo = parser.GetDouble("seqslam-min-velocity"), hi = parser.GetDouble("seqslam-max-velocity");
+    if (!w.ok() || *w < 1) return usage("--seqslam-window: expected an integer >= 1");
+    if (!lo.ok() || !hi.ok() || !(*lo >= 0 && *hi >= *lo)) {
+      return usage("--seqslam-min-velocity/--seqslam-max-velocity: expected 0 <= min <= max");
+    }
+    seqslam_options.window = static_cast<int>(*w);
+    seqslam_options.min_velocity = *lo;
+    seqslam_options.max_velocity = *hi;
+    seqslam_options.threads = static_cast<int>(*threads);
+  }
   if (method != "scancontext") {
     if (auto metric = place::ParseMetric(method); !metric.ok()) {
       return usage(std::string(metric.status().message()) + " (or scancontext)");
@@ -122,6 +157,10 @@ int RunEval(const std::vector<std::string>& args) {
   if (!query.ok()) return Fail(query.status());
 
   absl::StatusOr<eval::MethodResult> result;
+  eval::ForayEmbeddings map_embeddings;
+  place::Metric metric_used = place::Metric::kKl;
+  float floor_used = place::kDefaultVarianceFloor;
+  double prior_used = 0;
   if (method == "scancontext") {
     baseline::ScanContextOptions sc;
     sc.num_candidates = in.sc_candidates;
@@ -150,14 +189,61 @@ int RunEval(const std::vector<std::string>& args) {
     eval::NamedMetric named{*metric, parser.Has("name") ? parser.Get("name") : method,
                             static_cast<float>(*floor)};
     named.variance_prior_samples = *prior;
-    auto results = eval::EvaluateModel(*map, *query, **embedder, {named}, eo, options);
+    auto results = eval::EvaluateModel(*map, *query, **embedder, {named}, eo, options,
+                                       sequence ? &map_embeddings : nullptr);
     if (!results.ok()) return Fail(results.status());
     result = std::move(results->front());
+    metric_used = *metric;
+    floor_used = named.variance_floor;
+    prior_used = *prior;
   }
   if (!result.ok()) return Fail(result.status());
-  if (absl::Status s = eval::WriteEvalOutputs(*result, parser.Get("out")); !s.ok()) return Fail(s);
+  const std::string out = parser.Get("out");
+  if (!sequence && !seqslam) {
+    if (absl::Status s = eval::WriteEvalOutputs(*result, out); !s.ok()) return Fail(s);
+    PrintSummary(*result);
+    std::printf("wrote %s/{metrics.json,matches.csv,report.md,*.png}\n", out.c_str());
+    return 0;
+  }
+  // Sequence methods: the method's own result beside them, in OUT/single.
+  if (absl::Status s = eval::WriteEvalOutputs(*result, out + "/single"); !s.ok()) return Fail(s);
   PrintSummary(*result);
-  std::printf("wrote %s/{metrics.json,matches.csv,report.md,*.png}\n", parser.Get("out").c_str());
+  if (seqslam) {
+    auto ss = eval::EvaluateSeqSlam(*result, seqslam_options, options);
+    if (!ss.ok()) return Fail(ss.status());
+    if (absl::Status s = eval::WriteEvalOutputs(*ss, out); !s.ok()) return Fail(s);
+    PrintSummary(*ss);
+  } else {
+    std::vector<float> shrunk;  // the variances the method's KL used
+    if (prior_used != 0 && place::MetricUsesVariance(metric_used)) {
+      shrunk = map_embeddings.variance;
+      if (absl::Status s = place::ShrinkFamilyVariances(shrunk.data(), map_embeddings.rows,
+                                                        map_embeddings.dim,
+                                                        map_embeddings.samples, prior_used);
+          !s.ok()) {
+        return Fail(s);
+      }
+    }
+    eval::SequenceEvalOptions so;
+    so.odometry_from_ground_truth = parser.GetBool("sequence-odometry");
+    so.accept_confidence = *accept;
+    auto seq = eval::EvaluateSequence(
+        *result,
+        eval::EmbeddingTeachScorer(map_embeddings, metric_used, floor_used,
+                                   shrunk.empty() ? nullptr : &shrunk),
+        so, options);
+    if (!seq.ok()) return Fail(seq.status());
+    if (absl::Status s = eval::WriteEvalOutputs(seq->result, out); !s.ok()) return Fail(s);
+    if (absl::Status s = eval::WriteSequenceCsv(*seq, out + "/sequence.csv"); !s.ok()) return Fail(s);
+    PrintSummary(seq->result);
+    const eval::SequenceSummary& sm = seq->summary;
+    std::printf("  accepted %.1f%% of scans at confidence >= %.2f, precision %.2f%%; "
+                "%.1f places scored per scan, %lld global searches\n",
+                100 * sm.acceptance(), sm.accept_confidence, 100 * sm.precision(),
+                sm.mean_scored_places, static_cast<long long>(sm.global_searches));
+  }
+  std::printf("wrote %s/{metrics.json,matches.csv,report.md,*.png}%s and %s/single/\n",
+              out.c_str(), sequence ? ", sequence.csv" : "", out.c_str());
   return 0;
 }
 

@@ -111,7 +111,8 @@ absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
                                                         model::Embedder& embedder,
                                                         const std::vector<NamedMetric>& metrics,
                                                         const EmbedForayOptions& embed_options,
-                                                        const EvalOptions& options) {
+                                                        const EvalOptions& options,
+                                                        ForayEmbeddings* map_embeddings) {
   if (auto s = RequireGroundTruth(map); !s.ok()) return s;
   if (auto s = RequireGroundTruth(query); !s.ok()) return s;
   const auto t0 = std::chrono::steady_clock::now();
@@ -135,6 +136,7 @@ absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
     r->seconds += embed_seconds;
     out.push_back(std::move(*r));
   }
+  if (map_embeddings != nullptr) *map_embeddings = std::move(*me);
   return out;
 }
 

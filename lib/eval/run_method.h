@@ -45,13 +45,15 @@ struct NamedMetric {
   double variance_prior_samples = 0;
 };
 // Embeds both forays once with `embedder` (families only when a metric needs them) and
-// scores every metric on those embeddings.
+// scores every metric on those embeddings. `map_embeddings`, when given, receives the
+// map's embeddings (what a sequence filter calibrates from).
 absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
                                                         const radar::Foray& query,
                                                         model::Embedder& embedder,
                                                         const std::vector<NamedMetric>& metrics,
                                                         const EmbedForayOptions& embed_options,
-                                                        const EvalOptions& options);
+                                                        const EvalOptions& options,
+                                                        ForayEmbeddings* map_embeddings = nullptr);
 
 // The Scan Context baseline (ring-key candidates, aligned distance; others +inf).
 absl::StatusOr<MethodResult> EvaluateScanContext(const radar::Foray& map,

@@ -1,0 +1,647 @@
+#include "lib/sequence/sequence_filter.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "absl/strings/str_cat.h"
+
+namespace radarplace::sequence {
+namespace {
+
+constexpr char kStateMagic[8] = {'R', 'P', 'S', 'E', 'Q', 'S', 'T', '1'};
+constexpr double kTwoPi = 2 * M_PI;
+
+double Phi(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
+double SmallPhi(double z) { return std::exp(-0.5 * z * z) / std::sqrt(2 * M_PI); }
+// ∫ Φ: the antiderivative behind the CDF of a uniform blurred by a Gaussian.
+double IntegratedPhi(double z) { return z * Phi(z) + SmallPhi(z); }
+
+// CDF at x of U[a, b] convolved with N(0, σ²).
+double BlurredUniformCdf(double x, double a, double b, double sigma) {
+  if (b - a < 1e-9 * sigma) return Phi((x - a) / sigma);
+  return sigma / (b - a) * (IntegratedPhi((x - a) / sigma) - IntegratedPhi((x - b) / sigma));
+}
+
+double EventProbability(double rate_hz, double dt) { return 1.0 - std::exp(-rate_hz * dt); }
+
+template <typename T>
+void Put(std::string* out, const T& v) {
+  out->append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+
+class StateReader {
+ public:
+  explicit StateReader(std::string_view b) : bytes_(b) {}
+  template <typename T>
+  bool Get(T* v) {
+    if (bytes_.size() - pos_ < sizeof(T)) return false;
+    std::memcpy(v, bytes_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return true;
+  }
+  bool GetString(std::string* s, uint32_t n) {
+    if (bytes_.size() - pos_ < n) return false;
+    s->assign(bytes_.data() + pos_, n);
+    pos_ += n;
+    return true;
+  }
+  size_t pos() const { return pos_; }
+
+ private:
+  std::string_view bytes_;
+  size_t pos_ = 0;
+};
+
+uint64_t Fnv1a(std::string_view data) {
+  uint64_t h = 1469598103934665603ull;
+  for (char c : data) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+// Sorts hypotheses by state and sums duplicates.
+template <typename H>
+void MergeByState(std::vector<H>* v) {
+  std::sort(v->begin(), v->end(), [](const H& a, const H& b) { return a.state < b.state; });
+  size_t w = 0;
+  for (size_t r = 0; r < v->size(); ++r) {
+    if (w > 0 && (*v)[w - 1].state == (*v)[r].state) {
+      (*v)[w - 1].mass += (*v)[r].mass;
+    } else {
+      (*v)[w++] = (*v)[r];
+    }
+  }
+  v->resize(w);
+}
+
+absl::Status CheckPositive(double v, const char* field, bool allow_zero = false) {
+  if (std::isfinite(v) && (allow_zero ? v >= 0 : v > 0)) return absl::OkStatus();
+  return absl::InvalidArgumentError(
+      absl::StrCat(field, ": expected a finite value ", allow_zero ? ">= 0" : "> 0", ", got ", v));
+}
+
+absl::Status CheckShare(double v, const char* field) {
+  if (v >= 0 && v <= 1) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(field, ": expected a value in [0, 1], got ", v));
+}
+
+}  // namespace
+
+const char* DirectionName(Direction d) { return d == Direction::kWith ? "with" : "against"; }
+
+const char* TrackStateName(TrackState s) {
+  switch (s) {
+    case TrackState::kTracking: return "tracking";
+    case TrackState::kLost: return "lost";
+    case TrackState::kOffRoute: return "off_route";
+  }
+  return "?";
+}
+
+SequenceFilter::SequenceFilter(std::shared_ptr<const RouteTrack> track, ObservationModel model,
+                               std::string route_id, const FilterOptions& options)
+    : track_(std::move(track)),
+      model_(std::move(model)),
+      route_id_(std::move(route_id)),
+      options_(options) {
+  Reset();
+}
+
+absl::StatusOr<SequenceFilter> SequenceFilter::Create(std::shared_ptr<const RouteTrack> track,
+                                                      ObservationModel model,
+                                                      std::string route_id,
+                                                      const FilterOptions& o) {
+  if (track == nullptr) return absl::InvalidArgumentError("track: null");
+  if (route_id.empty()) return absl::InvalidArgumentError("route_id: empty");
+  for (const absl::Status& s :
+       {CheckPositive(o.min_speed_mps, "min_speed_mps", true),
+        CheckPositive(o.max_speed_mps, "max_speed_mps"),
+        CheckShare(o.tracked_speed_share, "tracked_speed_share"),
+        CheckPositive(o.speed_window_s, "speed_window_s"),
+        CheckShare(o.speed_margin, "speed_margin"),
+        CheckPositive(o.odometry_sigma_m, "odometry_sigma_m"),
+        CheckPositive(o.odometry_sigma_share, "odometry_sigma_share", true),
+        CheckPositive(o.max_odometry_speed_mps, "max_odometry_speed_mps"),
+        CheckPositive(o.position_sigma_m, "position_sigma_m"),
+        CheckPositive(o.flip_rate_hz, "flip_rate_hz", true),
+        CheckPositive(o.leave_rate_hz, "leave_rate_hz", true),
+        CheckPositive(o.return_rate_hz, "return_rate_hz", true),
+        CheckPositive(o.kidnap_rate_hz, "kidnap_rate_hz", true),
+        CheckShare(o.off_route_prior, "off_route_prior"),
+        CheckPositive(o.evidence_weight, "evidence_weight"),
+        CheckPositive(o.prune_mass, "prune_mass", true),
+        CheckPositive(o.confidence_radius_m, "confidence_radius_m"),
+        CheckShare(o.tracking_confidence, "tracking_confidence"),
+        CheckPositive(o.reset_after_s, "reset_after_s")}) {
+    if (!s.ok()) return s;
+  }
+  if (o.max_speed_mps < o.min_speed_mps) {
+    return absl::InvalidArgumentError(absl::StrCat("max_speed_mps: expected >= min_speed_mps ",
+                                                   o.min_speed_mps, ", got ", o.max_speed_mps));
+  }
+  if (o.global_candidates < 1 || o.global_every < 1 || o.max_scored_cells < 1 ||
+      o.max_hypotheses < 1) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "global_candidates, global_every, max_scored_cells, max_hypotheses: expected >= 1, got ",
+        o.global_candidates, ", ", o.global_every, ", ", o.max_scored_cells, ", ",
+        o.max_hypotheses));
+  }
+  for (int64_t r : model.references) {
+    if (r < 0 || r >= track->num_places()) {
+      return absl::InvalidArgumentError(absl::StrCat("model.references: place ", r,
+                                                     " outside the route's ", track->num_places(),
+                                                     " places"));
+    }
+  }
+  return SequenceFilter(std::move(track), std::move(model), std::move(route_id), o);
+}
+
+void SequenceFilter::Reset() {
+  belief_ = Prior();
+  started_ = false;
+  last_timestamp_us_ = 0;
+  sequence_ = 0;
+  scans_since_global_ = 0;
+  search_next_ = false;
+  tracking_ = false;
+  speed_track_.clear();
+}
+
+SequenceFilter::Belief SequenceFilter::Prior() const {
+  Belief b;
+  b.off_route = options_.off_route_prior;
+  b.background = 1.0 - options_.off_route_prior;
+  return b;
+}
+
+absl::Status SequenceFilter::Validate(const ScanInput& scan) const {
+  if (scan.route_id != route_id_) {
+    return absl::FailedPreconditionError(absl::StrCat("route_id: this filter follows route \"",
+                                                      route_id_, "\", got \"", scan.route_id,
+                                                      "\" (a new route needs a new filter)"));
+  }
+  if (started_ && scan.timestamp_us <= last_timestamp_us_) {
+    return absl::InvalidArgumentError(absl::StrCat("timestamp_us: expected > the previous scan's ",
+                                                   last_timestamp_us_, ", got ",
+                                                   scan.timestamp_us));
+  }
+  if (scan.odometry_m) {
+    const double d = *scan.odometry_m;
+    if (!std::isfinite(d) || d < 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("odometry_m: expected a finite distance >= 0, got ", d));
+    }
+    if (started_) {
+      const double dt = 1e-6 * static_cast<double>(scan.timestamp_us - last_timestamp_us_);
+      if (d > options_.max_odometry_speed_mps * dt) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "odometry_m: expected at most ", options_.max_odometry_speed_mps * dt, " m in ", dt,
+            " s (max_odometry_speed_mps ", options_.max_odometry_speed_mps, "), got ", d));
+      }
+    }
+  }
+  if (scan.yaw_change_rad) {
+    const double y = *scan.yaw_change_rad;
+    if (!std::isfinite(y) || std::abs(y) > kTwoPi) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("yaw_change_rad: expected a finite angle in [-2π, 2π], got ", y));
+    }
+  }
+  return absl::OkStatus();
+}
+
+std::optional<double> SequenceFilter::TrackedSpeed() const {
+  if (speed_track_.size() < 2) return std::nullopt;
+  const SpeedSample &last = speed_track_.back(), &first = speed_track_.front();
+  const double span_s = 1e-6 * static_cast<double>(last.timestamp_us - first.timestamp_us);
+  if (span_s < 0.5 * options_.speed_window_s) return std::nullopt;
+  const double ds = track_->cell(last.cell).s - track_->cell(first.cell).s;
+  const double along = (last.direction == 0 ? ds : -ds) / span_s;
+  if (along < -1.0) return std::nullopt;  // the estimates went backwards: no speed to trust
+  return std::clamp(along, options_.min_speed_mps, options_.max_speed_mps);
+}
+
+std::vector<double> SequenceFilter::MotionKernel(const ScanInput& scan, double dt,
+                                                 int64_t* first_shift) const {
+  const double cell = track_->options().cell_m;
+  struct Component {
+    double share, a, b, sigma;
+  };
+  std::vector<Component> parts;
+  const double blur = options_.position_sigma_m;
+  if (scan.odometry_m) {
+    const double d = *scan.odometry_m;
+    const double s = options_.odometry_sigma_m + options_.odometry_sigma_share * d;
+    parts.push_back({1.0, d, d, std::sqrt(s * s + blur * blur)});
+  } else {
+    const Component wide{1.0, options_.min_speed_mps * dt, options_.max_speed_mps * dt, blur};
+    const std::optional<double> v = TrackedSpeed();
+    if (v && options_.tracked_speed_share > 0) {
+      parts.push_back({options_.tracked_speed_share, *v * (1 - options_.speed_margin) * dt,
+                       *v * (1 + options_.speed_margin) * dt, blur});
+      parts.push_back({1 - options_.tracked_speed_share, wide.a, wide.b, wide.sigma});
+    } else {
+      parts.push_back(wide);
+    }
+  }
+  double lo = 1e300, hi = -1e300;
+  for (const Component& c : parts) {
+    lo = std::min(lo, c.a - 5 * c.sigma);
+    hi = std::max(hi, c.b + 5 * c.sigma);
+  }
+  const int64_t k0 = static_cast<int64_t>(std::floor(lo / cell + 0.5));
+  const int64_t k1 = static_cast<int64_t>(std::ceil(hi / cell - 0.5));
+  std::vector<double> w(static_cast<size_t>(k1 - k0 + 1), 0.0);
+  for (int64_t k = k0; k <= k1; ++k) {
+    double p = 0;
+    for (const Component& c : parts) {
+      p += c.share * (BlurredUniformCdf((k + 0.5) * cell, c.a, c.b, c.sigma) -
+                      BlurredUniformCdf((k - 0.5) * cell, c.a, c.b, c.sigma));
+    }
+    w[k - k0] = std::max(0.0, p);
+  }
+  const double total = std::accumulate(w.begin(), w.end(), 0.0);
+  for (double& x : w) x /= total;
+  *first_shift = k0;
+  return w;
+}
+
+void SequenceFilter::Predict(const ScanInput& scan, double dt, Belief* b) const {
+  int64_t k0 = 0;
+  const std::vector<double> kernel = MotionKernel(scan, dt, &k0);
+  double p_flip = EventProbability(options_.flip_rate_hz, dt);
+  if (scan.yaw_change_rad) p_flip += 0.5 * std::min(1.0, std::abs(*scan.yaw_change_rad) / M_PI);
+  p_flip = std::min(p_flip, 0.5);
+  const double p_leave = EventProbability(options_.leave_rate_hz, dt);
+  const double p_return = EventProbability(options_.return_rate_hz, dt);
+  const double p_kidnap = EventProbability(options_.kidnap_rate_hz, dt);
+
+  std::vector<Hypothesis> moved;
+  moved.reserve(b->sparse.size() * kernel.size() * 2);
+  double sparse_total = 0, left_run = 0;
+  for (const Hypothesis& h : b->sparse) {
+    sparse_total += h.mass;
+    const int64_t c = h.state / 2;
+    const int dir = static_cast<int>(h.state % 2);
+    const double m = h.mass * (1 - p_leave - p_kidnap);
+    for (int flip = 0; flip < 2; ++flip) {
+      const int d = flip ? 1 - dir : dir;
+      const double share = m * (flip ? p_flip : 1 - p_flip);
+      if (share <= 0) continue;
+      const int64_t sign = d == 0 ? 1 : -1;
+      for (size_t k = 0; k < kernel.size(); ++k) {
+        if (kernel[k] <= 0) continue;
+        const int64_t step = sign * (k0 + static_cast<int64_t>(k));
+        if (track_->InRun(c, step)) {
+          moved.push_back({(c + step) * 2 + d, share * kernel[k]});
+        } else {
+          left_run += share * kernel[k];  // drove past the end of the taught stretch
+        }
+      }
+    }
+  }
+  MergeByState(&moved);
+  const double off = b->off_route, bg = b->background;
+  b->sparse = std::move(moved);
+  b->off_route = off * (1 - p_return) + (sparse_total + bg) * p_leave + left_run;
+  b->background = bg * (1 - p_leave) + sparse_total * p_kidnap + off * p_return;
+}
+
+absl::StatusOr<Estimate> SequenceFilter::Step(const ScanInput& scan, PlaceScorer& scorer) {
+  if (absl::Status s = Validate(scan); !s.ok()) return s;
+  const RouteTrack& track = *track_;
+  Belief next = belief_;
+  const double dt = started_ ? 1e-6 * static_cast<double>(scan.timestamp_us - last_timestamp_us_)
+                             : 0.0;
+  const bool restart = !started_ || dt > options_.reset_after_s;
+  if (restart) {
+    next = Prior();
+  } else {
+    Predict(scan, dt, &next);
+  }
+
+  // --- what to score: the heaviest hypotheses' cells and their twins.
+  std::vector<size_t> order(next.sparse.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    const Hypothesis &x = next.sparse[a], &y = next.sparse[b];
+    return x.mass != y.mass ? x.mass > y.mass : x.state < y.state;
+  });
+  double sparse_total = 0;
+  for (const Hypothesis& h : next.sparse) sparse_total += h.mass;
+  std::vector<int64_t> cells;
+  std::unordered_set<int64_t> chosen;
+  double covered = 0;
+  for (size_t i : order) {
+    if (covered >= (1 - 1e-4) * sparse_total ||
+        static_cast<int>(chosen.size()) >= options_.max_scored_cells) {
+      break;
+    }
+    const int64_t c = next.sparse[i].state / 2;
+    covered += next.sparse[i].mass;
+    if (chosen.insert(c).second) cells.push_back(c);
+  }
+  const size_t own_cells = cells.size();
+  for (size_t i = 0; i < own_cells; ++i) {
+    for (int64_t t : track.twins(cells[i])) {
+      if (chosen.insert(t).second) cells.push_back(t);
+    }
+  }
+  std::vector<int64_t> places = model_.references;
+  for (int64_t c : cells) {
+    const std::vector<int64_t>& p = track.places_in_cell(c);
+    places.insert(places.end(), p.begin(), p.end());
+  }
+  std::sort(places.begin(), places.end());
+  places.erase(std::unique(places.begin(), places.end()), places.end());
+
+  const bool global =
+      restart || !tracking_ || search_next_ || scans_since_global_ + 1 >= options_.global_every;
+  std::vector<float> dist;
+  if (absl::Status s = scorer.Score(places, &dist); !s.ok()) return s;
+  if (dist.size() != places.size()) {
+    return absl::InternalError(absl::StrCat("scorer: ", dist.size(), " distances for ",
+                                            places.size(), " places"));
+  }
+  std::vector<ScoredPlace> nearest;
+  if (global) {
+    auto found = scorer.Nearest(options_.global_candidates);
+    if (!found.ok()) return found.status();
+    for (const ScoredPlace& p : *found) {
+      if (p.place < 0 || p.place >= track.num_places()) {
+        return absl::InternalError(absl::StrCat("scorer: place ", p.place, " outside the route's ",
+                                                track.num_places(), " places"));
+      }
+    }
+    nearest = std::move(*found);
+  }
+
+  // --- observation: per-place distance → per-cell log likelihood ratio.
+  std::unordered_map<int64_t, float> distance_of;
+  distance_of.reserve(places.size() + nearest.size());
+  for (size_t i = 0; i < places.size(); ++i) distance_of[places[i]] = dist[i];
+  for (const ScoredPlace& p : nearest) distance_of[p.place] = p.distance;
+  std::vector<float> refs;
+  refs.reserve(model_.references.size());
+  for (int64_t r : model_.references) refs.push_back(distance_of[r]);
+  const double ref = ObservationModel::Reference(refs);
+  std::unordered_map<int64_t, double> own_lr;
+  for (const auto& [p, d] : distance_of) {
+    if (!std::isfinite(d)) continue;
+    const int64_t c = track.cell_of_place(p);
+    const double lr = model_.LogRatio(d, ref);
+    auto [it, added] = own_lr.emplace(c, lr);
+    if (!added) it->second = std::max(it->second, lr);
+  }
+  std::vector<std::pair<int64_t, double>> cell_lr(own_lr.begin(), own_lr.end());
+  std::sort(cell_lr.begin(), cell_lr.end());
+  for (auto& [c, lr] : cell_lr) {
+    for (int64_t t : track.twins(c)) {
+      if (auto it = own_lr.find(t); it != own_lr.end()) lr = std::max(lr, it->second);
+    }
+  }
+  // Places beyond the global top-k are at least as far as its last one; without a
+  // global search nothing is known about them (ratio 1).
+  double floor_lr = 0;
+  if (global && !nearest.empty()) {
+    floor_lr = std::min(0.0, model_.LogRatio(nearest.back().distance, ref));
+    if (static_cast<int64_t>(nearest.size()) >= track.num_places()) {
+      floor_lr = std::log(model_.miss_share);  // every place was a candidate
+    }
+  }
+  const double kappa = options_.evidence_weight;
+  auto lr_of = [&](int64_t c) {
+    auto it = std::lower_bound(cell_lr.begin(), cell_lr.end(), std::pair<int64_t, double>{c, -1e300});
+    return it != cell_lr.end() && it->first == c ? it->second : floor_lr;
+  };
+
+  // --- update.
+  for (Hypothesis& h : next.sparse) h.mass *= std::exp(kappa * lr_of(h.state / 2));
+  const double states = 2.0 * static_cast<double>(track.num_cells());
+  const double per_state = next.background / states;
+  for (const auto& [c, lr] : cell_lr) {
+    for (int d = 0; d < 2; ++d) next.sparse.push_back({c * 2 + d, per_state * std::exp(kappa * lr)});
+  }
+  MergeByState(&next.sparse);
+  next.background *= std::max(0.0, 1.0 - 2.0 * static_cast<double>(cell_lr.size()) / states) *
+                     std::exp(kappa * floor_lr);
+  double total = next.background + next.off_route;
+  for (const Hypothesis& h : next.sparse) total += h.mass;
+  if (!(total > 0) || !std::isfinite(total)) {
+    next = Prior();  // cannot happen with clamped ratios; never leave a broken belief
+    total = 1;
+  }
+  next.background /= total;
+  next.off_route /= total;
+  for (Hypothesis& h : next.sparse) h.mass /= total;
+
+  // --- prune: light hypotheses go back to the background, the rest is capped.
+  std::vector<Hypothesis> kept;
+  kept.reserve(next.sparse.size());
+  for (const Hypothesis& h : next.sparse) {
+    if (h.mass < options_.prune_mass) {
+      next.background += h.mass;
+    } else {
+      kept.push_back(h);
+    }
+  }
+  if (static_cast<int>(kept.size()) > options_.max_hypotheses) {
+    std::sort(kept.begin(), kept.end(), [](const Hypothesis& a, const Hypothesis& b) {
+      return a.mass != b.mass ? a.mass > b.mass : a.state < b.state;
+    });
+    for (size_t i = options_.max_hypotheses; i < kept.size(); ++i) next.background += kept[i].mass;
+    kept.resize(options_.max_hypotheses);
+    std::sort(kept.begin(), kept.end(),
+              [](const Hypothesis& a, const Hypothesis& b) { return a.state < b.state; });
+  }
+  next.sparse = std::move(kept);
+
+  // --- estimate: the heaviest cell, confidence = belief around it.
+  Estimate e;
+  e.sequence = sequence_;
+  e.global_search = global;
+  e.scored_places = static_cast<int>(places.size() + nearest.size());
+  e.off_route = next.off_route;
+  int64_t best_cell = -1;
+  double best_mass = -1, best_with = 0, best_against = 0;
+  for (size_t i = 0; i < next.sparse.size();) {
+    const int64_t c = next.sparse[i].state / 2;
+    double with = 0, against = 0;
+    for (; i < next.sparse.size() && next.sparse[i].state / 2 == c; ++i) {
+      (next.sparse[i].state % 2 == 0 ? with : against) += next.sparse[i].mass;
+    }
+    if (with + against > best_mass) {
+      best_mass = with + against;
+      best_cell = c;
+      best_with = with;
+      best_against = against;
+    }
+  }
+  if (best_cell < 0) {
+    // Nothing but background: the best global candidate, with no confidence.
+    best_cell = nearest.empty() ? 0 : track.cell_of_place(nearest.front().place);
+  }
+  double confidence = 0;
+  for (const Hypothesis& h : next.sparse) {
+    if (track.CellDistance(h.state / 2, best_cell) <= options_.confidence_radius_m) {
+      confidence += h.mass;
+    }
+  }
+  e.confidence = std::clamp(confidence, 0.0, 1.0);
+  e.direction = best_against > best_with ? Direction::kAgainst : Direction::kWith;
+  e.place = track.cell(best_cell).representative;
+  float best_d = INFINITY;
+  for (int64_t p : track.places_in_cell(best_cell)) {
+    auto it = distance_of.find(p);
+    if (it != distance_of.end() && it->second < best_d) {
+      best_d = it->second;
+      e.place = p;
+    }
+  }
+  for (const ScoredPlace& p : nearest) {  // a candidate of the cell not among its samples
+    if (track.cell_of_place(p.place) == best_cell && p.distance < best_d) {
+      best_d = p.distance;
+      e.place = p.place;
+    }
+  }
+  e.pose = track.place_pose(e.place);
+  if (e.direction == Direction::kAgainst) {
+    e.pose.yaw = std::remainder(e.pose.yaw + M_PI, kTwoPi);
+  }
+  if (next.off_route >= 0.5) {
+    e.state = TrackState::kOffRoute;
+  } else if (e.confidence >= options_.tracking_confidence) {
+    e.state = TrackState::kTracking;
+  } else {
+    e.state = TrackState::kLost;
+  }
+
+  // --- commit.
+  belief_ = std::move(next);
+  started_ = true;
+  last_timestamp_us_ = scan.timestamp_us;
+  ++sequence_;
+  scans_since_global_ = global ? 0 : scans_since_global_ + 1;
+  tracking_ = e.state == TrackState::kTracking;
+  // The hypotheses stopped explaining the scans: look everywhere next time.
+  search_next_ = tracking_ && lr_of(best_cell) <= 0;
+  const int32_t dir = e.direction == Direction::kWith ? 0 : 1;
+  if (!tracking_ || (!speed_track_.empty() &&
+                     (speed_track_.back().direction != dir ||
+                      track.cell(speed_track_.back().cell).run != track.cell(best_cell).run))) {
+    speed_track_.clear();
+  }
+  if (tracking_) {
+    speed_track_.push_back({scan.timestamp_us, best_cell, dir});
+    const int64_t window_us = static_cast<int64_t>(options_.speed_window_s * 1e6);
+    while (speed_track_.size() > 2 &&
+           (scan.timestamp_us - speed_track_[1].timestamp_us >= window_us ||
+            speed_track_.size() > 64)) {
+      speed_track_.erase(speed_track_.begin());
+    }
+  }
+  return e;
+}
+
+size_t SequenceFilter::MemoryBytes() const {
+  return sizeof(*this) + belief_.sparse.capacity() * sizeof(Hypothesis) +
+         speed_track_.capacity() * sizeof(SpeedSample) + route_id_.capacity();
+}
+
+std::string SequenceFilter::SaveState() const {
+  std::string out(kStateMagic, sizeof kStateMagic);
+  Put(&out, static_cast<uint32_t>(route_id_.size()));
+  out += route_id_;
+  Put(&out, static_cast<int64_t>(track_->num_cells()));
+  Put(&out, static_cast<uint8_t>(started_));
+  Put(&out, last_timestamp_us_);
+  Put(&out, sequence_);
+  Put(&out, static_cast<int32_t>(scans_since_global_));
+  Put(&out, static_cast<uint8_t>(search_next_));
+  Put(&out, static_cast<uint8_t>(tracking_));
+  Put(&out, belief_.background);
+  Put(&out, belief_.off_route);
+  Put(&out, static_cast<uint64_t>(belief_.sparse.size()));
+  for (const Hypothesis& h : belief_.sparse) {
+    Put(&out, h.state);
+    Put(&out, h.mass);
+  }
+  Put(&out, static_cast<uint64_t>(speed_track_.size()));
+  for (const SpeedSample& s : speed_track_) {
+    Put(&out, s.timestamp_us);
+    Put(&out, s.cell);
+    Put(&out, s.direction);
+  }
+  Put(&out, Fnv1a(out));
+  return out;
+}
+
+absl::Status SequenceFilter::RestoreState(std::string_view bytes) {
+  if (bytes.size() < sizeof kStateMagic + 8 ||
+      std::memcmp(bytes.data(), kStateMagic, sizeof kStateMagic) != 0) {
+    return absl::DataLossError("filter state: not a sequence filter state (bad magic)");
+  }
+  uint64_t stored_sum;
+  std::memcpy(&stored_sum, bytes.data() + bytes.size() - 8, 8);
+  if (stored_sum != Fnv1a(bytes.substr(0, bytes.size() - 8))) {
+    return absl::DataLossError("filter state: checksum mismatch (corrupted or truncated)");
+  }
+  StateReader r(bytes.substr(sizeof kStateMagic, bytes.size() - 8 - sizeof kStateMagic));
+  uint32_t id_len;
+  std::string id;
+  int64_t cells;
+  uint8_t started, search_next, tracking;
+  int32_t since_global;
+  int64_t last_ts, sequence;
+  Belief b;
+  uint64_t n;
+  bool ok = r.Get(&id_len) && r.GetString(&id, id_len) && r.Get(&cells) && r.Get(&started) &&
+            r.Get(&last_ts) && r.Get(&sequence) && r.Get(&since_global) &&
+            r.Get(&search_next) && r.Get(&tracking) && r.Get(&b.background) &&
+            r.Get(&b.off_route) && r.Get(&n);
+  if (!ok) return absl::DataLossError("filter state: truncated header");
+  if (id != route_id_) {
+    return absl::FailedPreconditionError(absl::StrCat("filter state: route_id \"", id,
+                                                      "\", this filter follows \"", route_id_, "\""));
+  }
+  if (cells != track_->num_cells()) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "filter state: saved over ", cells, " cells, the route now has ", track_->num_cells()));
+  }
+  if (n > static_cast<uint64_t>(2 * cells)) return absl::DataLossError("filter state: too many hypotheses");
+  for (uint64_t i = 0; i < n; ++i) {
+    Hypothesis h;
+    if (!r.Get(&h.state) || !r.Get(&h.mass)) return absl::DataLossError("filter state: truncated belief");
+    if (h.state < 0 || h.state >= 2 * cells || !std::isfinite(h.mass)) {
+      return absl::DataLossError("filter state: hypothesis out of range");
+    }
+    b.sparse.push_back(h);
+  }
+  std::vector<SpeedSample> speed;
+  if (!r.Get(&n) || n > 4096) return absl::DataLossError("filter state: truncated speed track");
+  for (uint64_t i = 0; i < n; ++i) {
+    SpeedSample s;
+    if (!r.Get(&s.timestamp_us) || !r.Get(&s.cell) || !r.Get(&s.direction)) {
+      return absl::DataLossError("filter state: truncated speed track");
+    }
+    if (s.cell < 0 || s.cell >= cells) return absl::DataLossError("filter state: cell out of range");
+    speed.push_back(s);
+  }
+  belief_ = std::move(b);
+  started_ = started != 0;
+  last_timestamp_us_ = last_ts;
+  sequence_ = sequence;
+  scans_since_global_ = since_global;
+  search_next_ = search_next != 0;
+  tracking_ = tracking != 0;
+  speed_track_ = std::move(speed);
+  return absl::OkStatus();
+}
+
+}  // namespace radarplace::sequence
