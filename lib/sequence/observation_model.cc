@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "absl/strings/str_cat.h"
 
@@ -40,12 +41,71 @@ void FitLogistic(const std::vector<double>& x, const std::vector<int>& y,
   }
 }
 
+// Isotonic regression of y on x, non-increasing, by pooling adjacent violators; blocks
+// are then pooled until each holds `min_weight`. Knots: each block's mean x and the
+// logit of its (clamped) mean y.
+void FitIsotonic(const std::vector<double>& x, const std::vector<int>& y,
+                 const std::vector<double>& w, double min_weight, std::vector<float>* knot_x,
+                 std::vector<float>* knot_lr) {
+  std::vector<size_t> order(x.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return x[a] != x[b] ? x[a] < x[b] : a < b; });
+  struct Block {
+    double wy, w, wx;
+  };
+  std::vector<Block> blocks;
+  for (size_t i : order) {
+    blocks.push_back({w[i] * y[i], w[i], w[i] * x[i]});
+    while (blocks.size() > 1) {
+      const Block& b = blocks.back();
+      const Block& a = blocks[blocks.size() - 2];
+      if (b.wy / b.w <= a.wy / a.w) break;  // non-increasing holds
+      Block m{a.wy + b.wy, a.w + b.w, a.wx + b.wx};
+      blocks.pop_back();
+      blocks.back() = m;
+    }
+  }
+  std::vector<Block> pooled;
+  for (const Block& b : blocks) {
+    if (!pooled.empty() && pooled.back().w < min_weight) {
+      pooled.back() = {pooled.back().wy + b.wy, pooled.back().w + b.w, pooled.back().wx + b.wx};
+    } else {
+      pooled.push_back(b);
+    }
+  }
+  if (pooled.size() > 1 && pooled.back().w < min_weight) {
+    const Block b = pooled.back();
+    pooled.pop_back();
+    pooled.back() = {pooled.back().wy + b.wy, pooled.back().w + b.w, pooled.back().wx + b.wx};
+  }
+  knot_x->clear();
+  knot_lr->clear();
+  for (const Block& b : pooled) {
+    const double p = std::clamp(b.wy / b.w, 0.005, 0.995);
+    knot_x->push_back(static_cast<float>(b.wx / b.w));
+    knot_lr->push_back(static_cast<float>(std::log(p / (1 - p))));
+  }
+}
+
 }  // namespace
 
 double ObservationModel::LogRatio(double distance, double reference) const {
   if (!std::isfinite(distance) || !std::isfinite(reference) || !(reference > 0)) return 0.0;
-  const double v = std::min(alpha + beta * LogRatioOf(std::max(0.0, distance), reference),
-                            max_log_ratio);
+  const double x = LogRatioOf(std::max(0.0, distance), reference);
+  double v = alpha + beta * x;
+  if (!knot_x.empty()) {
+    auto it = std::upper_bound(knot_x.begin(), knot_x.end(), static_cast<float>(x));
+    if (it == knot_x.begin()) {
+      v = knot_log_ratio.front();
+    } else if (it == knot_x.end()) {
+      v = knot_log_ratio.back();
+    } else {
+      const size_t k = it - knot_x.begin();
+      const double t = (x - knot_x[k - 1]) / (knot_x[k] - knot_x[k - 1]);
+      v = knot_log_ratio[k - 1] + t * (knot_log_ratio[k] - knot_log_ratio[k - 1]);
+    }
+  }
+  v = std::min(v, max_log_ratio);
   return std::log((1 - miss_share) * std::exp(v) + miss_share);
 }
 
@@ -153,6 +213,7 @@ absl::StatusOr<ObservationModel> CalibrateObservation(const RouteTrack& track,
     w[i] = ys[i] ? 0.5 / model.positives : 0.5 / model.negatives;
   }
   FitLogistic(xs, ys, w, &model.alpha, &model.beta);
+  FitIsotonic(xs, ys, w, 1.0 / 40, &model.knot_x, &model.knot_log_ratio);
   if (!(model.beta < 0) || !std::isfinite(model.alpha)) {
     return absl::FailedPreconditionError(absl::StrCat(
         "observation calibration: near places are not closer than far ones (slope ",

@@ -7,12 +7,17 @@
 // cosine in [0, 2]) moves d and d_ref together, so x is comparable across scans.
 //
 // Calibration: teach places serve as queries against their own route. A place a few
-// metres away (`near_min_m`..`near_max_m`, not the scan itself or its immediate
-// neighbours: a later vehicle is never in exactly the same spot) is a positive; a place
-// farther than `far_min_m` is a negative. A balanced logistic regression of
-// positive-vs-negative on x gives log-odds α + β·x, which is the log likelihood ratio
-// log p(x | here) / p(x | elsewhere) when both classes weigh the same. Two guards make
-// it robust: a share `miss_share` of scans at the right place is taken to look like
+// metres away (`near_min_m`..`near_max_m`, not the scan itself: a later vehicle is never
+// in exactly the same spot) is a positive; a place farther than `far_min_m` is a
+// negative. With both classes weighing the same, P(positive | x) is the likelihood
+// ratio's odds: log p(x | here) / p(x | elsewhere) = logit P(positive | x). It is
+// estimated by isotonic regression (non-increasing in x, pooled into blocks of at least
+// 1/40 of the samples, interpolated between them): real distance distributions are
+// far from logistic (a far place's x has a long tail of chance look-alikes, a near
+// place almost never looks typical), and most of a sequence's evidence is the strong
+// "not here" of a typical distance. A balanced logistic fit α + β·x is kept as the
+// test of whether the distances carry place information at all. Two guards make the
+// ratio robust: a share `miss_share` of scans at the right place is taken to look like
 // any other place (occlusion, traffic, a lane or heading the teach run never saw), so
 // p(x | here) = (1 − ε)·p_near(x) + ε·p_far(x) and the ratio never drops below ε; and
 // the ratio is clamped at e^max_log_ratio, so that one aliased scan cannot outvote a
@@ -45,14 +50,15 @@ struct ObservationOptions {
 };
 
 struct ObservationModel {
-  double alpha = 0;  // log-odds at x = 0 (a distance equal to the reference)
-  double beta = 0;   // log-odds per unit of x; negative (nearer = likelier)
+  double alpha = 0;  // logistic summary: log-odds at x = 0 (a distance equal to d_ref)
+  double beta = 0;   // logistic summary: log-odds per unit of x; negative = informative
+  std::vector<float> knot_x, knot_log_ratio;  // the isotonic ratio (ascending x)
   double max_log_ratio = 8.0;
   double miss_share = 0.1;
   std::vector<int64_t> references;  // place indices, ascending
   int positives = 0, negatives = 0;  // calibration samples used
 
-  // log p(d | at the place) / p(d | elsewhere), in [ln miss_share, max_log_ratio]; 0 (no
+  // log p(d | at `place`) / p(d | elsewhere), in [ln miss_share, max_log_ratio]; 0 (no
   // evidence) when d or reference is not finite or the reference is not positive.
   double LogRatio(double distance, double reference) const;
   // The median of the finite entries (0 when none): a scan's d_ref from its distances

@@ -92,6 +92,12 @@ TEST(ObservationModel, NearPlacesAreEvidenceFarOnesAgainst) {
   EXPECT_GE(model->positives, 20);
   EXPECT_GE(model->negatives, 20);
   EXPECT_EQ(model->references.size(), 48u);
+  // The isotonic ratio: ascending knots, never rising with the distance.
+  ASSERT_GE(model->knot_x.size(), 2u);
+  for (size_t k = 1; k < model->knot_x.size(); ++k) {
+    EXPECT_GT(model->knot_x[k], model->knot_x[k - 1]);
+    EXPECT_LE(model->knot_log_ratio[k], model->knot_log_ratio[k - 1]);
+  }
   // d_ref is about 1 here: a same-spot distance is evidence for, a far one against.
   EXPECT_GT(model->LogRatio(0.4, 1.0), 1.0);
   EXPECT_LT(model->LogRatio(1.0, 1.0), 0.0);
