@@ -149,7 +149,18 @@ absl::StatusOr<SequenceResult> EvaluateSequence(const MethodResult& single,
                        ? 1.0f + 0.5f * (1.0f + row[j] / worst)  // (1, 2]: after any estimate
                        : 2.0f;
     }
-    out_row[e->place] = static_cast<float>(1.0 - e->confidence);
+    // The estimate names a location, not one scan: map places within the confidence
+    // radius of it (other runs, the other direction of a road driven both ways) follow
+    // it, nearest first, before any place the filter does not believe in.
+    const float top = static_cast<float>(1.0 - e->confidence);
+    const double radius = options.filter.confidence_radius_m;
+    for (int64_t j = 0; j < nm; ++j) {
+      const double gap = radar::PlanarDistance(single.map_poses[j], single.map_poses[e->place]);
+      if (j != e->place && gap <= radius) {
+        out_row[j] = top + static_cast<float>(1e-4 + 1e-3 * gap / radius);
+      }
+    }
+    out_row[e->place] = top;
     ++s.scans;
     scored += e->scored_places;
     s.global_searches += e->global_search ? 1 : 0;

@@ -3,10 +3,13 @@
 // so that tables can be made with and without them.
 //
 // The filter's result is a matrix like any method's: in row i the estimate's place has
-// distance 1 − confidence, every other place 1 + its single-scan distance scaled into
-// (0, 1]; so the top candidate is the estimate, Recall@1 is the estimate's recall, the
-// precision–recall curves sweep the confidence threshold, and Recall@N > 1 falls back to
-// the single-scan order. The filter scores the single-scan matrix row of each query
+// distance 1 − confidence, map places within the filter's confidence radius of it come
+// next (nearest first: the same location seen by another run or in the other
+// direction), and every other place 1 + its single-scan distance scaled into (0, 1];
+// so the top candidate is the estimate, Recall@1 is the estimate's recall (in the rpt /
+// rev split too, where the masked category's pairs drop out), the precision–recall
+// curves sweep the confidence threshold, and Recall@N falls back to the single-scan
+// order after the estimate's location. The filter scores the single-scan matrix row of each query
 // through a PlaceScorer (global top-k and places near its hypotheses, as a server would).
 //
 // Thread-compatible.
