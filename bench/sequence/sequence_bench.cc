@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
 #include <memory>
 #include <random>
 #include <vector>
@@ -29,6 +30,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 namespace seq = radarplace::sequence;
 namespace place = radarplace::place;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
 
 double Us(Clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
@@ -134,8 +141,8 @@ void Bench(int64_t n, int scans) {
   std::mt19937 rng(5);
   std::normal_distribution<float> g(0, 1);
   std::vector<float> qm(kDim), qv(kDim, 0.2f / kDim);
-  double local_us = 0, global_filter_us = 0, all_us = 0;
-  int local_n = 0, global_n = 0, counted = 0, tracking = 0;
+  std::vector<double> local_us, all_us;
+  int counted = 0, tracking = 0;
   double scored = 0;
   const int warmup = 40;
   for (int k = 0; k < warmup + scans; ++k) {
@@ -151,32 +158,33 @@ void Bench(int64_t n, int scans) {
     const double us = Us(t0);
     if (!e.ok() || k < warmup) continue;
     ++counted;
-    all_us += us;
+    all_us.push_back(us);
     tracking += e->state == seq::TrackState::kTracking;
-    if (e->global_search) {
-      global_filter_us += us;
-      ++global_n;
-    } else {
-      local_us += us;
+    if (!e->global_search) {
+      local_us.push_back(us);
       scored += e->scored_places;
-      ++local_n;
     }
   }
   // The memoryless search for comparison, same queries' shape.
   place::SearchOptions o;
   o.top_k = 5;
   o.num_candidates = 25;
-  const auto t0 = Clock::now();
-  const int searches = 50;
-  for (int k = 0; k < searches; ++k) {
+  std::vector<double> global;
+  for (int k = 0; k < 50; ++k) {
     const float* q = route.mean.data() + ((n / 3 + k) % n) * kDim;
+    const auto t0 = Clock::now();
     (void)index.Search(q, qv.data(), o);
+    global.push_back(Us(t0));
   }
-  const double global_us = Us(t0) / searches;
-  const double local = local_n ? local_us / local_n : 0, stream = counted ? all_us / counted : 0;
-  std::printf("%7lld places  global search %9.1f us  | filter local step %7.1f us (%5.1f places)"
-              "  stream mean %8.1f us  | local/global %.4f  stream/global %.3f  "
-              "tracking %d/%d  filter memory %zu B\n",
+  // Medians: the machines these run on are shared, and a mean would time the neighbours.
+  const double global_us = Median(global), local = Median(local_us);
+  double stream = 0;
+  for (double us : all_us) stream += us;
+  stream /= std::max<size_t>(1, all_us.size());
+  const size_t local_n = local_us.size();
+  std::printf("%7lld places  global search (median) %9.1f us  | filter local step (median) %7.1f us"
+              " (%5.1f places scored)  stream mean %8.1f us  | local/global %.4f  stream/global %.3f"
+              "  tracking %d/%d  filter memory %zu B\n",
               static_cast<long long>(n), global_us, local, local_n ? scored / local_n : 0.0, stream,
               local / global_us, stream / global_us, tracking, counted, filter.MemoryBytes());
 }
