@@ -106,6 +106,29 @@ TEST(Recipe, OxfordRecipeRunsOnFoldersWithTheDatasetNames) {
   while (size_t n = fread(buf, 1, sizeof buf, bad)) bad_text.append(buf, n);
   EXPECT_EQ(WEXITSTATUS(pclose(bad)), 2) << bad_text;
   EXPECT_NE(bad_text.find("--model"), std::string::npos) << bad_text;
+
+  // SeqSLAM over any method's matrix, Scan Context's included; the method alone beside it.
+  const std::string seq_out = radarplace::testing_util::ScratchPath("recipe_oxford_seqslam");
+  FILE* ss = popen((cli + " eval --recipe " + kRecipes + "/oxford.recipe --data-root " + root +
+                    " --method seqslam --base scancontext --seqslam-window 6 --quiet --out " +
+                    seq_out + " 2>&1").c_str(), "r");
+  ASSERT_NE(ss, nullptr);
+  std::string ss_text;
+  while (size_t n = fread(buf, 1, sizeof buf, ss)) ss_text.append(buf, n);
+  ASSERT_EQ(pclose(ss), 0) << ss_text;
+  std::ifstream sj(seq_out + "/metrics.json"), single_j(seq_out + "/single/metrics.json");
+  ASSERT_TRUE(sj.good() && single_j.good()) << ss_text;
+  EXPECT_EQ(nlohmann::json::parse(sj)["method"], "seqslam+scancontext");
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(single_j)["recall_at_n"]["all"][0].get<double>(),
+                   result->evaluation.RecallN(Category::kAll)->recall[0]);
+  // The filter calibrates from embeddings: refused for Scan Context, naming the flag.
+  FILE* no_seq = popen((cli + " eval --recipe " + kRecipes + "/oxford.recipe --data-root " + root +
+                        " --method scancontext --sequence --out " + seq_out + "2 2>&1").c_str(), "r");
+  ASSERT_NE(no_seq, nullptr);
+  std::string no_seq_text;
+  while (size_t n = fread(buf, 1, sizeof buf, no_seq)) no_seq_text.append(buf, n);
+  EXPECT_EQ(WEXITSTATUS(pclose(no_seq)), 2) << no_seq_text;
+  EXPECT_NE(no_seq_text.find("--sequence"), std::string::npos) << no_seq_text;
 }
 
 }  // namespace
