@@ -21,6 +21,7 @@
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
 #include "lib/eval/sequence_eval.h"
+#include "lib/model/default_model.h"
 #include "lib/model/embedder.h"
 
 namespace radarplace::cli {
@@ -53,7 +54,8 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("query", "FORAY", "query foray (or from --recipe)")
       .Option("method", "NAME", "kl, symmetric_kl, cosine, l2, scancontext or seqslam", "", true)
       .Option("base", "NAME", "seqslam: the method whose distance matrix it searches", "kl")
-      .Option("model", "DIR", "trained model folder (all methods but scancontext)")
+      .Option("model", "DIR", "trained model folder (all methods but scancontext; default: the "
+                              "shipped model, $RADARPLACE_MODEL_DIR or models/default)")
       .Option("samples", "T", "MC-dropout samples per family (0: the model's default)", "0")
       .Option("out", "DIR", "output folder", "", true)
       .Option("name", "TEXT", "method name in tables and legends (default: the method)")
@@ -69,6 +71,8 @@ int RunEval(const std::vector<std::string>& args) {
               "pseudo-samples before the floor (0: raw variances)",
               "0")
       .Option("batch", "N", "scans per model call", "16")
+      .Option("headings", "H", "heading search: each query tried as driven (1), also turned "
+                               "180° (2) or at every quarter turn (4); nearest counts", "1")
       .Option("threads", "N", "decode/describe worker threads", "2")
       .Option("model-threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("device", "NAME", "cpu or cuda", "cpu")
@@ -111,9 +115,12 @@ int RunEval(const std::vector<std::string>& args) {
   }
   auto samples = parser.GetInt("samples"), batch = parser.GetInt("batch"),
        threads = parser.GetInt("threads"), model_threads = parser.GetInt("model-threads"),
-       seed = parser.GetInt("seed");
-  for (const auto* v : {&samples, &batch, &threads, &model_threads, &seed}) {
+       seed = parser.GetInt("seed"), headings = parser.GetInt("headings");
+  for (const auto* v : {&samples, &batch, &threads, &model_threads, &seed, &headings}) {
     if (!v->ok()) return usage(std::string(v->status().message()));
+  }
+  if (*headings != 1 && *headings != 2 && *headings != 4) {
+    return usage("--headings: expected 1, 2 or 4, got " + std::to_string(*headings));
   }
   if (*samples < 0 || *batch < 1 || *threads < 1 || *model_threads < 0) {
     return usage("--samples ≥ 0, --batch ≥ 1, --threads ≥ 1, --model-threads ≥ 0");
@@ -148,7 +155,6 @@ int RunEval(const std::vector<std::string>& args) {
     if (auto metric = place::ParseMetric(method); !metric.ok()) {
       return usage(std::string(metric.status().message()) + " (or scancontext)");
     }
-    if (!parser.Has("model")) return usage("--method " + method + " needs --model DIR");
   }
 
   auto map = radar::Foray::Open(map_dir);
@@ -172,11 +178,13 @@ int RunEval(const std::vector<std::string>& args) {
     model::RuntimeOptions rt;
     rt.device = parser.Get("device");
     rt.threads = static_cast<int>(*model_threads);
-    auto embedder = model::LoadEmbedder(parser.Get("model"), rt);
+    const std::string model_dir = parser.Has("model") ? parser.Get("model") : model::DefaultModelDir();
+    auto embedder = model::LoadEmbedder(model_dir, rt);
     if (!embedder.ok()) return Fail(embedder.status());
     eval::EmbedForayOptions eo;
     eo.samples = static_cast<int>(*samples);
     eo.batch_size = static_cast<int>(*batch);
+    eo.headings = static_cast<int>(*headings);
     eo.threads = static_cast<int>(*threads);
     eo.seed = static_cast<uint64_t>(*seed);
     eo.show_progress = !quiet;

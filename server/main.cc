@@ -12,6 +12,7 @@
 
 #include "absl/strings/str_split.h"
 #include "lib/common/arg_parser.h"
+#include "lib/model/default_model.h"
 #include "server/server.h"
 #include "spdlog/sinks/stdout_color_sinks.h"
 #include "spdlog/spdlog.h"
@@ -27,7 +28,8 @@ ArgParser MakeParser() {
               "embedding families) and MapService (per-route teach runs and localization).");
   p.Option("listen", "HOST:PORT", "gRPC listen address (port 0 = any free port)", "127.0.0.1:50051")
       .Option("services", "LIST", "comma-separated: embedding, map", "embedding,map")
-      .Option("model-dir", "DIR", "model folder written by `radarplace train`")
+      .Option("model-dir", "DIR", "model folder written by `radarplace train` (default: the "
+                                  "shipped model, $RADARPLACE_MODEL_DIR or models/default)")
       .Option("device", "DEV", "libtorch device: cpu or cuda", "cpu")
       .Option("torch-threads", "N", "intra-op threads per network call (0 = all cores)", "0")
       .Option("data-dir", "DIR", "where routes persist (required for the map service)")
@@ -101,7 +103,7 @@ int main(int argc, char** argv) {
       return Fail("--services: unknown service \"" + std::string(service) + "\" (embedding, map)");
     }
   }
-  o.model_dir = parser.Get("model-dir");
+  o.model_dir = parser.Has("model-dir") ? parser.Get("model-dir") : radarplace::model::DefaultModelDir();
   o.device = parser.Get("device");
   o.data_dir = parser.Get("data-dir");
   o.embedding_target = parser.Get("embedding-target");

@@ -100,12 +100,19 @@ TEST(Recipe, OxfordRecipeRunsOnFoldersWithTheDatasetNames) {
   EXPECT_DOUBLE_EQ(j["recall_at_n"]["all"][0].get<double>(),
                    result->evaluation.RecallN(Category::kAll)->recall[0]);
   // A usage error exits 2 and names the problem.
-  FILE* bad = popen((cli + " eval --method kl --map a --query b --out c 2>&1").c_str(), "r");
+  FILE* bad = popen((cli + " eval --method kl --map a --query b --out c --headings 3 2>&1").c_str(), "r");
   ASSERT_NE(bad, nullptr);
   std::string bad_text;
   while (size_t n = fread(buf, 1, sizeof buf, bad)) bad_text.append(buf, n);
   EXPECT_EQ(WEXITSTATUS(pclose(bad)), 2) << bad_text;
-  EXPECT_NE(bad_text.find("--model"), std::string::npos) << bad_text;
+  EXPECT_NE(bad_text.find("--headings"), std::string::npos) << bad_text;
+  // A missing foray is named.
+  FILE* missing = popen((cli + " eval --method kl --map a --query b --out c 2>&1").c_str(), "r");
+  ASSERT_NE(missing, nullptr);
+  std::string missing_text;
+  while (size_t n = fread(buf, 1, sizeof buf, missing)) missing_text.append(buf, n);
+  EXPECT_NE(WEXITSTATUS(pclose(missing)), 0) << missing_text;
+  EXPECT_NE(missing_text.find("a: no such foray directory"), std::string::npos) << missing_text;
 
   // SeqSLAM over any method's matrix, Scan Context's included; the method alone beside it.
   const std::string seq_out = radarplace::testing_util::ScratchPath("recipe_oxford_seqslam");
