@@ -14,10 +14,13 @@ add_executable(radarplace-client
 target_compile_options(radarplace-client PRIVATE ${RADARPLACE_WARNINGS})
 target_link_libraries(radarplace-client PRIVATE radarplace_client radarplace_common
                       nlohmann_json::nlohmann_json)
-install(TARGETS radarplace-client RUNTIME DESTINATION bin)
+install(TARGETS radarplace-client RUNTIME DESTINATION bin COMPONENT client)
 
 # Container health checks: gRPC only, so the runtime image needs no more libraries.
 add_executable(radarplace-health-probe health_probe.cc)
 target_compile_options(radarplace-health-probe PRIVATE ${RADARPLACE_WARNINGS})
 target_link_libraries(radarplace-health-probe PRIVATE gRPC::grpc++)
-install(TARGETS radarplace-health-probe RUNTIME DESTINATION bin)
+install(TARGETS radarplace-health-probe RUNTIME DESTINATION bin COMPONENT client)
+
+# The library, headers and packages that `cmake --install` puts under a prefix.
+add_subdirectory(install)

@@ -19,3 +19,4 @@ radarplace_library(radarplace_server_testing
 add_executable(radarplace-server main.cc)
 target_compile_options(radarplace-server PRIVATE ${RADARPLACE_WARNINGS})
 target_link_libraries(radarplace-server PRIVATE radarplace_server_lib radarplace_common)
+install(TARGETS radarplace-server RUNTIME DESTINATION bin COMPONENT server)

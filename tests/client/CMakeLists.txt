@@ -40,3 +40,12 @@ if(TARGET radarplace-client AND TARGET radarplace-health-probe)
                    $<TARGET_FILE:radarplace-client> $<TARGET_FILE:radarplace-health-probe>)
   set_tests_properties(client_link_check PROPERTIES LABELS unit)
 endif()
+
+# `cmake --install --component client` into a scratch prefix; examples/vehicle built
+# against it localizes a scan against a real radarplace-server (tiny fixture model).
+if(TARGET radarplace_client_shared AND TARGET radarplace-server AND TARGET radarplace)
+  add_test(NAME client_install_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_SOURCE_DIR}
+                   ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_test)
+  set_tests_properties(client_install_test PROPERTIES LABELS integration TIMEOUT 900)
+endif()
