@@ -124,6 +124,7 @@ grpc::Status MapServiceImpl::LocalizeScan(grpc::ServerContext* context,
   }
   auto result = Localize(*request, CallDeadline(*context), "");
   if (!result.ok()) return recorder.Done(ToGrpcStatus(result.status()));
+  if (ctx_->metrics) ctx_->metrics->RecordLocalization(result->accepted());
   *response = std::move(*result);
   return recorder.Done(grpc::Status::OK);
 }
@@ -132,6 +133,7 @@ grpc::Status MapServiceImpl::LocalizeStream(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<v1::LocalizeResponse, v1::LocalizeRequest>* stream) {
   CallRecorder recorder(ctx_->metrics, "MapService/LocalizeStream");
+  StreamRecorder open_stream(ctx_->metrics);
   if (grpc::Status s = Admit(*context, Role::kVehicle, "LocalizeStream"); !s.ok()) {
     return recorder.Done(s);
   }
@@ -148,6 +150,7 @@ grpc::Status MapServiceImpl::LocalizeStream(
     }
     result->set_sequence(sequence);
     message.Done(grpc::Status::OK);
+    if (ctx_->metrics) ctx_->metrics->RecordLocalization(result->accepted());
     if (!stream->Write(*result)) {
       return recorder.Done(Bad(grpc::StatusCode::CANCELLED, "client went away"));
     }

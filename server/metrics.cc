@@ -55,6 +55,25 @@ ServerMetrics::ServerMetrics() : registry_(std::make_shared<prometheus::Registry
                  .Help("Places over all loaded routes")
                  .Register(*registry_)
                  .Add({});
+  serving_ = &prometheus::BuildGauge()
+                  .Name("radarplace_serving")
+                  .Help("1 once the model and the routes have loaded (health SERVING), else 0")
+                  .Register(*registry_)
+                  .Add({});
+  // Both children exist from the start, so a rate over either is defined (0) before
+  // the first query of its kind.
+  auto& localizations = prometheus::BuildCounter()
+                            .Name("radarplace_localizations_total")
+                            .Help("Answered localization queries by whether the best match "
+                                  "passed the route's acceptance thresholds")
+                            .Register(*registry_);
+  accepted_ = &localizations.Add({{"accepted", "true"}});
+  rejected_ = &localizations.Add({{"accepted", "false"}});
+  open_streams_ = &prometheus::BuildGauge()
+                       .Name("radarplace_localize_streams")
+                       .Help("LocalizeStream sessions open")
+                       .Register(*registry_)
+                       .Add({});
 }
 
 ServerMetrics::~ServerMetrics() = default;  // stops the endpoint before the registry goes
@@ -78,6 +97,18 @@ void ServerMetrics::SetQueueDepth(int images) { queue_images_->Set(images); }
 void ServerMetrics::SetRoutes(int routes, int64_t places) {
   routes_->Set(routes);
   places_->Set(static_cast<double>(places));
+}
+
+void ServerMetrics::SetServing(bool serving) { serving_->Set(serving ? 1 : 0); }
+void ServerMetrics::RecordLocalization(bool accepted) {
+  (accepted ? accepted_ : rejected_)->Increment();
+}
+void ServerMetrics::AddOpenStreams(int delta) {
+  if (delta >= 0) {
+    open_streams_->Increment(delta);
+  } else {
+    open_streams_->Decrement(-delta);
+  }
 }
 
 std::string ServerMetrics::Serialize() const {

@@ -115,6 +115,7 @@ class ServerImpl : public Server {
       spdlog::info("server: shutting down (grace {}); refusing new calls",
                    absl::FormatDuration(grace));
       if (auto* health = grpc_server_->GetHealthCheckService()) health->Shutdown();
+      if (metrics_) metrics_->SetServing(false);  // as health: NOT_SERVING from here on
       grpc_server_->Shutdown(absl::ToChronoTime(absl::Now() + grace));
       grpc_server_->Wait();
       // Services are gone; now the backends may go (batcher joins its workers).
@@ -271,6 +272,7 @@ absl::StatusOr<std::unique_ptr<Server>> StartServer(ServerOptions options) {
                  server->routes_->num_places(), options.data_dir);
   }
   ctx.ready.store(true, std::memory_order_release);
+  server->metrics_->SetServing(true);
   health->SetServingStatus(true);
   if (options.embedding_service) health->SetServingStatus(kEmbeddingServiceName, true);
   if (options.map_service) health->SetServingStatus(kMapServiceName, true);

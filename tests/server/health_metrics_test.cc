@@ -111,6 +111,8 @@ TEST(HealthMetricsTest, NotServingUntilTheRoutesAreLoaded) {
   ServerOptions options;
   const int port = FreePort();
   options.listen_address = "127.0.0.1:" + std::to_string(port);
+  const int metrics_port = FreePort();
+  options.metrics_address = "127.0.0.1:" + std::to_string(metrics_port);
   options.embedder = std::make_shared<FakeEmbedder>();
   options.data_dir = data_dir;
   auto starting = std::async(std::launch::async, [&] { return StartServer(options); });
@@ -126,6 +128,8 @@ TEST(HealthMetricsTest, NotServingUntilTheRoutesAreLoaded) {
   auto map = v1::MapService::NewStub(channel);
   v1::ListRoutesResponse listed;
   EXPECT_EQ(map->ListRoutes(Context().get(), {}, &listed).error_code(), grpc::StatusCode::UNAVAILABLE);
+  // /metrics is up during the load and says what health says (alerts read it).
+  EXPECT_NE(HttpGet(metrics_port, "/metrics").find("\nradarplace_serving 0\n"), std::string::npos);
 
   {  // Let the load finish.
     std::ofstream writer(fifo, std::ios::binary);
@@ -137,6 +141,7 @@ TEST(HealthMetricsTest, NotServingUntilTheRoutesAreLoaded) {
   ASSERT_TRUE(map->ListRoutes(Context().get(), {}, &listed).ok());
   ASSERT_EQ(listed.routes_size(), 1);
   EXPECT_EQ(listed.routes(0).num_places(), 20u);
+  EXPECT_NE(HttpGet(metrics_port, "/metrics").find("\nradarplace_serving 1\n"), std::string::npos);
   (*server)->Shutdown();
 }
 
@@ -163,6 +168,57 @@ TEST(HealthMetricsTest, MetricsCountCallsByMethodAndCode) {
   EXPECT_NE(page.find("radarplace_places 20"), std::string::npos);
   EXPECT_NE(page.find("radarplace_embed_batch_images_count"), std::string::npos);
   EXPECT_NE(page.find("radarplace_embed_queue_images"), std::string::npos);
+}
+
+// The value of one sample line ("name{labels} value") of a /metrics page; -1 if absent.
+double Sample(const std::string& page, const std::string& series) {
+  const std::string prefix = "\n" + series + " ";
+  const size_t at = page.find(prefix);
+  if (at == std::string::npos) return -1;
+  return std::stod(page.substr(at + prefix.size()));
+}
+
+// What the dashboard's acceptance panel and stream panel read: answered queries by
+// acceptance (a failed call counts for neither), and the streams open right now.
+TEST(HealthMetricsTest, MetricsCountAcceptanceAndOpenStreams) {
+  TestServerOptions options;
+  options.metrics_address = "127.0.0.1:0";
+  auto t = TestServer::Start(options);
+  ASSERT_NE(t, nullptr);
+  const int port = t->server().metrics_port();
+  std::string page = HttpGet(port, "/metrics");
+  EXPECT_EQ(Sample(page, "radarplace_serving"), 1) << page;
+  // Defined before the first query, so an acceptance ratio has a denominator at once.
+  EXPECT_EQ(Sample(page, "radarplace_localizations_total{accepted=\"true\"}"), 0);
+  EXPECT_EQ(Sample(page, "radarplace_localizations_total{accepted=\"false\"}"), 0);
+  EXPECT_EQ(Sample(page, "radarplace_localize_streams"), 0);
+
+  ASSERT_TRUE(UploadScans(t->map(), {}).ok());
+  UploadSpec strict;  // a query's uncertainty is > 0, so nothing passes this route's limit
+  strict.route_id = "route-strict";
+  strict.thresholds.set_max_uncertainty(1e-12);
+  ASSERT_TRUE(UploadScans(t->map(), strict).ok());
+  v1::LocalizeResponse answer;
+  for (int place : {1, 2}) {
+    ASSERT_TRUE(t->map().LocalizeScan(Context().get(), LocalizeScanRequest("route-a", place), &answer).ok());
+    EXPECT_TRUE(answer.accepted());
+  }
+  ASSERT_TRUE(t->map().LocalizeScan(Context().get(), LocalizeScanRequest("route-strict", 3), &answer).ok());
+  EXPECT_FALSE(answer.accepted()) << answer.reason();
+  EXPECT_FALSE(t->map().LocalizeScan(Context().get(), LocalizeScanRequest("nowhere", 2), &answer).ok());
+
+  auto context = Context();
+  auto stream = t->map().LocalizeStream(context.get());
+  ASSERT_TRUE(stream->Write(LocalizeScanRequest("route-a", 4)));
+  ASSERT_TRUE(stream->Read(&answer));  // the stream is open on the server now
+  page = HttpGet(port, "/metrics");
+  EXPECT_EQ(Sample(page, "radarplace_localize_streams"), 1) << page;
+  stream->WritesDone();
+  EXPECT_TRUE(stream->Finish().ok());
+  page = HttpGet(port, "/metrics");
+  EXPECT_EQ(Sample(page, "radarplace_localize_streams"), 0) << page;
+  EXPECT_EQ(Sample(page, "radarplace_localizations_total{accepted=\"true\"}"), 3) << page;
+  EXPECT_EQ(Sample(page, "radarplace_localizations_total{accepted=\"false\"}"), 1) << page;
 }
 
 TEST(HealthMetricsTest, ConcurrentEmbedsShareNetworkCalls) {
