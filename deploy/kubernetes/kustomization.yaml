@@ -10,6 +10,23 @@ resources:
   - models.yaml
   - embedding.yaml
   - map.yaml
+# Operators' dashboard and alerts (monitoring/): a Grafana dashboard ConfigMap labelled
+# for Grafana's dashboard sidecar, and the Prometheus rules as a ConfigMap to mount
+# into Prometheus's rule_files (docs/operations.md shows a PrometheusRule for
+# prometheus-operator instead).
+configMapGenerator:
+  - name: radarplace-grafana-dashboard
+    files:
+      - monitoring/radarplace-dashboard.json
+    options:
+      labels:
+        grafana_dashboard: "1"
+  - name: radarplace-alerts
+    files:
+      - monitoring/radarplace-alerts.yaml
+    options:
+      labels:
+        prometheus_rule: "1"
 images:
   - name: radarplace
     newTag: "0.1"
