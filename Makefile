@@ -1,6 +1,7 @@
 # Thin wrapper over CMake + CTest so the quick start is two commands.
 #   make demo   install deps, build, run the end-to-end demo
 #   make test   install deps, build, run every test
+#   make image  build the container image with buildah and smoke-test it (scripts/build-image)
 BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
@@ -8,7 +9,7 @@ CMAKE_FLAGS ?=
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: deps configure build test demo bench clean
+.PHONY: deps configure build test demo bench image clean
 
 deps:
 	bash scripts/install-deps
@@ -27,6 +28,10 @@ demo: build
 
 bench: build
 	bash scripts/bench
+
+# Not part of `test`: a cold build inside the image (about half an hour on 2 cores).
+image: deps
+	bash scripts/build-image
 
 clean:
 	rm -rf $(BUILD)
