@@ -76,6 +76,9 @@ cmake -S "$SOURCE/examples/vehicle" -B "$WORK/example" -DCMAKE_BUILD_TYPE=Releas
 cmake --build "$WORK/example" >"$WORK/example-build.log" 2>&1 ||
   { tail -30 "$WORK/example-build.log"; fail "examples/vehicle does not build"; }
 VEHICLE="$WORK/example/radarplace-vehicle"
+# What a consumer ends up loading: the client library, gRPC and friends, no libtorch/FAISS.
+objdump -p "$VEHICLE" | grep -q 'NEEDED *libradarplace_client\.so\.' || fail "the example does not load libradarplace_client"
+bash "$SOURCE/tests/client/link_check.sh" "$VEHICLE"
 # Built from the package alone: the example's objects saw no header of the source tree.
 if grep -rq "$SOURCE/client\|$SOURCE/lib" "$WORK/example/CMakeFiles/radarplace-vehicle.dir/flags.make"; then
   fail "examples/vehicle compiled against the source tree"
