@@ -3,7 +3,7 @@
 // 1.5 MB polar sweep), send it, and print where the map says the vehicle is.
 //
 //   radarplace-vehicle --target HOST:PORT --route ID --foray DIR [--index N]
-//                      [--token T] [--prepare polar|crop|cartesian]
+//                      [--token T] [--prepare polar|crop|cartesian] [--deadline S]
 //
 // Exit 0 with the best match printed (or the usage, for --help), 1 when the server
 // cannot answer (the error names the call, the target and the gRPC code), 2 on a usage
@@ -23,7 +23,7 @@ namespace {
 
 constexpr char kUsage[] =
     "usage: radarplace-vehicle --target HOST:PORT --route ID --foray DIR [--index N]\n"
-    "                          [--token T] [--prepare polar|crop|cartesian]\n"
+    "                          [--token T] [--prepare polar|crop|cartesian] [--deadline S]\n"
     "Localizes scan N (default 0) of the foray DIR against route ID and prints the\n"
     "best match: place, teach pose, KL divergence and whether it was accepted.\n";
 
@@ -44,7 +44,8 @@ int Fail(const absl::Status& status) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::map<std::string, std::string> flags = {{"index", "0"}, {"prepare", "cartesian"}};
+  std::map<std::string, std::string> flags = {
+      {"index", "0"}, {"prepare", "cartesian"}, {"deadline", "5"}};
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "-h" || arg == "--help") return Usage(nullptr);
@@ -57,6 +58,8 @@ int main(int argc, char** argv) {
   char* end = nullptr;
   const long index = std::strtol(flags["index"].c_str(), &end, 10);
   if (*end != '\0' || index < 0) return Usage("--index: expected a scan number >= 0");
+  const double deadline_s = std::strtod(flags["deadline"].c_str(), &end);
+  if (*end != '\0' || !(deadline_s > 0)) return Usage("--deadline: expected seconds > 0");
   auto preparation = rc::ParsePreparation(flags["prepare"]);
   if (!preparation.ok()) return Usage(std::string(preparation.status().message()).c_str());
 
@@ -69,8 +72,9 @@ int main(int argc, char** argv) {
   rc::ClientOptions options;
   options.map_targets = {flags["target"]};
   options.connection.token = flags["token"];
-  // A vehicle retries briefly: the next sweep comes in 250 ms and supersedes this one.
-  options.connection.deadline_s = 5.0;
+  // A vehicle gives up early and retries briefly: the next sweep comes in 250 ms and
+  // supersedes this one. (A loaded test machine needs a longer --deadline.)
+  options.connection.deadline_s = deadline_s;
   options.connection.retry.max_attempts = 3;
   auto client = rc::RadarplaceClient::Create(options);
   if (!client.ok()) return Fail(client.status());

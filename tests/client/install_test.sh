@@ -53,16 +53,15 @@ bash "$SOURCE/tests/client/link_check.sh" "$PREFIX/$LIB/libradarplace_client.so"
 targets="$PREFIX/$LIB/cmake/radarplace_client/radarplace_client-targets.cmake"
 grep -q 'add_library(radarplace::client SHARED IMPORTED)' "$targets" || fail "no radarplace::client in $targets"
 interface=$(grep 'INTERFACE_LINK_LIBRARIES' "$targets")
-echo "$interface" | grep -q 'gRPC::grpc++' || fail "radarplace::client does not bring gRPC: $interface"
-if echo "$interface" | grep -iE 'torch|faiss|c10|opencv|openblas'; then
+grep -q 'gRPC::grpc++' <<<"$interface" || fail "radarplace::client does not bring gRPC: $interface"
+if grep -iE 'torch|faiss|c10|opencv|openblas' <<<"$interface"; then
   fail "radarplace::client passes libtorch/FAISS/OpenCV on to its consumers"
 fi
 export PKG_CONFIG_PATH="$PREFIX/$LIB/pkgconfig"
 pc_libs=$(pkg-config --libs radarplace_client) || fail "pkg-config cannot resolve radarplace_client"
 pc_cflags=$(pkg-config --cflags radarplace_client)
-echo "$pc_cflags" | grep -q -- "-I$PREFIX/include/radarplace" ||
-  echo "$pc_cflags" | grep -q -- "include/radarplace" || fail "pkg-config --cflags lacks the include dir: $pc_cflags"
-if echo "$pc_libs" | grep -iE 'torch|faiss|opencv'; then fail "pkg-config --libs brings $pc_libs"; fi
+grep -q -- "include/radarplace" <<<"$pc_cflags" || fail "pkg-config --cflags lacks the include dir: $pc_cflags"
+if grep -iE 'torch|faiss|opencv' <<<"$pc_libs"; then fail "pkg-config --libs brings $pc_libs"; fi
 [ "$(pkg-config --modversion radarplace_client)" = "$(sed -nE 's/^set\(PACKAGE_VERSION "([^"]+)"\)$/\1/p' \
   "$PREFIX/$LIB/cmake/radarplace_client/radarplace_client-config-version.cmake")" ] ||
   fail "pkg-config and CMake package versions differ"
@@ -77,7 +76,9 @@ cmake --build "$WORK/example" >"$WORK/example-build.log" 2>&1 ||
   { tail -30 "$WORK/example-build.log"; fail "examples/vehicle does not build"; }
 VEHICLE="$WORK/example/radarplace-vehicle"
 # What a consumer ends up loading: the client library, gRPC and friends, no libtorch/FAISS.
-objdump -p "$VEHICLE" | grep -q 'NEEDED *libradarplace_client\.so\.' || fail "the example does not load libradarplace_client"
+# (Output captured first: with pipefail, grep -q closing the pipe early fails objdump.)
+needed=$(objdump -p "$VEHICLE")
+grep -q 'NEEDED *libradarplace_client\.so\.' <<<"$needed" || fail "the example does not load libradarplace_client"
 bash "$SOURCE/tests/client/link_check.sh" "$VEHICLE"
 # Built from the package alone: the example's objects saw no header of the source tree.
 if grep -rq "$SOURCE/client\|$SOURCE/lib" "$WORK/example/CMakeFiles/radarplace-vehicle.dir/flags.make"; then
@@ -112,16 +113,18 @@ mkdir -p "$WORK/routes"
   --listen "$TARGET" >"$WORK/server.log" 2>&1 &
 SERVER_PID=$!
 trap 'kill -TERM $SERVER_PID 2>/dev/null; wait $SERVER_PID 2>/dev/null || true' EXIT
-for _ in $(seq 1 600); do
-  "$PREFIX/bin/radarplace-health-probe" --target "$TARGET" --timeout 1 >/dev/null 2>&1 && break
+t0=$(date +%s)
+until "$PREFIX/bin/radarplace-health-probe" --target "$TARGET" --timeout 1 >/dev/null 2>&1; do
   kill -0 $SERVER_PID 2>/dev/null || { tail -20 "$WORK/server.log"; fail "radarplace-server exited"; }
+  [ $(( $(date +%s) - t0 )) -lt 300 ] || fail "radarplace-server not SERVING after 300 s"
   sleep 0.2
 done
-"$PREFIX/bin/radarplace-client" teach --target "$TARGET" --route vehicle-test \
+# Generous deadlines: under `ctest -j` on a busy machine an embedding can take seconds.
+"$PREFIX/bin/radarplace-client" --deadline 120 teach --target "$TARGET" --route vehicle-test \
   --foray "$FIXTURE/sim/map" --run-name map --prepare crop >"$WORK/teach.log" 2>&1 ||
   { tail -20 "$WORK/teach.log"; fail "the installed radarplace-client cannot teach"; }
 index=2
-"$VEHICLE" --target "$TARGET" --route vehicle-test --foray "$FIXTURE/sim/query" --index $index \
+"$VEHICLE" --target "$TARGET" --route vehicle-test --foray "$FIXTURE/sim/query" --index $index --deadline 120 \
   >"$WORK/vehicle.txt" 2>&1 || { cat "$WORK/vehicle.txt"; fail "the example failed against the server"; }
 cat "$WORK/vehicle.txt"
 # The server answered this scan (its timestamp, echoed), from this route's teach run, with

@@ -9,7 +9,10 @@ for binary in "$@"; do
     echo "link_check: $binary loads a library the client must not depend on" >&2
     status=1
   fi
-  if nm -C "$binary" 2>/dev/null | grep -qE ' (faiss|torch|at|c10)::'; then
+  # Captured first: under pipefail, grep -q closing the pipe at the first match would
+  # fail nm with SIGPIPE and turn a found symbol into "not found".
+  symbols=$(nm -C "$binary" 2>/dev/null || true)
+  if grep -qE ' (faiss|torch|at|c10)::' <<<"$symbols"; then
     echo "link_check: $binary contains faiss/torch symbols" >&2
     status=1
   fi

@@ -146,7 +146,8 @@ class MonitoringTest(unittest.TestCase):
                 if server.poll() is not None or time.time() > deadline:
                     raise AssertionError("radarplace-server did not start: " + open(log.name).read()[-2000:])
                 time.sleep(0.2)
-            client = [CLIENT, "--target", target]
+            # Generous deadlines: under `ctest -j` on a busy machine an embedding can take seconds.
+            client = [CLIENT, "--target", target, "--deadline", "120"]
             for args in (["teach", "--route", "r1", "--foray", cls.map_foray, "--run-name", "map"],
                          ["localize", "--route", "r1", "--foray", query, "--limit", "3", "--stream",
                           "--out", os.path.join(cls.work, "stream.csv")],
