@@ -8,7 +8,7 @@
 # cannot drift apart.
 #
 #   docker build -t radarplace:0.1 .
-#   docker run -p 50051:50051 -v $PWD/models/lite:/models:ro \
+#   docker run -p 50051:50051 [-v $PWD/my-model:/models:ro] \
 #       -v $PWD/tokens.txt:/etc/radarplace/tokens.txt:ro radarplace:0.1
 
 FROM debian:12 AS builder
@@ -47,6 +47,8 @@ RUN groupadd --system --gid 10001 radarplace \
  && install -d -o radarplace -g radarplace -m 0750 /var/lib/radarplace \
  && install -d -m 0755 /etc/radarplace /models
 COPY --from=builder /out/bin/ /usr/local/bin/
+# The shipped default model (models/default/MODEL_CARD.md); mount another over /models.
+COPY models/default/model.json models/default/weights.pt /models/
 USER radarplace:radarplace
 WORKDIR /var/lib/radarplace
 VOLUME ["/var/lib/radarplace"]
