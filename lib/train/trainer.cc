@@ -25,6 +25,7 @@
 #include "lib/train/batch_sampler.h"
 #include "lib/train/instance_loss.h"
 #include "lib/train/loss_curve.h"
+#include "lib/train/training_log.h"
 #include "lib/train/validation.h"
 
 namespace radarplace::train {
@@ -56,15 +57,6 @@ size_t ScanCacheBudget(const TrainOptions& o, const Setup& setup) {
   constexpr size_t kUnknownMachineBudget = size_t{1} << 30;  // memory size unreadable
   return std::min(everything, usable > 0 ? usable / 4 : kUnknownMachineBudget);
 }
-
-struct StepRow {
-  int epoch = 0;
-  int64_t step = 0;
-  double loss = 0;
-  double images_per_s = 0;
-  bool validated = false;          // the fields below hold a held-out score
-  ValidationScore validation;
-};
 
 absl::StatusOr<model::NetworkConfig> ResolveConfig(const TrainOptions& o) {
   auto config = model::PresetConfig(o.preset);
@@ -193,54 +185,6 @@ absl::Status WriteText(const std::string& path, const std::string& text) {
   fs::rename(tmp, path, ec);
   if (ec) return absl::InternalError(absl::StrCat("rename ", tmp, ": ", ec.message()));
   return absl::OkStatus();
-}
-
-std::string CsvHeader() {
-  return "epoch,step,loss,images_per_s,val_recall1_all,val_recall1_rpt,val_recall1_rev\n";
-}
-std::string CsvRow(const StepRow& r) {
-  std::string row = absl::StrFormat("%d,%d,%.6f,%.2f", r.epoch, r.step, r.loss, r.images_per_s);
-  if (r.validated) {
-    absl::StrAppendFormat(&row, ",%.6f,%.6f,%.6f\n", r.validation.recall1_all,
-                          r.validation.recall1_rpt, r.validation.recall1_rev);
-  } else {
-    row += ",,,\n";
-  }
-  return row;
-}
-
-json RowJson(const StepRow& r) {
-  json row = {r.epoch, r.step, r.loss, r.images_per_s};
-  if (r.validated) {
-    for (double v : {r.validation.recall1_all, r.validation.recall1_rpt, r.validation.recall1_rev}) {
-      row.push_back(v);
-    }
-  }
-  return row;
-}
-
-StepRow RowFromJson(const json& r) {
-  StepRow row;
-  row.epoch = r.at(0).get<int>();
-  row.step = r.at(1).get<int64_t>();
-  row.loss = r.at(2).get<double>();
-  row.images_per_s = r.at(3).get<double>();
-  if (r.size() >= 7) {
-    row.validated = true;
-    row.validation = {r.at(4).get<double>(), r.at(5).get<double>(), r.at(6).get<double>()};
-  }
-  return row;
-}
-
-// The best validated row so far (the earliest among equals), or null.
-const StepRow* BestRow(const std::vector<StepRow>& rows) {
-  const StepRow* best = nullptr;
-  for (const auto& r : rows) {
-    if (r.validated && (best == nullptr || r.validation.recall1_all > best->validation.recall1_all)) {
-      best = &r;
-    }
-  }
-  return best;
 }
 
 // The checkpoint keeps its own copy of best_weights.pt, so that after a resume the best
