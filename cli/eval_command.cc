@@ -72,7 +72,8 @@ int RunEval(const std::vector<std::string>& args) {
               "0")
       .Option("batch", "N", "scans per model call", "16")
       .Option("headings", "H", "heading search: each query tried as driven (1), also turned "
-                               "180° (2) or at every quarter turn (4); nearest counts", "1")
+                               "180° (2) or at every quarter turn (4); nearest counts (0: the model's "
+                               "query_headings)", "0")
       .Option("threads", "N", "decode/describe worker threads", "2")
       .Option("model-threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("device", "NAME", "cpu or cuda", "cpu")
@@ -119,8 +120,8 @@ int RunEval(const std::vector<std::string>& args) {
   for (const auto* v : {&samples, &batch, &threads, &model_threads, &seed, &headings}) {
     if (!v->ok()) return usage(std::string(v->status().message()));
   }
-  if (*headings != 1 && *headings != 2 && *headings != 4) {
-    return usage("--headings: expected 1, 2 or 4, got " + std::to_string(*headings));
+  if (*headings != 0 && !model::ValidQueryHeadings(static_cast<int>(*headings))) {
+    return usage("--headings: expected 0, 1, 2 or 4, got " + std::to_string(*headings));
   }
   if (*samples < 0 || *batch < 1 || *threads < 1 || *model_threads < 0) {
     return usage("--samples ≥ 0, --batch ≥ 1, --threads ≥ 1, --model-threads ≥ 0");
@@ -184,7 +185,7 @@ int RunEval(const std::vector<std::string>& args) {
     eval::EmbedForayOptions eo;
     eo.samples = static_cast<int>(*samples);
     eo.batch_size = static_cast<int>(*batch);
-    eo.headings = static_cast<int>(*headings);
+    eo.headings = *headings == 0 ? (*embedder)->info().query_headings : static_cast<int>(*headings);
     eo.threads = static_cast<int>(*threads);
     eo.seed = static_cast<uint64_t>(*seed);
     eo.show_progress = !quiet;

@@ -55,6 +55,10 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("val-map", "FORAY", "held-out map foray of a city not trained on (with --val-query)")
       .Option("val-query", "FORAY", "held-out query foray: Recall@1 logged, best weights kept")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
+      .Option("query-headings", "H",
+              "headings a query is searched at, recorded in model.json and used by validation: "
+              "1 (as driven), 2 (also turned 180 degrees) or 4 (every quarter turn)",
+              "1")
       .Flag("one-foray-batches", "draw every batch from one foray (no place of two forays is "
                                  "its own negative)")
       .Flag("resume", "continue from DIR/checkpoint if it exists")
@@ -81,7 +85,8 @@ int RunTrain(const std::vector<std::string>& args) {
                      IntOpt{"batch", &o.batch}, IntOpt{"threads", &o.threads},
                      IntOpt{"loader-threads", &o.loader_threads}, IntOpt{"width", &o.width},
                      IntOpt{"dim", &o.dim}, IntOpt{"validate-every", &o.validate_every},
-                     IntOpt{"cache-mb", &o.cache_mb}}) {
+                     IntOpt{"cache-mb", &o.cache_mb},
+                     IntOpt{"query-headings", &o.query_headings}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetInt(opt.name);
     if (!v.ok()) return Usage(parser, std::string(v.status().message()));

@@ -2,6 +2,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "lib/radar/polar_scan.h"
+#include "lib/radar/quarter_turn.h"
 
 namespace radarplace::server {
 
@@ -16,6 +17,7 @@ v1::ModelInfo ToProto(const model::ModelInfo& info, int bins_needed_oxford) {
   out.set_dropout(info.dropout);
   out.set_strategy(info.strategy);
   out.set_bins_needed_oxford(bins_needed_oxford);
+  out.set_query_headings(info.query_headings);
   return out;
 }
 
@@ -41,21 +43,31 @@ absl::StatusOr<v1::EmbedResponse> EmbeddingCore::Embed(const v1::EmbedRequest& r
     return absl::InvalidArgumentError(
         absl::StrCat("samples: expected 0..", kMaxSamples, ", got ", request.samples()));
   }
-  const size_t pixels = static_cast<size_t>(decoder_.width()) * decoder_.width();
-  std::vector<float> images(pixels * n);
+  const int headings = request.headings() == 0 ? 1 : static_cast<int>(request.headings());
+  if (!model::ValidQueryHeadings(headings)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("headings: expected 0, 1, 2 or 4, got ", request.headings()));
+  }
+  const int w = decoder_.width();
+  const size_t pixels = static_cast<size_t>(w) * w;
+  std::vector<float> images(pixels * n * headings);
   for (int i = 0; i < n; ++i) {
-    absl::Status s =
-        decoder_.Decode(request.scans(i), absl::StrCat("scans[", i, "]"), images.data() + pixels * i);
+    float* as_driven = images.data() + pixels * i * headings;
+    absl::Status s = decoder_.Decode(request.scans(i), absl::StrCat("scans[", i, "]"), as_driven);
     if (!s.ok()) return s;
+    for (int h = 1; h < headings; ++h) {
+      radar::TurnQuarters(as_driven, w, h * 4 / headings, as_driven + pixels * h);
+    }
   }
   model::EmbedOptions options;
   options.samples = static_cast<int>(request.samples());
   options.deterministic_only = request.deterministic_only();
-  auto families = batcher_->Embed(std::move(images), n, options, deadline);
+  auto families = batcher_->Embed(std::move(images), n * headings, options, deadline);
   if (!families.ok()) return families.status();
   v1::EmbedResponse response;
-  for (int i = 0; i < n; ++i) {
-    model::EmbeddingFamily& family = (*families)[i];
+  for (int k = 0; k < n * headings; ++k) {
+    const int i = k / headings;
+    model::EmbeddingFamily& family = (*families)[k];
     v1::Embedding* e = response.add_embeddings();
     e->set_model_id(info_.model_id());
     e->set_samples(family.samples);
@@ -63,6 +75,7 @@ absl::StatusOr<v1::EmbedResponse> EmbeddingCore::Embed(const v1::EmbedRequest& r
     e->mutable_variance()->Assign(family.variance.begin(), family.variance.end());
     e->mutable_deterministic()->Assign(family.deterministic.begin(), family.deterministic.end());
     e->set_timestamp_us(ScanDecoder::Timestamp(request.scans(i)));
+    e->set_quarter_turns(static_cast<uint32_t>((k % headings) * 4 / headings));
   }
   return response;
 }

@@ -5,7 +5,9 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "lib/place/family_bounds.h"
 #include "server/calibration.h"
+#include "server/grpc_status.h"
 
 namespace radarplace::server {
 
@@ -16,8 +18,8 @@ absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& m
   }
   if (embedding.model_id() != model_id) {
     return absl::FailedPreconditionError(absl::StrCat(field, ".model_id: route uses model \"",
-                                                      model_id, "\", got \"",
-                                                      embedding.model_id(), "\""));
+                                                      model_id, "\", got ",
+                                                      QuoteUserString(embedding.model_id())));
   }
   if (embedding.mean_size() != dim) {
     return absl::InvalidArgumentError(absl::StrCat(field, ".mean: expected ", dim,
@@ -28,28 +30,17 @@ absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& m
         absl::StrCat(field, ".variance: expected ", dim, " floats, got ",
                      embedding.variance_size(), " (a family is needed for KL ranking)"));
   }
-  bool any_nonzero = false;
-  for (int i = 0; i < dim; ++i) {
-    float m = embedding.mean(i);
-    if (!std::isfinite(m)) {
-      return absl::InvalidArgumentError(absl::StrCat(field, ".mean[", i, "]: not finite (", m, ")"));
-    }
-    any_nonzero = any_nonzero || m != 0.0f;
-    float v = embedding.variance(i);
-    if (!std::isfinite(v) || v < 0) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(field, ".variance[", i, "]: expected a finite value >= 0, got ", v));
-    }
-  }
-  if (!any_nonzero) return absl::InvalidArgumentError(absl::StrCat(field, ".mean: all zero"));
-  return absl::OkStatus();
+  return place::CheckFamily(embedding.mean().data(), embedding.variance().data(), dim,
+                            field + ".");
 }
 
 absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
-                                                    const v1::Embedding& query, uint32_t top_k,
+                                                    const std::vector<v1::Embedding>& headings,
+                                                    uint32_t top_k,
                                                     int num_candidates,
                                                     const DefaultThresholds& defaults,
                                                     place::Rerank rank_by) {
+  if (headings.empty()) return absl::InternalError("LocalizeFamily: no query family");
   if (top_k == 0) top_k = kDefaultTopK;
   if (top_k > kMaxTopK) {
     return absl::InvalidArgumentError(absl::StrCat("top_k: expected 0..", kMaxTopK, ", got ", top_k));
@@ -58,8 +49,34 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
   search.top_k = static_cast<int>(top_k);
   search.num_candidates = std::max(num_candidates, search.top_k);
   search.rerank = rank_by;
-  auto found = route.index->Search(query.mean().data(), query.variance().data(), search);
-  if (!found.ok()) return found.status();
+  // Each place at its nearest heading (ties: the earlier heading, so as driven wins).
+  struct Found {
+    place::Candidate candidate;
+    uint32_t quarter_turns = 0;
+  };
+  std::vector<Found> merged;
+  const auto score = [rank_by](const place::Candidate& c) {
+    return rank_by == place::Rerank::kKl ? c.kl : c.cosine_distance;
+  };
+  for (const v1::Embedding& query : headings) {
+    auto found = route.index->Search(query.mean().data(), query.variance().data(), search);
+    if (!found.ok()) return found.status();
+    for (place::Candidate& c : *found) {
+      auto same = std::find_if(merged.begin(), merged.end(), [&](const Found& f) {
+        return f.candidate.place_id == c.place_id;
+      });
+      if (same == merged.end()) {
+        merged.push_back({std::move(c), query.quarter_turns()});
+      } else if (score(c) < score(same->candidate)) {
+        *same = {std::move(c), query.quarter_turns()};
+      }
+    }
+  }
+  std::stable_sort(merged.begin(), merged.end(), [&](const Found& a, const Found& b) {
+    return score(a.candidate) < score(b.candidate);
+  });
+  if (merged.size() > top_k) merged.resize(top_k);
+  const v1::Embedding& query = headings.front();
 
   v1::LocalizeResponse response;
   response.set_route_id(route.info.route_id());
@@ -68,8 +85,8 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
   const std::vector<float> variance(query.variance().begin(), query.variance().end());
   const double uncertainty = MeanVariance(variance);
   response.set_query_uncertainty(uncertainty);
-  for (size_t r = 0; r < found->size(); ++r) {
-    const place::Candidate& c = (*found)[r];
+  for (size_t r = 0; r < merged.size(); ++r) {
+    const place::Candidate& c = merged[r].candidate;
     v1::Candidate* out = response.add_candidates();
     out->set_rank(static_cast<uint32_t>(r));
     out->set_place_index(static_cast<uint64_t>(c.place_id));
@@ -80,6 +97,7 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
     out->mutable_pose()->set_yaw_rad(c.pose.yaw);
     out->set_kl_divergence(c.kl);
     out->set_cosine_distance(c.cosine_distance);
+    out->set_query_quarter_turns(merged[r].quarter_turns);
   }
 
   const v1::AcceptanceThresholds& own = route.info.thresholds();
@@ -89,10 +107,10 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
   response.mutable_thresholds()->set_max_kl(max_kl);
   response.mutable_thresholds()->set_max_uncertainty(max_uncertainty);
   std::string reason;
-  if (found->empty()) {
+  if (merged.empty()) {
     reason = "route has no places";
-  } else if (max_kl > 0 && found->front().kl > max_kl) {
-    reason = absl::StrFormat("kl %.4g > max_kl %.4g", found->front().kl, max_kl);
+  } else if (max_kl > 0 && merged.front().candidate.kl > max_kl) {
+    reason = absl::StrFormat("kl %.4g > max_kl %.4g", merged.front().candidate.kl, max_kl);
   } else if (max_uncertainty > 0 && uncertainty > max_uncertainty) {
     reason = absl::StrFormat("uncertainty %.4g > max_uncertainty %.4g", uncertainty, max_uncertainty);
   }

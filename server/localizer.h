@@ -10,6 +10,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "radarplace/v1/map.pb.h"
@@ -27,10 +28,14 @@ inline constexpr uint32_t kMaxTopK = 100;
 absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& model_id, int dim,
                             const std::string& field);
 
-// Searches `route` with a validated family; candidates come in `rank_by` order and the
-// first of them is the one acceptance judges. top_k 0 → kDefaultTopK.
+// Searches `route` with validated families of one scan, the first as driven and any
+// others the same scan turned (heading search; each carries its quarter_turns). Each
+// place is kept at its nearest heading; candidates come in `rank_by` order and the
+// first of them is the one acceptance judges; the query uncertainty is the as-driven
+// family's. top_k 0 → kDefaultTopK.
 absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
-                                                    const v1::Embedding& query, uint32_t top_k,
+                                                    const std::vector<v1::Embedding>& headings,
+                                                    uint32_t top_k,
                                                     int num_candidates,
                                                     const DefaultThresholds& defaults,
                                                     place::Rerank rank_by = place::Rerank::kKl);

@@ -27,8 +27,14 @@ grpc::Status Bad(grpc::StatusCode code, const std::string& message) {
   return grpc::Status(code, message);
 }
 
-absl::Status RouteNotFound(const std::string& route_id) {
-  return absl::NotFoundError(absl::StrCat("route_id: no route \"", route_id, "\""));
+// NOT_FOUND, or UNAVAILABLE with the reason for a route that is on disk but failed to
+// load (quarantined).
+absl::Status RouteNotFound(const RouteStore& routes, const std::string& route_id) {
+  if (auto reason = routes.UnavailableReason(route_id)) {
+    return absl::UnavailableError(absl::StrCat("route_id: route ", QuoteUserString(route_id),
+                                               " is unavailable: ", *reason));
+  }
+  return absl::NotFoundError(absl::StrCat("route_id: no route ", QuoteUserString(route_id)));
 }
 
 place::Place ToPlace(const v1::Embedding& embedding, const v1::Pose& pose,
@@ -69,15 +75,15 @@ absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(const v1::Localize
     return absl::InvalidArgumentError(absl::StrCat(field, "route_id: empty"));
   }
   auto route = ctx_->routes->Get(request.route_id());
-  if (!route) return RouteNotFound(request.route_id());
+  if (!route) return RouteNotFound(*ctx_->routes, request.route_id());
   if (request.top_k() > kMaxTopK) {
     return absl::InvalidArgumentError(
         absl::StrCat(field, "top_k: expected 0..", kMaxTopK, ", got ", request.top_k()));
   }
-  v1::Embedding query;
+  std::vector<v1::Embedding> headings;  // as driven first, then the turned families
   switch (request.query_case()) {
     case v1::LocalizeRequest::kEmbedding:
-      query = request.embedding();
+      headings.push_back(request.embedding());
       break;
     case v1::LocalizeRequest::kScan: {
       if (ctx_->embedding_source == nullptr) {
@@ -88,30 +94,39 @@ absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(const v1::Localize
         return absl::InvalidArgumentError(
             absl::StrCat(field, "samples: expected 0..", kMaxSamples, ", got ", request.samples()));
       }
+      auto info = ctx_->embedding_source->Info();
+      if (!info.ok()) return info.status();
+      const uint32_t want = std::max<uint32_t>(1, info->query_headings());
       v1::EmbedRequest embed;
       *embed.add_scans() = request.scan();
       embed.set_samples(request.samples());
+      embed.set_headings(want);
       auto embedded = ctx_->embedding_source->Embed(embed, deadline);
       if (!embedded.ok()) {
         // Messages name "scans[0]": say which request field that was.
         return absl::Status(embedded.status().code(),
                             absl::StrCat(field, "scan: ", embedded.status().message()));
       }
-      if (embedded->embeddings_size() != 1) {
-        return absl::InternalError("embedding service returned no embedding");
+      if (embedded->embeddings_size() < 1 ||
+          static_cast<uint32_t>(embedded->embeddings_size()) > want) {
+        return absl::InternalError(absl::StrCat("embedding service returned ",
+                                                embedded->embeddings_size(),
+                                                " families for one scan at ", want, " headings"));
       }
-      query = std::move(*embedded->mutable_embeddings(0));
+      for (v1::Embedding& e : *embedded->mutable_embeddings()) headings.push_back(std::move(e));
       break;
     }
     default:
       return absl::InvalidArgumentError(absl::StrCat(field, "query: set scan or embedding"));
   }
-  if (absl::Status s = ValidateFamily(query, route->info.model_id(),
-                                      static_cast<int>(route->info.dim()), field + "embedding");
-      !s.ok()) {
-    return s;
+  for (const v1::Embedding& query : headings) {
+    if (absl::Status s = ValidateFamily(query, route->info.model_id(),
+                                        static_cast<int>(route->info.dim()), field + "embedding");
+        !s.ok()) {
+      return s;
+    }
   }
-  return LocalizeFamily(*route, query, request.top_k(), ctx_->options.localize_candidates,
+  return LocalizeFamily(*route, headings, request.top_k(), ctx_->options.localize_candidates,
                         ctx_->options.default_thresholds, ctx_->options.rank_by);
 }
 
@@ -184,6 +199,13 @@ grpc::Status MapServiceImpl::UploadTeachRun(grpc::ServerContext* context,
   }
   if (absl::Status s = ValidateName(header.run_name(), "header.run_name"); !s.ok()) {
     return recorder.Done(ToGrpcStatus(s));
+  }
+  if (auto reason = ctx_->routes->UnavailableReason(header.route_id());
+      reason.has_value() && !header.replace()) {
+    return recorder.Done(Bad(grpc::StatusCode::FAILED_PRECONDITION,
+                             absl::StrCat("header.route_id: route \"", header.route_id(),
+                                          "\" is unavailable (", *reason,
+                                          "); repair or delete it, or upload with replace=true")));
   }
   // The model the run must match: the existing route's (appending), else this server's
   // model, else the first embedding's.
@@ -311,6 +333,11 @@ grpc::Status MapServiceImpl::ListRoutes(grpc::ServerContext* context,
     return recorder.Done(s);
   }
   for (const auto& route : ctx_->routes->List()) *response->add_routes() = route->info;
+  for (const auto& [id, reason] : ctx_->routes->Unavailable()) {
+    v1::UnavailableRoute* out = response->add_unavailable();
+    out->set_route_id(id);
+    out->set_reason(reason);
+  }
   return recorder.Done(grpc::Status::OK);
 }
 
@@ -324,7 +351,7 @@ grpc::Status MapServiceImpl::GetRoute(grpc::ServerContext* context,
     return recorder.Done(Bad(grpc::StatusCode::INVALID_ARGUMENT, "route_id: empty"));
   }
   auto route = ctx_->routes->Get(request->route_id());
-  if (!route) return recorder.Done(ToGrpcStatus(RouteNotFound(request->route_id())));
+  if (!route) return recorder.Done(ToGrpcStatus(RouteNotFound(*ctx_->routes, request->route_id())));
   *response = route->info;
   return recorder.Done(grpc::Status::OK);
 }
@@ -338,7 +365,7 @@ grpc::Status MapServiceImpl::DeleteRoute(grpc::ServerContext* context,
   }
   auto deleted = ctx_->routes->Delete(request->route_id());
   if (!deleted.ok()) return recorder.Done(ToGrpcStatus(deleted.status()));
-  if (!*deleted) return recorder.Done(ToGrpcStatus(RouteNotFound(request->route_id())));
+  if (!*deleted) return recorder.Done(ToGrpcStatus(RouteNotFound(*ctx_->routes, request->route_id())));
   response->set_deleted(true);
   return recorder.Done(grpc::Status::OK);
 }

@@ -50,6 +50,11 @@ ServerMetrics::ServerMetrics() : registry_(std::make_shared<prometheus::Registry
                  .Help("Routes loaded")
                  .Register(*registry_)
                  .Add({});
+  unavailable_routes_ = &prometheus::BuildGauge()
+                             .Name("radarplace_routes_unavailable")
+                             .Help("Routes on disk that failed to load (quarantined, not served)")
+                             .Register(*registry_)
+                             .Add({});
   places_ = &prometheus::BuildGauge()
                  .Name("radarplace_places")
                  .Help("Places over all loaded routes")
@@ -94,8 +99,9 @@ void ServerMetrics::RecordCall(const std::string& method, grpc::StatusCode code,
 
 void ServerMetrics::RecordBatch(int images) { batch_images_->Observe(images); }
 void ServerMetrics::SetQueueDepth(int images) { queue_images_->Set(images); }
-void ServerMetrics::SetRoutes(int routes, int64_t places) {
+void ServerMetrics::SetRoutes(int routes, int64_t places, int unavailable) {
   routes_->Set(routes);
+  unavailable_routes_->Set(unavailable);
   places_->Set(static_cast<double>(places));
 }
 

@@ -47,7 +47,7 @@ class ServerMetrics {
   void RecordCall(const std::string& method, grpc::StatusCode code, double seconds);
   void RecordBatch(int images);
   void SetQueueDepth(int images);
-  void SetRoutes(int routes, int64_t places);
+  void SetRoutes(int routes, int64_t places, int unavailable);
   void SetServing(bool serving);
   // One answered localization (unary or one stream message) and whether it was accepted.
   void RecordLocalization(bool accepted);
@@ -63,6 +63,7 @@ class ServerMetrics {
   prometheus::Histogram* batch_images_;
   prometheus::Gauge* queue_images_;
   prometheus::Gauge* routes_;
+  prometheus::Gauge* unavailable_routes_;
   prometheus::Gauge* places_;
   prometheus::Gauge* serving_;
   prometheus::Counter* accepted_;

@@ -15,6 +15,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "server/durable_file.h"
+#include "server/grpc_status.h"
 #include "server/metrics.h"
 #include "spdlog/spdlog.h"
 
@@ -37,6 +38,23 @@ int64_t NowUnixMs() {
 }
 
 std::string VersionDirName(uint64_t version) { return absl::StrFormat("v%08d", version); }
+
+// "v" and eight or more digits: what VersionDirName writes, and all CURRENT may name.
+bool IsVersionDirName(const std::string& name) {
+  if (name.size() < 9 || name[0] != 'v') return false;
+  return std::all_of(name.begin() + 1, name.end(),
+                     [](char c) { return absl::ascii_isdigit(static_cast<unsigned char>(c)); });
+}
+
+// FNV-1a 64 of a version's index file, as RouteInfo.index_checksum stores it.
+std::string IndexChecksum(const std::string& bytes) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return absl::StrFormat("%016x", h);
+}
 
 v1::TeachRunInfo DescribeRun(const std::string& name, const std::vector<place::Place>& places) {
   v1::TeachRunInfo run;
@@ -73,7 +91,7 @@ absl::Status ValidateName(const std::string& value, const std::string& field) {
   for (char c : value) {
     if (!absl::ascii_isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '_' && c != '-') {
       return absl::InvalidArgumentError(
-          absl::StrCat(field, ": only [A-Za-z0-9._-] allowed, got \"", absl::CEscape(value), "\""));
+          absl::StrCat(field, ": only [A-Za-z0-9._-] allowed, got ", QuoteUserString(value)));
     }
   }
   return absl::OkStatus();
@@ -117,7 +135,14 @@ absl::Status RouteStore::LoadAll() {
       continue;
     }
     auto snapshot = LoadRoute(name);
-    if (!snapshot.ok()) return snapshot.status();
+    if (!snapshot.ok()) {
+      // One unreadable route must not keep the others offline: it is left on disk as
+      // it is, reported, and not served.
+      spdlog::error("route store: route {} is unavailable (kept on disk, not served): {}", name,
+                    std::string(snapshot.status().message()));
+      quarantined_[name] = std::string(snapshot.status().message());
+      continue;
+    }
     if (*snapshot == nullptr) continue;  // never committed
     routes_[name] = *snapshot;
     spdlog::info("route store: loaded route {} version {} ({} places)", name,
@@ -127,53 +152,123 @@ absl::Status RouteStore::LoadAll() {
   return absl::OkStatus();
 }
 
+absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::LoadVersion(
+    const std::string& route_id, const std::string& version_dir_name) const {
+  const fs::path version_dir = fs::path(RouteDir(route_id)) / version_dir_name;
+  const std::string manifest_path = (version_dir / kManifestFile).string();
+  std::string manifest;
+  if (absl::Status s = ReadFile(manifest_path, &manifest); !s.ok()) {
+    return absl::DataLossError(absl::StrCat("route ", route_id, ": ", s.message()));
+  }
+  auto snapshot = std::make_shared<RouteSnapshot>();
+  auto parsed = google::protobuf::util::JsonStringToMessage(manifest, &snapshot->info);
+  if (!parsed.ok()) {
+    return absl::DataLossError(absl::StrCat(manifest_path, ": ", parsed.ToString()));
+  }
+  if (snapshot->info.route_id() != route_id) {
+    return absl::DataLossError(absl::StrCat(manifest_path, ": route_id ",
+                                            QuoteUserString(snapshot->info.route_id()),
+                                            " does not match its folder \"", route_id, "\""));
+  }
+  const std::string index_path = (version_dir / kIndexFile).string();
+  std::string bytes;
+  if (absl::Status s = ReadFile(index_path, &bytes); !s.ok()) {
+    return absl::DataLossError(absl::StrCat("route ", route_id, ": ", s.message()));
+  }
+  // Versions written before checksums were recorded have none to check.
+  if (!snapshot->info.index_checksum().empty() &&
+      IndexChecksum(bytes) != snapshot->info.index_checksum()) {
+    return absl::DataLossError(absl::StrCat(index_path, ": checksum ", IndexChecksum(bytes),
+                                            ", the manifest records ",
+                                            QuoteUserString(snapshot->info.index_checksum())));
+  }
+  auto index = place::RouteIndex::Deserialize(bytes);
+  if (!index.ok()) {
+    return absl::DataLossError(absl::StrCat(index_path, ": ", index.status().message()));
+  }
+  if (index->size() != snapshot->info.num_places() ||
+      static_cast<uint32_t>(index->dim()) != snapshot->info.dim()) {
+    return absl::DataLossError(absl::StrCat(
+        index_path, ": holds ", index->size(), " places of dim ", index->dim(),
+        ", manifest says ", snapshot->info.num_places(), " of dim ", snapshot->info.dim()));
+  }
+  snapshot->index = std::make_shared<const place::RouteIndex>(std::move(*index));
+  return std::shared_ptr<const RouteSnapshot>(std::move(snapshot));
+}
+
 absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::LoadRoute(
     const std::string& route_id) {
   const fs::path dir = RouteDir(route_id);
   std::string current;
   absl::Status read = ReadFile((dir / kCurrent).string(), &current);
   std::error_code ec;
+  std::string version_dir_name;
   if (absl::IsNotFound(read)) {
-    // The first version of this route never committed: nothing to keep.
-    spdlog::warn("route store: {} has no {}; removing an interrupted first upload",
-                 dir.string(), kCurrent);
-    fs::remove_all(dir, ec);
-    return std::shared_ptr<const RouteSnapshot>();
+    // No CURRENT: either a first upload that never committed (only temporary folders,
+    // or a version renamed into place just before the crash) or a lost CURRENT file.
+    // A complete version folder is adopted — it holds a whole, checksummed version —
+    // and anything else is never deleted unless it is only temporary leftovers.
+    std::vector<std::string> versions;
+    bool only_temporary = true;
+    for (const auto& entry : fs::directory_iterator(dir, ec)) {
+      const std::string name = entry.path().filename().string();
+      if (IsVersionDirName(name) && entry.is_directory()) versions.push_back(name);
+      if (!absl::StartsWith(name, kTempPrefix)) only_temporary = false;
+    }
+    if (ec) return absl::InternalError(absl::StrCat(dir.string(), ": ", ec.message()));
+    if (only_temporary) {
+      spdlog::warn("route store: {} holds only an interrupted first upload; removing it",
+                   dir.string());
+      fs::remove_all(dir, ec);
+      return std::shared_ptr<const RouteSnapshot>();
+    }
+    std::sort(versions.rbegin(), versions.rend());
+    std::string why = "no version folder";
+    for (const std::string& name : versions) {
+      auto snapshot = LoadVersion(route_id, name);
+      if (!snapshot.ok()) {
+        why = std::string(snapshot.status().message());
+        continue;
+      }
+      spdlog::warn("route store: {} has no {}; adopting its complete version {}", dir.string(),
+                   kCurrent, name);
+      if (absl::Status s = WriteFileAtomically((dir / kCurrent).string(), name + "\n"); !s.ok()) {
+        return s;
+      }
+      version_dir_name = name;
+      break;
+    }
+    if (version_dir_name.empty()) {
+      return absl::DataLossError(absl::StrCat((dir / kCurrent).string(),
+                                              ": missing, and no version folder loads (", why,
+                                              ")"));
+    }
+  } else if (!read.ok()) {
+    return read;
+  } else {
+    version_dir_name = std::string(absl::StripAsciiWhitespace(current));
+    if (!IsVersionDirName(version_dir_name)) {
+      return absl::DataLossError(absl::StrCat(
+          (dir / kCurrent).string(), ": expected the name of a version folder of this route ",
+          "(like v00000001), got ", QuoteUserString(version_dir_name)));
+    }
+    if (!fs::is_directory(dir / version_dir_name, ec)) {
+      return absl::DataLossError(absl::StrCat((dir / kCurrent).string(), ": names ",
+                                              version_dir_name, ", which is not a folder of ",
+                                              dir.string()));
+    }
   }
-  if (!read.ok()) return read;
-  const std::string version_dir_name(absl::StripAsciiWhitespace(current));
-  const fs::path version_dir = dir / version_dir_name;
-  std::string manifest;
-  if (absl::Status s = ReadFile((version_dir / kManifestFile).string(), &manifest); !s.ok()) {
-    return absl::DataLossError(absl::StrCat("route ", route_id, ": ", s.message()));
-  }
-  auto snapshot = std::make_shared<RouteSnapshot>();
-  auto parsed = google::protobuf::util::JsonStringToMessage(manifest, &snapshot->info);
-  if (!parsed.ok()) {
-    return absl::DataLossError(absl::StrCat((version_dir / kManifestFile).string(), ": ",
-                                            parsed.ToString()));
-  }
-  auto index = place::RouteIndex::Load((version_dir / kIndexFile).string());
-  if (!index.ok()) {
-    return absl::DataLossError(absl::StrCat("route ", route_id, ": ", index.status().message()));
-  }
-  if (index->size() != snapshot->info.num_places() ||
-      static_cast<uint32_t>(index->dim()) != snapshot->info.dim()) {
-    return absl::DataLossError(absl::StrCat(
-        (version_dir / kIndexFile).string(), ": holds ", index->size(), " places of dim ",
-        index->dim(), ", manifest says ", snapshot->info.num_places(), " of dim ",
-        snapshot->info.dim()));
-  }
-  snapshot->index = std::make_shared<const place::RouteIndex>(std::move(*index));
+  auto snapshot = LoadVersion(route_id, version_dir_name);
+  if (!snapshot.ok()) return snapshot.status();
   // Versions other than the live one are leftovers of interrupted or superseded writes.
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
     if (name != kCurrent && name != version_dir_name) fs::remove_all(entry.path(), ec);
   }
-  return std::shared_ptr<const RouteSnapshot>(std::move(snapshot));
+  return snapshot;
 }
 
-absl::Status RouteStore::Persist(const RouteSnapshot& snapshot) {
+absl::Status RouteStore::Persist(const RouteSnapshot& snapshot, const std::string& index_bytes) {
   const std::string& route_id = snapshot.info.route_id();
   const fs::path dir = RouteDir(route_id);
   const std::string version_name = VersionDirName(snapshot.info.version());
@@ -182,30 +277,48 @@ absl::Status RouteStore::Persist(const RouteSnapshot& snapshot) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return absl::InternalError(absl::StrCat(dir.string(), ": ", ec.message()));
+  // A failed write leaves nothing behind: the space goes back at once (after ENOSPC the
+  // next upload must not fail for the last one's leftovers), and a version folder that
+  // CURRENT does not name is removed.
+  bool renamed = false;
+  auto clean_up = [&](absl::Status failure) {
+    std::error_code ignored;
+    fs::remove_all(temp, ignored);
+    std::string current;
+    if (renamed && !(ReadFile((dir / kCurrent).string(), &current).ok() &&
+                     absl::StripAsciiWhitespace(current) == version_name)) {
+      fs::remove_all(final_dir, ignored);
+    }
+    return failure;
+  };
   fs::remove_all(temp, ec);
   fs::create_directory(temp, ec);
-  if (ec) return absl::InternalError(absl::StrCat(temp.string(), ": ", ec.message()));
+  if (ec) return clean_up(absl::InternalError(absl::StrCat(temp.string(), ": ", ec.message())));
 
-  if (absl::Status s = WriteFileSynced((temp / kIndexFile).string(), snapshot.index->Serialize());
-      !s.ok()) {
-    return s;
+  if (absl::Status s = WriteFileSynced((temp / kIndexFile).string(), index_bytes); !s.ok()) {
+    return clean_up(s);
   }
   std::string manifest;
   google::protobuf::util::JsonPrintOptions json;
   json.add_whitespace = true;
   json.preserve_proto_field_names = true;
   auto printed = google::protobuf::util::MessageToJsonString(snapshot.info, &manifest, json);
-  if (!printed.ok()) return absl::InternalError(printed.ToString());
-  if (absl::Status s = WriteFileSynced((temp / kManifestFile).string(), manifest); !s.ok()) return s;
-  if (absl::Status s = FsyncPath(temp.string()); !s.ok()) return s;
+  if (!printed.ok()) return clean_up(absl::InternalError(printed.ToString()));
+  if (absl::Status s = WriteFileSynced((temp / kManifestFile).string(), manifest); !s.ok()) {
+    return clean_up(s);
+  }
+  if (absl::Status s = FsyncPath(temp.string()); !s.ok()) return clean_up(s);
   fs::remove_all(final_dir, ec);
   fs::rename(temp, final_dir, ec);
-  if (ec) return absl::InternalError(absl::StrCat("rename ", temp.string(), ": ", ec.message()));
-  if (absl::Status s = FsyncPath(dir.string()); !s.ok()) return s;
+  if (ec) {
+    return clean_up(absl::InternalError(absl::StrCat("rename ", temp.string(), ": ", ec.message())));
+  }
+  renamed = true;
+  if (absl::Status s = FsyncPath(dir.string()); !s.ok()) return clean_up(s);
   // The commit point: CURRENT now names the new version.
   if (absl::Status s = WriteFileAtomically((dir / kCurrent).string(), version_name + "\n");
       !s.ok()) {
-    return s;
+    return clean_up(s);
   }
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
@@ -244,6 +357,11 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::Commit(TeachRun
 
   auto writer = WriterLock(route_id);
   std::lock_guard<std::mutex> write_lock(*writer);
+  if (auto reason = UnavailableReason(route_id); reason.has_value() && !header.replace()) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "header.route_id: route \"", route_id, "\" is unavailable (", *reason,
+        "); repair or delete it, or upload with replace=true"));
+  }
   std::shared_ptr<const RouteSnapshot> old = header.replace() ? nullptr : Get(route_id);
   std::shared_ptr<const RouteSnapshot> previous = Get(route_id);
 
@@ -253,7 +371,8 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::Commit(TeachRun
     if (old->info.model_id() != run.model_id) {
       return absl::FailedPreconditionError(absl::StrCat(
           "model_id: route \"", route_id, "\" was built with model \"", old->info.model_id(),
-          "\", this run's embeddings come from \"", run.model_id, "\" (send replace=true to rebuild)"));
+          "\", this run's embeddings come from ", QuoteUserString(run.model_id),
+          " (send replace=true to rebuild)"));
     }
     if (static_cast<int>(old->info.dim()) != run.dim) {
       return absl::FailedPreconditionError(absl::StrCat("embedding dim: route \"", route_id,
@@ -303,9 +422,11 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::Commit(TeachRun
     return absl::InvalidArgumentError(absl::StrCat("places: ", s.message()));
   }
   next->info.set_num_places(index->size());
+  const std::string index_bytes = index->Serialize();
+  next->info.set_index_checksum(IndexChecksum(index_bytes));
   next->index = std::make_shared<const place::RouteIndex>(std::move(*index));
 
-  if (absl::Status s = Persist(*next); !s.ok()) {
+  if (absl::Status s = Persist(*next, index_bytes); !s.ok()) {
     spdlog::error("route {}: persisting version {} failed, keeping version {}: {}", route_id,
                   next->info.version(), previous ? previous->info.version() : 0, std::string(s.message()));
     return s;
@@ -313,6 +434,7 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::Commit(TeachRun
   {
     std::lock_guard<std::mutex> lock(mutex_);
     routes_[route_id] = next;
+    quarantined_.erase(route_id);
   }
   UpdateGauges();
   spdlog::info("route {}: committed version {} (+{} places from run {}, {} total)", route_id,
@@ -326,7 +448,9 @@ absl::StatusOr<bool> RouteStore::Delete(const std::string& route_id) {
   std::lock_guard<std::mutex> write_lock(*writer);
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (routes_.erase(route_id) == 0) return false;
+    const bool served = routes_.erase(route_id) > 0;
+    const bool unavailable = quarantined_.erase(route_id) > 0;
+    if (!served && !unavailable) return false;
   }
   // Rename first (atomic), then remove at leisure: a crash mid-removal leaves a
   // ".deleted-" folder that Open cleans up, never a half-deleted live route.
@@ -346,6 +470,18 @@ absl::StatusOr<bool> RouteStore::Delete(const std::string& route_id) {
   return true;
 }
 
+std::optional<std::string> RouteStore::UnavailableReason(const std::string& route_id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = quarantined_.find(route_id);
+  if (it == quarantined_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<std::pair<std::string, std::string>> RouteStore::Unavailable() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return {quarantined_.begin(), quarantined_.end()};
+}
+
 int RouteStore::num_routes() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return static_cast<int>(routes_.size());
@@ -359,7 +495,9 @@ int64_t RouteStore::num_places() const {
 }
 
 void RouteStore::UpdateGauges() const {
-  if (metrics_) metrics_->SetRoutes(num_routes(), num_places());
+  if (metrics_) {
+    metrics_->SetRoutes(num_routes(), num_places(), static_cast<int>(Unavailable().size()));
+  }
 }
 
 }  // namespace radarplace::server

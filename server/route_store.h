@@ -12,6 +12,10 @@
 // A version is written into a temporary directory, fsync'd, renamed into place, and
 // only then named by CURRENT (itself replaced by an fsync'd rename). A crash at any
 // point leaves the previous version live; leftovers are removed at the next Open.
+// CURRENT must name a version folder of its own route; a manifest must carry its
+// folder's route id and the checksum of its index. A route that fails any check is
+// quarantined (reported by Unavailable(), not served, left on disk untouched) while
+// the other routes serve; a committed version folder is never deleted by recovery.
 //
 // Thread-safe: every method may be called concurrently.
 #pragma once
@@ -19,7 +23,9 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -69,7 +75,13 @@ class RouteStore {
   // INVALID_ARGUMENT for bad places, INTERNAL for I/O.
   absl::StatusOr<std::shared_ptr<const RouteSnapshot>> Commit(TeachRun run);
 
-  // Removes the route from memory and disk. false when it did not exist.
+  // Routes found on disk at Open that could not be loaded (route id → reason, ordered by
+  // id): left untouched and not served. A replacing upload or a Delete clears one.
+  std::vector<std::pair<std::string, std::string>> Unavailable() const;
+  std::optional<std::string> UnavailableReason(const std::string& route_id) const;
+
+  // Removes the route (served or unavailable) from memory and disk. false when it did
+  // not exist.
   absl::StatusOr<bool> Delete(const std::string& route_id);
 
   int num_routes() const;
@@ -78,8 +90,13 @@ class RouteStore {
  private:
   RouteStore(std::string data_dir, RouteStoreOptions options, ServerMetrics* metrics);
   absl::Status LoadAll();
+  // The live version of a route (null when it never committed), recovering a lost
+  // CURRENT from a complete version folder; DATA_LOSS naming the file otherwise.
   absl::StatusOr<std::shared_ptr<const RouteSnapshot>> LoadRoute(const std::string& route_id);
-  absl::Status Persist(const RouteSnapshot& snapshot);
+  // One version folder: manifest (route id, checksum) and index, cross-checked.
+  absl::StatusOr<std::shared_ptr<const RouteSnapshot>> LoadVersion(
+      const std::string& route_id, const std::string& version_dir_name) const;
+  absl::Status Persist(const RouteSnapshot& snapshot, const std::string& index_bytes);
   std::shared_ptr<std::mutex> WriterLock(const std::string& route_id);
   std::string RouteDir(const std::string& route_id) const;
   void UpdateGauges() const;
@@ -89,9 +106,10 @@ class RouteStore {
   RouteStoreOptions options_;
   ServerMetrics* metrics_;
 
-  mutable std::mutex mutex_;  // guards the two maps below (not the snapshots: immutable)
+  mutable std::mutex mutex_;  // guards the maps below (not the snapshots: immutable)
   std::map<std::string, std::shared_ptr<const RouteSnapshot>> routes_;
   std::map<std::string, std::shared_ptr<std::mutex>> writer_locks_;
+  std::map<std::string, std::string> quarantined_;  // route id → why it could not load
 };
 
 // [A-Za-z0-9._-]{1,128}, not starting with '.'. INVALID_ARGUMENT names `field`.

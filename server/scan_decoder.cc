@@ -54,8 +54,9 @@ absl::Status ScanDecoder::DecodePolar(const v1::PolarScan& scan, const std::stri
     return Bad(field, absl::StrCat("num_bins: expected 1..", kMaxBins, ", got ", b));
   }
   const double res = scan.range_resolution_m();
-  if (!std::isfinite(res) || res <= 0 || res > 100) {
-    return Bad(field, absl::StrCat("range_resolution_m: expected (0, 100] metres, got ", res));
+  if (!(res >= kMinRangeResolutionM && res <= kMaxRangeResolutionM)) {
+    return Bad(field, absl::StrCat("range_resolution_m: expected [", kMinRangeResolutionM, ", ",
+                                   kMaxRangeResolutionM, "] metres per bin, got ", res));
   }
   if (scan.power().empty()) return Bad(field, "power: empty");
   if (static_cast<int64_t>(scan.power().size()) != a * b) {
@@ -81,6 +82,15 @@ absl::Status ScanDecoder::DecodePolar(const v1::PolarScan& scan, const std::stri
     }
     first = scan.azimuths_rad(0);
     step = scan.azimuths_rad(1) - scan.azimuths_rad(0);  // the SDK takes Δθ from rows 0 and 1
+    const double mean_step = (scan.azimuths_rad(a - 1) - first) / static_cast<double>(a - 1);
+    for (int i = 1; i < a; ++i) {
+      const double d = scan.azimuths_rad(i) - scan.azimuths_rad(i - 1);
+      if (std::fabs(d - mean_step) > kAzimuthSpacingTolerance * mean_step) {
+        return Bad(field, absl::StrCat("azimuths_rad[", i, "]: not evenly spaced (step ", d,
+                                       " rad, the scan's mean step is ", mean_step,
+                                       " rad; tolerance ", kAzimuthSpacingTolerance * 100, " %)"));
+      }
+    }
   }
   if (scan.azimuth_timestamps_us_size() != 0 && scan.azimuth_timestamps_us_size() != a) {
     return Bad(field, absl::StrCat("azimuth_timestamps_us: expected ", a, " (or none), got ",
@@ -90,9 +100,22 @@ absl::Status ScanDecoder::DecodePolar(const v1::PolarScan& scan, const std::stri
     return Bad(field,
                absl::StrCat("valid: expected ", a, " bytes (or none), got ", scan.valid().size()));
   }
+  // Rows flagged invalid carry no returns: they are converted as zero power.
+  const uint8_t* power = reinterpret_cast<const uint8_t*>(scan.power().data());
+  std::string masked;
+  if (!scan.valid().empty()) {
+    const int64_t invalid = std::count(scan.valid().begin(), scan.valid().end(), '\0');
+    if (invalid == a) return Bad(field, "valid: every azimuth row is flagged invalid");
+    if (invalid > 0) {
+      masked = scan.power();
+      for (int64_t i = 0; i < a; ++i) {
+        if (scan.valid()[i] == '\0') std::fill_n(masked.begin() + i * b, b, '\0');
+      }
+      power = reinterpret_cast<const uint8_t*>(masked.data());
+    }
+  }
   const radar::PolarLayout layout{static_cast<int>(a), static_cast<int>(b), res, first, step};
-  tables_.Tables(layout)->Convert(reinterpret_cast<const uint8_t*>(scan.power().data()),
-                                  static_cast<int>(b), out);
+  tables_.Tables(layout)->Convert(power, static_cast<int>(b), out);
   return absl::OkStatus();
 }
 

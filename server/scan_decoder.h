@@ -23,6 +23,12 @@ namespace radarplace::server {
 // Limits on what a polar scan may declare (the .proto documents the same ranges).
 inline constexpr int kMaxAzimuths = 4096;
 inline constexpr int kMaxBins = 8192;
+// Range resolution accepted, metres per bin (Oxford 0.0432, MulRan 0.0595).
+inline constexpr double kMinRangeResolutionM = 1e-3;
+inline constexpr double kMaxRangeResolutionM = 100;
+// azimuths_rad must be evenly spaced: every step within this fraction of the mean step
+// (the conversion assumes one step, as the Oxford SDK does).
+inline constexpr double kAzimuthSpacingTolerance = 0.05;
 
 class ScanDecoder {
  public:

@@ -211,7 +211,7 @@ int main(int argc, char** argv) {
       return RunClients(clients, per_client, [&](int c, int i) {
         const v1::LocalizeRequest& request = queries[(c * 31 + i) % queries.size()];
         if (!rs::ValidateFamily(request.embedding(), model_id, dim, "embedding").ok()) ++errors;
-        auto response = rs::LocalizeFamily(*snapshot, request.embedding(), request.top_k(), candidates, {});
+        auto response = rs::LocalizeFamily(*snapshot, {request.embedding()}, request.top_k(), candidates, {});
         if (!response.ok()) ++errors;
       });
     };

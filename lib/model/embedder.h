@@ -24,7 +24,15 @@ struct ModelInfo {
   double dropout = 0.5;          // p of the head's dropout layers
   std::string head = "classifier";  // "classifier" or "projection" (NetworkConfig::head)
   std::string strategy;          // batch strategy it was trained with
+  // Headings a query scan is searched at (1, 2 or 4 quarter-turn steps: 1 = as driven,
+  // 2 = also turned 180°, 4 = every quarter turn). A model whose embedding is not
+  // heading-invariant recognises a road driven the other way only when its queries are
+  // also tried turned; the map service and `radarplace eval` read this default.
+  int query_headings = 1;
 };
+
+// Whether `h` is a valid ModelInfo::query_headings.
+inline bool ValidQueryHeadings(int h) { return h == 1 || h == 2 || h == 4; }
 
 // A scan's family: T embeddings with dropout active, as per-dimension mean and
 // variance, and the deterministic (dropout off) embedding. All L2-normalised before

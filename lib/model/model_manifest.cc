@@ -48,6 +48,7 @@ absl::Status WriteManifest(const std::string& dir, const ModelManifest& m) {
   j["head"] = m.info.head;
   j["default_samples"] = m.info.default_samples;
   j["strategy"] = m.info.strategy;
+  j["query_headings"] = m.info.query_headings;
   j["input"] = {{"channels", 1}, {"layout", "NCHW"}, {"range", {0.0, 1.0}},
                 {"cartesian", "Oxford SDK radar_polar_to_cartesian, row 0 = ahead"}};
   try {
@@ -104,6 +105,14 @@ absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {
     return s;
   }
   if (auto s = Field(j, "strategy", path, &m.info.strategy, false); !s.ok()) return s;
+  m.info.query_headings = 1;  // folders written before heading search
+  if (auto s = Field(j, "query_headings", path, &m.info.query_headings, false); !s.ok()) {
+    return s;
+  }
+  if (!ValidQueryHeadings(m.info.query_headings)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": query_headings expected 1, 2 or 4, got ", m.info.query_headings));
+  }
   if (m.runtime == "native" && m.weights_file.empty()) {
     return absl::InvalidArgumentError(absl::StrCat(path, ": runtime native needs 'weights'"));
   }

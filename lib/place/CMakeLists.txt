@@ -1,6 +1,6 @@
 # Place similarity: distances (BLAS) and the per-route index (FAISS + KL re-ranking).
 # Only this module sees FAISS. Pose2D comes from lib/radar's header alone.
 radarplace_library(radarplace_place
-  SOURCES distances.cc route_index.cc
+  SOURCES distances.cc family_bounds.cc route_index.cc
   DEPS PUBLIC absl::status absl::statusor absl::strings
        PRIVATE faiss OpenMP::OpenMP_CXX ${BLAS_LIBRARIES})

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "absl/strings/str_cat.h"
+#include "lib/place/family_bounds.h"
 
 namespace radarplace::place {
 
@@ -88,19 +89,7 @@ struct RouteIndex::Impl {
                                                      dim, " floats, got ", p.mean.size(),
                                                      " and ", p.variance.size()));
     }
-    double nn = 0;
-    for (int k = 0; k < dim; ++k) {
-      if (!std::isfinite(p.mean[k]) || !std::isfinite(p.variance[k])) {
-        return absl::InvalidArgumentError(absl::StrCat(where(), "non-finite value at dim ", k));
-      }
-      if (p.variance[k] < 0) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(where(), "negative variance ", p.variance[k], " at dim ", k));
-      }
-      nn += double(p.mean[k]) * p.mean[k];
-    }
-    if (nn <= 0) return absl::InvalidArgumentError(absl::StrCat(where(), "all-zero mean"));
-    return absl::OkStatus();
+    return CheckFamily(p.mean.data(), p.variance.data(), dim, where());
   }
 
   void AppendUnlocked(const Place& p) {
@@ -183,14 +172,9 @@ absl::StatusOr<std::vector<Candidate>> RouteIndex::Search(const float* mean,
                                                    "≥ 1, got ", options.top_k, " and ",
                                                    options.num_candidates));
   }
+  if (auto s = CheckFamily(mean, variance, d, "route search: query "); !s.ok()) return s;
   double nn = 0;
-  for (int k = 0; k < d; ++k) {
-    if (!std::isfinite(mean[k]) || (variance && !std::isfinite(variance[k]))) {
-      return absl::InvalidArgumentError(absl::StrCat("route search: non-finite query at dim ", k));
-    }
-    nn += double(mean[k]) * mean[k];
-  }
-  if (nn <= 0) return absl::InvalidArgumentError("route search: all-zero query mean");
+  for (int k = 0; k < d; ++k) nn += double(mean[k]) * mean[k];
   std::vector<float> unit(mean, mean + d);
   for (float& v : unit) v /= static_cast<float>(std::sqrt(nn));
 

@@ -46,8 +46,10 @@ double CartesianGeometry::HalfExtentM() const {
 }
 
 int CartesianGeometry::BinsNeeded(double range_resolution_m) const {
+  // In double and clamped, so a resolution far below any sensor's cannot overflow an int.
   const double corner = std::sqrt(2.0) * HalfExtentM();
-  return static_cast<int>(std::ceil(corner / range_resolution_m)) + 1;
+  const double bins = std::ceil(corner / range_resolution_m) + 1;
+  return bins < 1e9 ? static_cast<int>(bins) : 1'000'000'000;
 }
 
 PolarToCartesian::PolarToCartesian(const CartesianGeometry& geometry, int num_azimuths,

@@ -98,6 +98,10 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
     return absl::InvalidArgumentError(absl::StrCat("steps: expected >= 0, got ", o.steps_per_epoch));
   }
   if (o.batch < 2) return absl::InvalidArgumentError(absl::StrCat("batch: expected >= 2, got ", o.batch));
+  if (!model::ValidQueryHeadings(o.query_headings)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("query-headings: expected 1, 2 or 4, got ", o.query_headings));
+  }
   if (!(o.learning_rate > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("lr: expected > 0, got ", o.learning_rate));
   }
@@ -323,6 +327,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     net->to(torch::kCPU);
     model::ModelManifest manifest;
     manifest.info.strategy = StrategyName(setup.strategy);
+    manifest.info.query_headings = o.query_headings;
     auto saved = model::SaveModelFolder(dir, *net, manifest);
     absl::StatusOr<ValidationScore> score =
         saved.ok() ? setup.validator->Score(dir, threads) : saved.status();
@@ -432,6 +437,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   }
   model::ModelManifest manifest;
   manifest.info.strategy = StrategyName(setup.strategy);
+  manifest.info.query_headings = o.query_headings;
   json training = config;
   training["epochs"] = epochs_done;
   training["steps"] = static_cast<int64_t>(rows.size());

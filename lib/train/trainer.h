@@ -52,6 +52,9 @@ struct TrainOptions {
   double offset_m = 0;
   // Every batch from one foray (see BatchSampler::Create); false = the paper's sampling.
   bool one_foray_per_batch = false;
+  // ModelInfo::query_headings of the model (1, 2 or 4): the headings its queries are
+  // searched at, by validation here and by the map service and eval afterwards.
+  int query_headings = 1;
   uint64_t seed = 1;               // same seed + same data ⇒ same model (on one device)
 
   std::string device = "cpu";      // "cpu" or "cuda"

@@ -27,6 +27,7 @@ struct FakeEmbedderOptions {
   int64_t call_latency_us = 0;   // slept once per Embed call
   int64_t image_latency_us = 0;  // slept per image
   float base_variance = 1e-3f;
+  int query_headings = 1;        // ModelInfo::query_headings it reports
 };
 
 class FakeEmbedder : public model::Embedder {

@@ -73,8 +73,8 @@ TEST(RouteIndex, KlReRankingUsesStoredVariances) {
   // Two places equally close in cosine to the query; the one whose family is wide
   // explains the offset better, so KL(q‖p) prefers it while cosine ties.
   RouteIndex index(2);
-  Place narrow{{1.0f, 0.1f}, {1e-4f, 1e-4f}, 1, {}, "a"};
-  Place wide{{1.0f, -0.1f}, {1e-1f, 1e-1f}, 2, {}, "a"};
+  Place narrow{{0.995f, 0.0998f}, {1e-4f, 1e-4f}, 1, {}, "a"};
+  Place wide{{0.995f, -0.0998f}, {1e-1f, 1e-1f}, 2, {}, "a"};
   ASSERT_TRUE(index.Add(narrow).ok());
   ASSERT_TRUE(index.Add(wide).ok());
   const float qm[] = {1.0f, 0.0f}, qv[] = {1e-4f, 1e-4f};
@@ -94,6 +94,24 @@ TEST(RouteIndex, RejectsBadPlacesAndQueries) {
   EXPECT_FALSE(index.Add({{1, 0, 0}, {1, -1, 1}, 0, {}, ""}).ok());        // negative variance
   EXPECT_FALSE(index.Add({{0, 0, 0}, {1, 1, 1}, 0, {}, ""}).ok());         // zero mean
   EXPECT_FALSE(index.Add({{NAN, 0, 1}, {1, 1, 1}, 0, {}, ""}).ok());       // NaN
+  // Finite but impossible for a mean of unit vectors (family_bounds.h): these once
+  // gave KL = inf or NaN at search time.
+  EXPECT_FALSE(index.Add({{3e38f, 3e38f, 3e38f}, {1, 1, 1}, 0, {}, ""}).ok());
+  EXPECT_FALSE(index.Add({{0.8f, 0.8f, 0.8f}, {1, 1, 1}, 0, {}, ""}).ok());  // norm 1.39
+  EXPECT_FALSE(index.Add({{1, 0, 0}, {1, 3, 1}, 0, {}, ""}).ok());          // variance > 2
+  EXPECT_FALSE(index.Add({{1e-4f, 0, 0}, {1, 1, 1}, 0, {}, ""}).ok());      // norm < 1e-3
+  EXPECT_TRUE(index.Add({{0.6f, 0.8f, 0}, {2, 0, 1}, 0, {}, ""}).ok());     // at the bounds
+  const float huge[] = {1e18f, 0, 0}, unit[] = {1, 1, 1};
+  EXPECT_EQ(index.Search(huge, unit).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(index.Search(unit, unit).status().code(), absl::StatusCode::kInvalidArgument);
+  // Within the bounds every distance is finite, even against a floored variance.
+  const float far[] = {0, -1, 0}, wide[] = {2, 2, 2};
+  auto extreme = index.Search(far, wide, {1, 1, Rerank::kKl});
+  ASSERT_TRUE(extreme.ok()) << extreme.status();
+  ASSERT_EQ(extreme->size(), 1u);
+  EXPECT_TRUE(std::isfinite((*extreme)[0].kl));
+  EXPECT_GT((*extreme)[0].kl, 1e5f);
+  index = RouteIndex(3);
   // AddBatch is all-or-none.
   EXPECT_FALSE(index.AddBatch({{{1, 0, 0}, {1, 1, 1}, 0, {}, ""}, {{1, 0}, {1}, 0, {}, ""}}).ok());
   EXPECT_EQ(index.size(), 0u);

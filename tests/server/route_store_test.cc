@@ -93,18 +93,129 @@ TEST(RouteStoreTest, CommitAppendReloadDelete) {
   EXPECT_DOUBLE_EQ(place->pose.x, 2.0);
 }
 
-TEST(RouteStoreTest, CorruptIndexIsReportedNotServed) {
-  std::string dir = testing::MakeTempDir("corrupt");
-  {
-    auto store = RouteStore::Open(dir, {}, nullptr);
-    ASSERT_TRUE(store.ok());
-    ASSERT_TRUE((*store)->Commit(MakeRun("r", "a", 10, 1)).ok());
-  }
-  std::ofstream(fs::path(dir) / "routes/r/v00000001/index.bin", std::ios::trunc) << "garbage";
+std::string ReadAll(const fs::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+void WriteAll(const fs::path& path, const std::string& text) {
+  std::ofstream(path, std::ios::trunc) << text;
+}
+
+// A data dir with routes "r" (10 places) and "ok" (4 places), one version each.
+std::string TwoRoutes(const std::string& prefix) {
+  std::string dir = testing::MakeTempDir(prefix);
   auto store = RouteStore::Open(dir, {}, nullptr);
-  ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().code(), absl::StatusCode::kDataLoss);
-  EXPECT_NE(store.status().message().find("route r"), std::string::npos) << store.status();
+  EXPECT_TRUE(store.ok());
+  EXPECT_TRUE((*store)->Commit(MakeRun("r", "a", 10, 1)).ok());
+  EXPECT_TRUE((*store)->Commit(MakeRun("ok", "a", 4, 2)).ok());
+  return dir;
+}
+
+// Opens `dir` and expects "ok" served and "r" unavailable with a reason holding
+// `fragment`; returns the store.
+std::unique_ptr<RouteStore> ExpectQuarantined(const std::string& dir, const std::string& fragment) {
+  auto store = RouteStore::Open(dir, {}, nullptr);
+  EXPECT_TRUE(store.ok()) << store.status();
+  if (!store.ok()) return nullptr;
+  EXPECT_NE((*store)->Get("ok"), nullptr);
+  EXPECT_EQ((*store)->Get("r"), nullptr);
+  auto unavailable = (*store)->Unavailable();
+  EXPECT_EQ(unavailable.size(), 1u);
+  if (!unavailable.empty()) {
+    EXPECT_EQ(unavailable[0].first, "r");
+    EXPECT_NE(unavailable[0].second.find(fragment), std::string::npos) << unavailable[0].second;
+  }
+  return std::move(*store);
+}
+
+TEST(RouteStoreTest, CorruptIndexQuarantinesOnlyThatRoute) {
+  const std::string dir = TwoRoutes("corrupt");
+  const fs::path index = fs::path(dir) / "routes/r/v00000001/index.bin";
+  WriteAll(index, "garbage");
+  auto store = ExpectQuarantined(dir, "index.bin");
+  ASSERT_NE(store, nullptr);
+  EXPECT_EQ(ReadAll(index), "garbage");  // left on disk untouched
+  EXPECT_TRUE(fs::exists(fs::path(dir) / "routes/r/CURRENT"));
+  // Appending to it is refused; replacing it repairs it.
+  EXPECT_EQ(store->Commit(MakeRun("r", "b", 3, 5)).status().code(),
+            absl::StatusCode::kFailedPrecondition);
+  TeachRun replacement = MakeRun("r", "b", 3, 5);
+  replacement.header.set_replace(true);
+  auto replaced = store->Commit(std::move(replacement));
+  ASSERT_TRUE(replaced.ok()) << replaced.status();
+  EXPECT_EQ((*replaced)->info.num_places(), 3u);
+  EXPECT_TRUE(store->Unavailable().empty());
+  EXPECT_NE(store->Get("r"), nullptr);
+}
+
+TEST(RouteStoreTest, LostCurrentAdoptsTheCompleteVersion) {
+  const std::string dir = TwoRoutes("lost-current");
+  fs::remove(fs::path(dir) / "routes/r/CURRENT");
+  auto store = RouteStore::Open(dir, {}, nullptr);
+  ASSERT_TRUE(store.ok()) << store.status();
+  ASSERT_NE((*store)->Get("r"), nullptr) << "a committed version is never deleted";
+  EXPECT_EQ((*store)->Get("r")->info.num_places(), 10u);
+  EXPECT_EQ(ReadAll(fs::path(dir) / "routes/r/CURRENT"), "v00000001\n");
+  EXPECT_TRUE((*store)->Unavailable().empty());
+}
+
+TEST(RouteStoreTest, CurrentMustNameAVersionOfItsOwnRoute) {
+  const std::string dir = TwoRoutes("current-escape");
+  const fs::path current = fs::path(dir) / "routes/r/CURRENT";
+  for (const std::string& text : {std::string("../ok/v00000001\n"), std::string("v00000007\n"),
+                                  std::string("garbage"), std::string(5000, 'x')}) {
+    SCOPED_TRACE(text.substr(0, 20));
+    WriteAll(current, text);
+    auto store = ExpectQuarantined(dir, "CURRENT");
+    ASSERT_NE(store, nullptr);
+    for (const auto& [id, reason] : store->Unavailable()) EXPECT_LT(reason.size(), 400u);
+    // Neither route's data was touched: "ok" still serves all its places, and r's
+    // own version folder is still there.
+    EXPECT_EQ(store->Get("ok")->info.num_places(), 4u);
+    EXPECT_TRUE(fs::exists(fs::path(dir) / "routes/r/v00000001/index.bin"));
+    EXPECT_TRUE(fs::exists(fs::path(dir) / "routes/ok/v00000001/index.bin"));
+  }
+  WriteAll(current, "v00000001\n");  // repaired by hand: served again
+  auto store = RouteStore::Open(dir, {}, nullptr);
+  ASSERT_TRUE(store.ok());
+  EXPECT_NE((*store)->Get("r"), nullptr);
+}
+
+TEST(RouteStoreTest, ManifestMustMatchItsFolderAndIndex) {
+  const std::string dir = TwoRoutes("manifest");
+  const fs::path manifest = fs::path(dir) / "routes/r/v00000001/manifest.json";
+  const std::string original = ReadAll(manifest);
+  ASSERT_NE(original.find("\"index_checksum\""), std::string::npos) << original;
+
+  // Another route's version copied under this id.
+  fs::remove_all(fs::path(dir) / "routes/r/v00000001");
+  fs::copy(fs::path(dir) / "routes/ok/v00000001", fs::path(dir) / "routes/r/v00000001");
+  ExpectQuarantined(dir, "does not match its folder");
+
+  // A checksum that does not match the index file.
+  fs::remove_all(fs::path(dir) / "routes/r/v00000001");
+  const std::string dir2 = TwoRoutes("checksum");
+  const fs::path manifest2 = fs::path(dir2) / "routes/r/v00000001/manifest.json";
+  std::string text = ReadAll(manifest2);
+  const size_t at = text.find("\"index_checksum\"");
+  ASSERT_NE(at, std::string::npos);
+  const size_t value = text.find('"', text.find(':', at)) + 1;
+  text[value] = text[value] == '0' ? '1' : '0';
+  WriteAll(manifest2, text);
+  ExpectQuarantined(dir2, "checksum");
+}
+
+TEST(RouteStoreTest, DeleteRemovesAnUnavailableRoute) {
+  const std::string dir = TwoRoutes("delete-quarantined");
+  WriteAll(fs::path(dir) / "routes/r/CURRENT", "nonsense");
+  auto store = ExpectQuarantined(dir, "CURRENT");
+  ASSERT_NE(store, nullptr);
+  auto deleted = store->Delete("r");
+  ASSERT_TRUE(deleted.ok());
+  EXPECT_TRUE(*deleted);
+  EXPECT_TRUE(store->Unavailable().empty());
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "routes/r"));
 }
 
 TEST(RouteStoreTest, NamesAreValidated) {
