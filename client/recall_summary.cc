@@ -50,15 +50,19 @@ RecallSummary SummarizeRecall(const std::vector<QueryOutcome>& outcomes,
   return s;
 }
 
-std::string FormatRecall(const RecallSummary& s) {
+std::string FormatRecall(const RecallSummary& s, bool with_acceptance) {
   auto part = [](const char* name, const RecallCounts& c) {
     if (c.eligible == 0) return absl::StrFormat("%s  n/a (0 queries)", name);
     return absl::StrFormat("%s %.3f (%d/%d)", name, c.recall(), c.correct, c.eligible);
   };
+  const std::string acceptance =
+      with_acceptance ? absl::StrFormat("   accepted %.1f %% (%d of %d; %d of them correct)",
+                                        100.0 * s.acceptance_rate(), s.accepted, s.queries,
+                                        s.accepted_correct)
+                      : "";
   return absl::StrFormat(
-      "Recall@1 (%.0f m): %s   %s   %s   accepted %.1f %% (%d of %d; %d of them correct)%s",
-      kRecallRadiusM, part("all", s.all), part("rpt", s.rpt), part("rev", s.rev),
-      100.0 * s.acceptance_rate(), s.accepted, s.queries, s.accepted_correct,
+      "Recall@1 (%.0f m): %s   %s   %s%s%s", kRecallRadiusM, part("all", s.all),
+      part("rpt", s.rpt), part("rev", s.rev), acceptance,
       s.exact_denominators ? "" : "  [rpt/rev split by the match's heading: pass --map-foray for exact]");
 }
 

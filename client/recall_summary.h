@@ -51,7 +51,8 @@ RecallSummary SummarizeRecall(const std::vector<QueryOutcome>& outcomes,
                               const std::vector<radar::Pose2D>& map,
                               double radius_m = kRecallRadiusM);
 
-// "Recall@1 (25 m): all 0.912 (519/569)  rpt ...  rev ...  accepted 87.0 %".
-std::string FormatRecall(const RecallSummary& summary);
+// "Recall@1 (25 m): all 0.912 (519/569)  rpt ...  rev ...  accepted 87.0 %" (the
+// acceptance part only when `with_acceptance`).
+std::string FormatRecall(const RecallSummary& summary, bool with_acceptance = true);
 
 }  // namespace radarplace::client

@@ -49,6 +49,9 @@ ArgParser MakeParser() {
       .Option("rank-by", "ORDER",
               "candidate order: kl (the paper's KL divergence of the families) or cosine "
               "(of the means)", "kl")
+      .Option("stream-accept-confidence", "C",
+              "streams accept an estimate tracking with at least this confidence (0..1)", "0.9")
+      .Flag("no-stream-sequence", "streams answer scan by scan (no sequence filter)")
       .Option("max-kl", "X", "default acceptance limit on the best KL (0 = none)", "0")
       .Option("max-uncertainty", "X", "default limit on the query's mean variance (0 = none)", "0")
       .Option("calibration-exclusion-s", "S",
@@ -142,7 +145,8 @@ int main(int argc, char** argv) {
   auto max_uncertainty = parser.GetDouble("max-uncertainty");
   auto exclusion = parser.GetDouble("calibration-exclusion-s");
   auto grace = parser.GetDouble("grace-s");
-  for (const auto* v : {&max_kl, &max_uncertainty, &exclusion, &grace}) {
+  auto accept_confidence = parser.GetDouble("stream-accept-confidence");
+  for (const auto* v : {&max_kl, &max_uncertainty, &exclusion, &grace, &accept_confidence}) {
     if (!v->ok()) return Fail(std::string(v->status().message()));
   }
   const std::string rank_by = parser.Get("rank-by");
@@ -153,6 +157,8 @@ int main(int argc, char** argv) {
   } else {
     return Fail("--rank-by: expected kl or cosine, got '" + rank_by + "'");
   }
+  o.stream_accept_confidence = *accept_confidence;
+  o.stream_sequence = !parser.GetBool("no-stream-sequence");
   o.default_thresholds.max_kl = *max_kl;
   o.default_thresholds.max_uncertainty = *max_uncertainty;
   o.calibration_exclusion_us = static_cast<int64_t>(*exclusion * 1e6);

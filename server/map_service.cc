@@ -11,6 +11,7 @@
 #include "server/metrics.h"
 #include "server/route_store.h"
 #include "server/scan_decoder.h"
+#include "server/stream_tracker.h"
 #include "spdlog/spdlog.h"
 
 namespace radarplace::server {
@@ -68,9 +69,12 @@ grpc::Status MapServiceImpl::Admit(const grpc::ServerContext& context, Role role
   return grpc::Status::OK;
 }
 
-absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(const v1::LocalizeRequest& request,
-                                                              absl::Time deadline,
-                                                              const std::string& field) const {
+MapServiceImpl::MapServiceImpl(const ServiceContext* context)
+    : ctx_(context), sequences_(std::make_unique<RouteSequences>(context->options.rank_by)) {}
+
+absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(
+    const v1::LocalizeRequest& request, absl::Time deadline, const std::string& field,
+    std::shared_ptr<const RouteSnapshot>* route_out, std::vector<v1::Embedding>* headings_out) const {
   if (request.route_id().empty()) {
     return absl::InvalidArgumentError(absl::StrCat(field, "route_id: empty"));
   }
@@ -126,8 +130,12 @@ absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(const v1::Localize
       return s;
     }
   }
-  return LocalizeFamily(*route, headings, request.top_k(), ctx_->options.localize_candidates,
-                        ctx_->options.default_thresholds, ctx_->options.rank_by);
+  auto response = LocalizeFamily(*route, headings, request.top_k(),
+                                 ctx_->options.localize_candidates,
+                                 ctx_->options.default_thresholds, ctx_->options.rank_by);
+  if (route_out) *route_out = route;
+  if (headings_out) *headings_out = std::move(headings);
+  return response;
 }
 
 grpc::Status MapServiceImpl::LocalizeScan(grpc::ServerContext* context,
@@ -154,11 +162,23 @@ grpc::Status MapServiceImpl::LocalizeStream(
   }
   v1::LocalizeRequest request;
   uint64_t sequence = 0;
+  StreamTrackerOptions tracking;
+  tracking.rank_by = ctx_->options.rank_by;
+  tracking.accept_confidence = ctx_->options.stream_accept_confidence;
+  StreamTracker tracker(sequences_.get(), tracking);
   while (stream->Read(&request)) {
     CallRecorder message(ctx_->metrics, "MapService/LocalizeStream.message");
     // A bad message ends the stream with its status (naming the message), after the
     // responses to every earlier message have been written.
-    auto result = Localize(request, CallDeadline(*context), absl::StrCat("requests[", sequence, "]."));
+    const std::string field = absl::StrCat("requests[", sequence, "].");
+    std::shared_ptr<const RouteSnapshot> route;
+    std::vector<v1::Embedding> headings;
+    auto result = Localize(request, CallDeadline(*context), field, &route, &headings);
+    if (result.ok() && ctx_->options.stream_sequence) {
+      if (absl::Status s = tracker.Track(request, *route, headings, field, &*result); !s.ok()) {
+        result = s;
+      }
+    }
     if (!result.ok()) {
       message.Done(ToGrpcStatus(result.status()));
       return recorder.Done(ToGrpcStatus(result.status()));

@@ -8,13 +8,17 @@
 
 #include "absl/status/statusor.h"
 #include "radarplace/v1/map.grpc.pb.h"
+#include <memory>
+#include <vector>
+
+#include "server/route_sequence.h"
 #include "server/service_context.h"
 
 namespace radarplace::server {
 
 class MapServiceImpl final : public v1::MapService::Service {
  public:
-  explicit MapServiceImpl(const ServiceContext* context) : ctx_(context) {}
+  explicit MapServiceImpl(const ServiceContext* context);
 
   grpc::Status UploadTeachRun(grpc::ServerContext* context,
                               grpc::ServerReader<v1::UploadTeachRunRequest>* reader,
@@ -33,11 +37,17 @@ class MapServiceImpl final : public v1::MapService::Service {
 
  private:
   // Validation, embedding and search for one request; `field` prefixes error messages.
-  absl::StatusOr<v1::LocalizeResponse> Localize(const v1::LocalizeRequest& request,
-                                                absl::Time deadline, const std::string& field) const;
+  // `route` and `headings` (may be null) receive the snapshot searched and the query's
+  // families, as driven first.
+  absl::StatusOr<v1::LocalizeResponse> Localize(
+      const v1::LocalizeRequest& request, absl::Time deadline, const std::string& field,
+      std::shared_ptr<const RouteSnapshot>* route = nullptr,
+      std::vector<v1::Embedding>* headings = nullptr) const;
   grpc::Status Admit(const grpc::ServerContext& context, Role role, const char* what) const;
 
   const ServiceContext* ctx_;
+  // Per route version, what streams' sequence filters share (built on first use).
+  std::unique_ptr<RouteSequences> sequences_;
 };
 
 }  // namespace radarplace::server

@@ -73,6 +73,10 @@ absl::Status CheckOptions(const ServerOptions& o) {
         "--model-dir: required (the embedding service, or a map service without "
         "--embedding-target, runs the model here)");
   }
+  if (!(o.stream_accept_confidence >= 0 && o.stream_accept_confidence <= 1)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--stream-accept-confidence: expected 0..1, got ", o.stream_accept_confidence));
+  }
   if (o.localize_candidates < 1) {
     return absl::InvalidArgumentError(
         absl::StrCat("--localize-candidates: expected >= 1, got ", o.localize_candidates));

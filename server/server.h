@@ -67,6 +67,11 @@ struct ServerOptions {
   // calibration use the best candidate of this order either way.
   place::Rerank rank_by = place::Rerank::kKl;
   DefaultThresholds default_thresholds;
+  // Streams: a sequence filter per stream (docs/sequence.md) gives each response an
+  // estimate, and `accepted` means tracking with at least this confidence. false:
+  // streams answer scan by scan, as LocalizeScan does.
+  bool stream_sequence = true;
+  double stream_accept_confidence = 0.9;
   // A calibrated route ignores places closer than this in time to the held-out place.
   int64_t calibration_exclusion_us = 10'000'000;
 

@@ -50,7 +50,17 @@ void WriteCsv(std::ofstream& out, size_t index, const radar::Foray& foray, const
   }
   std::string reason = r.reason();
   for (char& ch : reason) if (ch == ',' || ch == '\n') ch = ';';
-  out << ',' << reason << '\n';
+  out << ',' << reason << ',';
+  if (r.has_estimate()) {
+    const auto& e = r.estimate();
+    out << e.place_index() << ','
+        << absl::StrFormat("%.3f,%.3f,%.4f,", e.pose().x_m(), e.pose().y_m(), e.confidence())
+        << v1::TrackState_Name(e.state()) << ','
+        << (e.direction() == v1::TRACK_DIRECTION_AGAINST ? "against" : "with");
+  } else {
+    out << ",,,,,";
+  }
+  out << '\n';
 }
 
 }  // namespace
@@ -198,8 +208,12 @@ int RunLocalize(const std::vector<std::string>& args) {
   if (!csv) return Fail(absl::PermissionDeniedError(parser.Get("out") + ": cannot write"));
   csv << "query_index,query_timestamp_us,accepted,place_index,run_name,teach_timestamp_us,"
          "teach_x_m,teach_y_m,teach_yaw_rad,kl_divergence,cosine_distance,query_uncertainty,"
-         "latency_ms,query_x_m,query_y_m,query_yaw_rad,distance_m,reason\n";
+         "latency_ms,query_x_m,query_y_m,query_yaw_rad,distance_m,reason,estimate_place_index,"
+         "estimate_x_m,estimate_y_m,estimate_confidence,estimate_state,estimate_direction\n";
   std::vector<QueryOutcome> outcomes;
+  // The stream's sequence estimates (when the server sent them), scored the same way.
+  std::vector<QueryOutcome> estimates;
+  bool have_estimates = false;
   for (size_t k = 0; k < rows.size(); ++k) {
     if (!rows[k].done) continue;
     WriteCsv(csv, indices[k], *foray, rows[k]);
@@ -211,7 +225,15 @@ int RunLocalize(const std::vector<std::string>& args) {
         const auto& p = rows[k].response.candidates(0).pose();
         o.best = radar::Pose2D{p.x_m(), p.y_m(), p.yaw_rad()};
       }
+      QueryOutcome e = o;
+      if (rows[k].response.has_estimate()) {
+        have_estimates = true;
+        const auto& p = rows[k].response.estimate().pose();
+        e.best = radar::Pose2D{p.x_m(), p.y_m(), p.yaw_rad()};
+        o.accepted = false;  // acceptance belongs to the estimate on a tracked stream
+      }
       outcomes.push_back(o);
+      estimates.push_back(e);
     }
   }
   csv.close();
@@ -225,10 +247,16 @@ int RunLocalize(const std::vector<std::string>& args) {
               done ? static_cast<double>(bytes_sent) / done : 0.0,
               done ? static_cast<double>(bytes_received) / done : 0.0,
               PreparationName((*preparer)->preparation()));
-  RecallSummary recall;
+  RecallSummary recall, sequence_recall;
   if (!outcomes.empty()) {
     recall = SummarizeRecall(outcomes, map_poses);
-    std::printf("%s\n", FormatRecall(recall).c_str());
+    if (have_estimates) {
+      sequence_recall = SummarizeRecall(estimates, map_poses);
+      std::printf("single scan  %s\n", FormatRecall(recall, false).c_str());
+      std::printf("sequence     %s\n", FormatRecall(sequence_recall).c_str());
+    } else {
+      std::printf("%s\n", FormatRecall(recall).c_str());
+    }
   } else {
     std::printf("no ground truth in %s: Recall@1 not computed\n", parser.Get("foray").c_str());
   }
@@ -249,8 +277,16 @@ int RunLocalize(const std::vector<std::string>& args) {
                           {"rev", recall.rev.recall()}};
       j["eligible"] = {{"all", recall.all.eligible}, {"rpt", recall.rpt.eligible},
                        {"rev", recall.rev.eligible}};
-      j["acceptance_rate"] = recall.acceptance_rate();
       j["exact_denominators"] = recall.exact_denominators;
+      const RecallSummary& accepting = have_estimates ? sequence_recall : recall;
+      j["acceptance_rate"] = accepting.acceptance_rate();
+      j["accepted_precision"] =
+          accepting.accepted ? static_cast<double>(accepting.accepted_correct) / accepting.accepted : 0.0;
+      if (have_estimates) {
+        j["sequence_recall_at_1"] = {{"all", sequence_recall.all.recall()},
+                                     {"rpt", sequence_recall.rpt.recall()},
+                                     {"rev", sequence_recall.rev.recall()}};
+      }
     }
     std::ofstream(parser.Get("summary-json")) << j.dump(2) << "\n";
   }

@@ -218,6 +218,44 @@ absl::StatusOr<std::vector<Candidate>> RouteIndex::Search(const float* mean,
   return result;
 }
 
+absl::Status RouteIndex::Distances(const float* mean, const float* variance,
+                                   const std::vector<int64_t>& ids, Rerank rerank,
+                                   std::vector<float>* out) const {
+  const int d = impl_->dim;
+  if (rerank == Rerank::kKl && variance == nullptr) {
+    return absl::InvalidArgumentError("route distances: KL needs the query variance");
+  }
+  if (auto s = CheckFamily(mean, variance, d, "route distances: query "); !s.ok()) return s;
+  double nn = 0;
+  for (int k = 0; k < d; ++k) nn += double(mean[k]) * mean[k];
+  const float inv_norm = static_cast<float>(1.0 / std::sqrt(nn));
+  double query_log_sum = 0;
+  if (rerank == Rerank::kKl) {
+    for (int j = 0; j < d; ++j) {
+      query_log_sum += std::log(double(std::max(variance[j], impl_->options.variance_floor)));
+    }
+  }
+  std::shared_lock lock(impl_->mutex);
+  const int64_t n = static_cast<int64_t>(impl_->norms.size());
+  std::vector<float> raw(d);
+  out->resize(ids.size());
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const int64_t id = ids[i];
+    if (id < 0 || id >= n) {
+      return absl::OutOfRangeError(absl::StrCat("route distances: place ", id, " not in [0, ", n, ")"));
+    }
+    if (rerank == Rerank::kKl) {
+      (*out)[i] = impl_->Kl(mean, variance, query_log_sum, id, raw.data());
+    } else {
+      const float* unit = impl_->faiss_index.get_xb() + id * d;
+      float dot = 0;
+      for (int k = 0; k < d; ++k) dot += unit[k] * mean[k];
+      (*out)[i] = 1.0f - dot * inv_norm;
+    }
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<Place> RouteIndex::GetPlace(int64_t id) const {
   std::shared_lock lock(impl_->mutex);
   const int64_t n = static_cast<int64_t>(impl_->norms.size());

@@ -88,6 +88,12 @@ class RouteIndex {
   absl::StatusOr<std::vector<Candidate>> Search(const float* mean, const float* variance,
                                                 const SearchOptions& options = {}) const;
 
+  // The distances Search reports (KL(query ‖ place) or 1 − cosine) from a query family
+  // to the places `ids`, in that order, without a search: what a sequence filter asks
+  // for the places near its hypotheses. OUT_OF_RANGE for an id outside the index.
+  absl::Status Distances(const float* mean, const float* variance, const std::vector<int64_t>& ids,
+                         Rerank rerank, std::vector<float>* out) const;
+
   // A copy of place `id` (bounds-checked).
   absl::StatusOr<Place> GetPlace(int64_t id) const;
 
