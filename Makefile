@@ -9,7 +9,7 @@ CMAKE_FLAGS ?=
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: deps configure build test demo bench image clean
+.PHONY: deps configure build test demo bench fuzz image clean
 
 deps:
 	bash scripts/install-deps
@@ -25,6 +25,9 @@ test: build
 
 demo: build
 	bash scripts/demo
+
+fuzz:
+	bash scripts/fuzz
 
 bench: build
 	bash scripts/bench

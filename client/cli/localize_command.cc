@@ -1,5 +1,6 @@
 // radarplace-client localize: every scan of a foray against a route, as a vehicle
 // would send them (unary calls, or one LocalizeStream with a bounded window).
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -228,8 +229,12 @@ int RunLocalize(const std::vector<std::string>& args) {
       QueryOutcome e = o;
       if (rows[k].response.has_estimate()) {
         have_estimates = true;
-        const auto& p = rows[k].response.estimate().pose();
-        e.best = radar::Pose2D{p.x_m(), p.y_m(), p.yaw_rad()};
+        // Scored like a candidate, by the place's teach pose: the estimate's yaw is turned
+        // by pi when the vehicle drives against the teach run.
+        const auto& estimate = rows[k].response.estimate();
+        const auto& p = estimate.pose();
+        const double turn = estimate.direction() == v1::TRACK_DIRECTION_AGAINST ? M_PI : 0.0;
+        e.best = radar::Pose2D{p.x_m(), p.y_m(), std::remainder(p.yaw_rad() - turn, 2 * M_PI)};
         o.accepted = false;  // acceptance belongs to the estimate on a tracked stream
       }
       outcomes.push_back(o);

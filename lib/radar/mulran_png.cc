@@ -7,9 +7,10 @@
 
 namespace radarplace::radar {
 
-absl::StatusOr<PolarScan> ReadMulRanScan(const std::string& path, int64_t timestamp_us) {
-  absl::StatusOr<internal::GreyImage> image = internal::ReadGreyPng(path);
-  if (!image.ok()) return image.status();
+namespace {
+
+absl::StatusOr<PolarScan> FromMulRanImage(const internal::GreyImage* image, int64_t timestamp_us,
+                                          const std::string& path) {
   // Transposed layout: image rows are range bins, image columns are azimuths.
   const int bins = image->rows;
   const int azimuths = image->cols;
@@ -25,6 +26,21 @@ absl::StatusOr<PolarScan> ReadMulRanScan(const std::string& path, int64_t timest
     for (int a = 0; a < azimuths; ++a) scan.row(a)[b] = image_row[a];
   }
   return scan;
+}
+
+}  // namespace
+
+absl::StatusOr<PolarScan> ReadMulRanScan(const std::string& path, int64_t timestamp_us) {
+  absl::StatusOr<internal::GreyImage> image = internal::ReadGreyPng(path);
+  if (!image.ok()) return image.status();
+  return FromMulRanImage(&*image, timestamp_us, path);
+}
+
+absl::StatusOr<PolarScan> DecodeMulRanPng(const std::string& png_bytes, int64_t timestamp_us,
+                                          const std::string& what) {
+  absl::StatusOr<internal::GreyImage> image = internal::DecodeGreyPng(png_bytes, what);
+  if (!image.ok()) return image.status();
+  return FromMulRanImage(&*image, timestamp_us, what);
 }
 
 }  // namespace radarplace::radar

@@ -13,5 +13,8 @@
 namespace radarplace::radar {
 
 absl::StatusOr<PolarScan> ReadMulRanScan(const std::string& path, int64_t timestamp_us);
+// The same from a PNG's encoded bytes in memory; `what` names them in errors.
+absl::StatusOr<PolarScan> DecodeMulRanPng(const std::string& png_bytes, int64_t timestamp_us,
+                                          const std::string& what);
 
 }  // namespace radarplace::radar

@@ -74,6 +74,13 @@ absl::StatusOr<PolarScan> ReadOxfordScan(const std::string& path, int64_t timest
   return DecodeOxfordRows(image->pixels.data(), image->rows, image->cols, timestamp_us, path);
 }
 
+absl::StatusOr<PolarScan> DecodeOxfordPng(const std::string& png_bytes, int64_t timestamp_us,
+                                          const std::string& what) {
+  absl::StatusOr<internal::GreyImage> image = internal::DecodeGreyPng(png_bytes, what);
+  if (!image.ok()) return image.status();
+  return DecodeOxfordRows(image->pixels.data(), image->rows, image->cols, timestamp_us, what);
+}
+
 absl::Status WriteOxfordScan(const std::string& path, const PolarScan& scan) {
   if (absl::Status valid = scan.Validate(); !valid.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(path, ": not written: ", valid.message()));

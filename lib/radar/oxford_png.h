@@ -17,6 +17,10 @@ namespace radarplace::radar {
 // what was expected (size, depth, channels).
 absl::StatusOr<PolarScan> ReadOxfordScan(const std::string& path, int64_t timestamp_us = 0);
 
+// The same from a PNG's encoded bytes in memory; `what` names them in errors.
+absl::StatusOr<PolarScan> DecodeOxfordPng(const std::string& png_bytes, int64_t timestamp_us,
+                                          const std::string& what);
+
 // Decodes an Oxford scan from an already-decoded grey image (rows × cols bytes).
 absl::StatusOr<PolarScan> DecodeOxfordRows(const uint8_t* pixels, int rows, int cols,
                                            int64_t timestamp_us, const std::string& what);

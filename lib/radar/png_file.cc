@@ -15,6 +15,32 @@
 
 namespace radarplace::radar::internal {
 
+namespace {
+
+// The grey image in `image` (already decoded), or why it is not one; `what` names it.
+absl::StatusOr<GreyImage> ToGreyImage(const cv::Mat& image, const std::string& what) {
+  if (image.empty()) {
+    return absl::DataLossError(
+        absl::StrCat(what, ": cannot decode image (not a PNG, or truncated)"));
+  }
+  if (image.depth() != CV_8U || image.channels() != 1) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        what, ": expected an 8-bit single-channel (grey) PNG, got ", image.channels(),
+        " channel(s) of ", image.elemSize1() * 8, "-bit samples"));
+  }
+  GreyImage out;
+  out.rows = image.rows;
+  out.cols = image.cols;
+  out.pixels.resize(static_cast<size_t>(image.rows) * image.cols);
+  for (int r = 0; r < image.rows; ++r) {
+    std::memcpy(out.pixels.data() + static_cast<size_t>(r) * image.cols, image.ptr<uint8_t>(r),
+                image.cols);
+  }
+  return out;
+}
+
+}  // namespace
+
 absl::StatusOr<GreyImage> ReadGreyPng(const std::string& path) {
   struct stat st;
   if (::stat(path.c_str(), &st) != 0) {
@@ -29,24 +55,20 @@ absl::StatusOr<GreyImage> ReadGreyPng(const std::string& path) {
   } catch (const cv::Exception& e) {
     return absl::DataLossError(absl::StrCat(path, ": cannot decode image: ", e.what()));
   }
-  if (image.empty()) {
-    return absl::DataLossError(
-        absl::StrCat(path, ": cannot decode image (not a PNG, or truncated)"));
+  return ToGreyImage(image, path);
+}
+
+absl::StatusOr<GreyImage> DecodeGreyPng(const std::string& bytes, const std::string& what) {
+  if (bytes.empty()) return absl::DataLossError(absl::StrCat(what, ": empty"));
+  cv::Mat image;
+  try {
+    const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8UC1,
+                         const_cast<char*>(bytes.data()));
+    image = cv::imdecode(buffer, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    return absl::DataLossError(absl::StrCat(what, ": cannot decode image: ", e.what()));
   }
-  if (image.depth() != CV_8U || image.channels() != 1) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        path, ": expected an 8-bit single-channel (grey) PNG, got ", image.channels(),
-        " channel(s) of ", image.elemSize1() * 8, "-bit samples"));
-  }
-  GreyImage out;
-  out.rows = image.rows;
-  out.cols = image.cols;
-  out.pixels.resize(static_cast<size_t>(image.rows) * image.cols);
-  for (int r = 0; r < image.rows; ++r) {
-    std::memcpy(out.pixels.data() + static_cast<size_t>(r) * image.cols, image.ptr<uint8_t>(r),
-                image.cols);
-  }
-  return out;
+  return ToGreyImage(image, what);
 }
 
 namespace {

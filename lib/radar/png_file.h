@@ -34,6 +34,8 @@ struct GreyImage {
 // Reads `path` as an 8-bit grey PNG. Errors: NotFound when the file is missing,
 // DataLoss when it does not decode, InvalidArgument for another depth or channel count.
 absl::StatusOr<GreyImage> ReadGreyPng(const std::string& path);
+// The same from the encoded bytes in memory; `what` names them in errors.
+absl::StatusOr<GreyImage> DecodeGreyPng(const std::string& bytes, const std::string& what);
 
 // `compression` value selecting OpenCV's speed-tuned PNG settings (level 1, RLE, SUB filter).
 inline constexpr int kPngFastPreset = -1;

@@ -94,6 +94,28 @@ TEST(OxfordPngTest, WriteThenReadIsByteExact) {
   EXPECT_EQ(again->valid, scan->valid);
 }
 
+// The in-memory decoder (what the fuzz targets drive) reads exactly what the file
+// reader does, and names its input in errors.
+TEST(OxfordPngTest, DecodingBytesMatchesReadingTheFile) {
+  const std::string dir = MakeTempDir();
+  std::mt19937 rng(11);
+  PolarScan written = MakeEmptyScan(40, 120, 0.0432, 5'000'000);
+  for (auto& p : written.power) p = static_cast<uint8_t>(rng());
+  ASSERT_TRUE(WriteOxfordScan(dir + "/s.png", written).ok());
+  std::ifstream in(dir + "/s.png", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto from_file = ReadOxfordScan(dir + "/s.png", 5'000'000);
+  auto from_bytes = DecodeOxfordPng(bytes, 5'000'000, "upload.png");
+  ASSERT_TRUE(from_file.ok() && from_bytes.ok()) << from_bytes.status();
+  EXPECT_EQ(from_bytes->power, from_file->power);
+  EXPECT_EQ(from_bytes->azimuths_rad, from_file->azimuths_rad);
+  EXPECT_EQ(from_bytes->valid, from_file->valid);
+  auto bad = DecodeOxfordPng(bytes.substr(0, 30), 0, "upload.png");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("upload.png"), std::string::npos) << bad.status();
+  EXPECT_FALSE(DecodeOxfordPng("", 0, "empty.png").ok());
+}
+
 TEST(OxfordPngTest, EncoderCountsRoundTrip) {
   for (int c = 0; c < 5600; ++c) {
     ASSERT_EQ(EncoderCountForAngle(AngleForEncoderCount(static_cast<uint16_t>(c))), c);
