@@ -16,6 +16,7 @@ services:
     command:
       - --services=embedding
       - --listen=0.0.0.0:50051
+      - --allow-plaintext
       - --model-dir=/models
       - --tokens-file=/run/secrets/tokens
       - --metrics-address=0.0.0.0:9090
@@ -34,6 +35,7 @@ services:
     command: &map-command
       - --services=map
       - --listen=0.0.0.0:50051
+      - --allow-plaintext
       - --data-dir=/var/lib/radarplace
       - --embedding-target=embedding:50051
       - --embedding-target-token=${RADARPLACE_EMBEDDING_TOKEN:?set it to an operator token from tokens.txt}

@@ -51,6 +51,8 @@ ArgParser MakeParser() {
               "(of the means)", "kl")
       .Option("stream-accept-confidence", "C",
               "streams accept an estimate tracking with at least this confidence (0..1)", "0.9")
+      .Flag("allow-plaintext", "serve without TLS on a non-loopback address (an encrypting "
+                               "network in front; tokens otherwise travel in clear)")
       .Flag("no-stream-sequence", "streams answer scan by scan (no sequence filter)")
       .Option("max-kl", "X", "default acceptance limit on the best KL (0 = none)", "0")
       .Option("max-uncertainty", "X", "default limit on the query's mean variance (0 = none)", "0")
@@ -159,6 +161,7 @@ int main(int argc, char** argv) {
   }
   o.stream_accept_confidence = *accept_confidence;
   o.stream_sequence = !parser.GetBool("no-stream-sequence");
+  o.allow_plaintext = parser.GetBool("allow-plaintext");
   o.default_thresholds.max_kl = *max_kl;
   o.default_thresholds.max_uncertainty = *max_uncertainty;
   o.calibration_exclusion_us = static_cast<int64_t>(*exclusion * 1e6);

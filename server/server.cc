@@ -164,6 +164,11 @@ absl::StatusOr<std::unique_ptr<Server>> StartServer(ServerOptions options) {
   const std::string host = HostOf(options.listen_address);
   const bool loopback = IsLoopback(host);
   const bool tls = !options.tls_cert_file.empty();
+  if (!tls && !loopback && !options.allow_plaintext) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "--listen ", options.listen_address,
+        ": plaintext on a non-loopback address needs --allow-plaintext (or --tls-cert/--tls-key)"));
+  }
   if (!options.tokens_file.empty()) {
     auto tokens = TokenTable::Load(options.tokens_file);
     if (!tokens.ok()) return tokens.status();

@@ -86,6 +86,10 @@ struct ServerOptions {
   // TLS: both or neither. PEM files.
   std::string tls_cert_file;
   std::string tls_key_file;
+  // Plaintext (no TLS) on a non-loopback address is refused unless this is set, even
+  // with tokens: they would travel unencrypted. For deployments whose network already
+  // encrypts (a service mesh, a TLS-terminating proxy).
+  bool allow_plaintext = false;
   // Bearer tokens with roles, one "<token> <role> [name]" per line, '#' comments.
   // Roles: vehicle (embed, localize, read routes), operator (also upload, delete).
   // Empty: no authentication, allowed only on a loopback listen address.

@@ -63,6 +63,7 @@ spec:
           args:
             - --services=embedding
             - --listen=0.0.0.0:50051
+            - --allow-plaintext
             - --model-dir=/models
             - --tokens-file=/etc/radarplace/tokens/tokens.txt
             - --metrics-address=0.0.0.0:9090

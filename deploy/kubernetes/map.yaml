@@ -64,6 +64,7 @@ spec:
           args:
             - --services=map
             - --listen=0.0.0.0:50051
+            - --allow-plaintext
             - --data-dir=/var/lib/radarplace
             - --embedding-target=dns:///radarplace-embedding.radarplace.svc.cluster.local:50051
             - --embedding-target-token=$(EMBEDDING_TOKEN)

@@ -77,12 +77,21 @@ TEST(AuthRolesTest, PlaintextWithoutTokensOnlyOnLoopback) {
   options.listen_address = "0.0.0.0:0";
   options.embedder = std::make_shared<FakeEmbedder>();
   options.map_service = false;
+  options.allow_plaintext = true;
   auto refused = StartServer(options);
   ASSERT_FALSE(refused.ok());
   EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_NE(refused.status().message().find("loopback"), std::string::npos);
 
-  options.tokens_file = WriteTokens();  // with tokens, any address is allowed
+  // With tokens, plaintext may leave loopback only when asked for explicitly.
+  options.tokens_file = WriteTokens();
+  options.allow_plaintext = false;
+  auto unasked = StartServer(options);
+  ASSERT_FALSE(unasked.ok());
+  EXPECT_EQ(unasked.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(unasked.status().message().find("--allow-plaintext"), std::string::npos)
+      << unasked.status();
+  options.allow_plaintext = true;
   auto with_tokens = StartServer(options);
   ASSERT_TRUE(with_tokens.ok()) << with_tokens.status();
   (*with_tokens)->Shutdown();
