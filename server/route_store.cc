@@ -6,7 +6,9 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <cstdlib>
 #include <system_error>
+#include <thread>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/escaping.h"
@@ -76,6 +78,18 @@ v1::TeachRunInfo DescribeRun(const std::string& name, const std::vector<place::P
 // A deep copy of an index (snapshots are immutable, so a new version starts from one).
 absl::StatusOr<place::RouteIndex> CopyIndex(const place::RouteIndex& index) {
   return place::RouteIndex::Deserialize(index.Serialize(), index.options());
+}
+
+// Test failpoint: RADARPLACE_TEST_COMMIT_DELAY_MS holds every commit this long between
+// its version folder being in place and CURRENT naming it, so a crash test can kill the
+// server inside the commit window. Unset (always, outside tests): no delay.
+void CommitWindowFailpoint() {
+  static const int delay_ms = [] {
+    const char* v = std::getenv("RADARPLACE_TEST_COMMIT_DELAY_MS");
+    int ms = 0;
+    return v != nullptr && absl::SimpleAtoi(v, &ms) && ms > 0 ? ms : 0;
+  }();
+  if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
 }
 
 }  // namespace
@@ -315,6 +329,7 @@ absl::Status RouteStore::Persist(const RouteSnapshot& snapshot, const std::strin
   }
   renamed = true;
   if (absl::Status s = FsyncPath(dir.string()); !s.ok()) return clean_up(s);
+  CommitWindowFailpoint();
   // The commit point: CURRENT now names the new version.
   if (absl::Status s = WriteFileAtomically((dir / kCurrent).string(), version_name + "\n");
       !s.ok()) {

@@ -17,6 +17,16 @@ if(RADARPLACE_BUILD_TESTS)
   set_tests_properties(python_client_test PROPERTIES LABELS integration TIMEOUT 120)
 endif()
 
+# SIGKILL at random points of uploads, inside the commit window too (crash_test.py; the
+# 50-kill run docs/services.md reports is the same script with --kills 50).
+if(RADARPLACE_BUILD_TESTS)
+  add_test(NAME server_crash_test
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/crash_test.py
+                   --server $<TARGET_FILE:radarplace-server> --proto-dir ${PROJECT_SOURCE_DIR}/proto
+                   --model-dir ${PROJECT_SOURCE_DIR}/models/default --kills 5)
+  set_tests_properties(server_crash_test PROPERTIES LABELS integration TIMEOUT 300)
+endif()
+
 # The same server with a real model and simulated forays (made on first run, cached).
 # Only real_model_test.sh runs it, after making its fixtures.
 radarplace_test(server_real_model_test

@@ -119,6 +119,73 @@ TEST_F(StreamSequenceTest, AReplayedStreamGetsIdenticalEstimates) {
     EXPECT_EQ(first[k].accepted(), second[k].accepted()) << k;
   }
   EXPECT_EQ(first.back().estimate().direction(), v1::TRACK_DIRECTION_AGAINST);
+
+  // After a restart on the same data: the same estimates again.
+  TestServerOptions same;
+  same.data_dir = server_->data_dir();
+  server_.reset();
+  server_ = TestServer::Start(same);
+  ASSERT_NE(server_, nullptr);
+  std::vector<v1::LocalizeResponse> third;
+  ASSERT_TRUE(Stream(*server_, drive, &third).ok());
+  ASSERT_EQ(third.size(), first.size());
+  for (size_t k = 0; k < first.size(); ++k) {
+    EXPECT_EQ(third[k].estimate().place_index(), first[k].estimate().place_index()) << k;
+    EXPECT_EQ(third[k].estimate().confidence(), first[k].estimate().confidence()) << k;
+  }
+}
+
+// A stream spliced from two distant parts of the route (the vehicle is "kidnapped"
+// 140 m on) is re-found within 10 scans of the splice.
+TEST_F(StreamSequenceTest, AKidnappedStreamIsReFound) {
+  std::vector<v1::LocalizeRequest> drive;
+  for (int k = 0; k < 30; ++k) drive.push_back(Drive("line", 20 + k, k));
+  for (int k = 0; k < 30; ++k) drive.push_back(Drive("line", 120 + k, 30 + k));
+  std::vector<v1::LocalizeResponse> responses;
+  ASSERT_TRUE(Stream(*server_, drive, &responses).ok());
+  ASSERT_EQ(responses.size(), drive.size());
+  ASSERT_LE(std::fabs(responses[29].estimate().pose().x_m() - kSpacingM * 49), 10.0);
+  int first_found = -1;
+  for (int k = 30; k < 60; ++k) {
+    const auto& e = responses[k].estimate();
+    if (e.state() == v1::TRACK_STATE_TRACKING &&
+        std::fabs(e.pose().x_m() - kSpacingM * (120 + k - 30)) <= 10.0) {
+      first_found = k - 30;
+      break;
+    }
+  }
+  ASSERT_GE(first_found, 0) << "never re-found";
+  EXPECT_LE(first_found, 10);
+  // The belief needs evidence against the old place before it lets go: the two scans
+  // right after the jump may still be accepted at the predicted old position (measured:
+  // exactly those two). From the third on, nothing wrong is accepted.
+  for (int k = 33; k < 60; ++k) {
+    if (!responses[k].accepted()) continue;
+    EXPECT_LE(std::fabs(responses[k].estimate().pose().x_m() - kSpacingM * (120 + k - 30)), 10.0)
+        << k;
+  }
+}
+
+// A stream that turns round mid-way (drives the line forward, then back) keeps being
+// tracked through the turn, in the new direction.
+TEST_F(StreamSequenceTest, TracksThroughAUTurn) {
+  std::vector<v1::LocalizeRequest> drive;
+  for (int k = 0; k < 30; ++k) drive.push_back(Drive("line", 50 + k, k));
+  for (int k = 0; k < 30; ++k) drive.push_back(Drive("line", 79 - k, 30 + k));
+  std::vector<v1::LocalizeResponse> responses;
+  ASSERT_TRUE(Stream(*server_, drive, &responses).ok());
+  ASSERT_EQ(responses.size(), drive.size());
+  int tracked_after_turn = 0;
+  for (size_t k = 40; k < responses.size(); ++k) {
+    const double truth = kSpacingM * (79 - static_cast<int>(k - 30));
+    const auto& e = responses[k].estimate();
+    if (e.state() == v1::TRACK_STATE_TRACKING && std::fabs(e.pose().x_m() - truth) <= 10.0) {
+      ++tracked_after_turn;
+    }
+  }
+  EXPECT_GE(tracked_after_turn, 16) << "of the 20 scans from 10 after the turn";
+  EXPECT_EQ(responses[29].estimate().direction(), v1::TRACK_DIRECTION_WITH);
+  EXPECT_EQ(responses.back().estimate().direction(), v1::TRACK_DIRECTION_AGAINST);
 }
 
 TEST_F(StreamSequenceTest, BadOdometryAndAnotherRouteEndTheStreamNamingTheField) {
