@@ -17,6 +17,15 @@ namespace radarplace::radar::internal {
 
 namespace {
 
+// OpenCV picks a decoder by the content, not the name: bytes that look like DICOM,
+// JPEG 2000 or TIFF reach those codecs, and one of them (gdcm) aborts the process on
+// malformed input. Only PNG is a radar format, so nothing else is handed to OpenCV.
+constexpr unsigned char kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+
+bool HasPngSignature(const char* bytes, size_t size) {
+  return size >= sizeof(kPngSignature) && std::memcmp(bytes, kPngSignature, sizeof(kPngSignature)) == 0;
+}
+
 // The grey image in `image` (already decoded), or why it is not one; `what` names it.
 absl::StatusOr<GreyImage> ToGreyImage(const cv::Mat& image, const std::string& what) {
   if (image.empty()) {
@@ -49,6 +58,15 @@ absl::StatusOr<GreyImage> ReadGreyPng(const std::string& path) {
   if (!S_ISREG(st.st_mode)) {
     return absl::InvalidArgumentError(absl::StrCat(path, ": not a regular file"));
   }
+  {
+    char head[sizeof(kPngSignature)] = {};
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    const size_t got = f != nullptr ? std::fread(head, 1, sizeof(head), f) : 0;
+    if (f != nullptr) std::fclose(f);
+    if (!HasPngSignature(head, got)) {
+      return absl::DataLossError(absl::StrCat(path, ": not a PNG (no PNG signature)"));
+    }
+  }
   cv::Mat image;
   try {
     image = cv::imread(path, cv::IMREAD_UNCHANGED);
@@ -59,7 +77,9 @@ absl::StatusOr<GreyImage> ReadGreyPng(const std::string& path) {
 }
 
 absl::StatusOr<GreyImage> DecodeGreyPng(const std::string& bytes, const std::string& what) {
-  if (bytes.empty()) return absl::DataLossError(absl::StrCat(what, ": empty"));
+  if (!HasPngSignature(bytes.data(), bytes.size())) {
+    return absl::DataLossError(absl::StrCat(what, ": not a PNG (no PNG signature)"));
+  }
   cv::Mat image;
   try {
     const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8UC1,

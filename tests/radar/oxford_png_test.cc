@@ -116,6 +116,25 @@ TEST(OxfordPngTest, DecodingBytesMatchesReadingTheFile) {
   EXPECT_FALSE(DecodeOxfordPng("", 0, "empty.png").ok());
 }
 
+// Found by fuzz/oxford_png_fuzzer: bytes ending in "DICM" made OpenCV hand them to its
+// DICOM codec, which aborted the process. Anything without the PNG signature is now
+// refused before OpenCV sees it, from memory and from a file alike.
+TEST(OxfordPngTest, NonPngBytesNeverReachOtherCodecs) {
+  std::ifstream in(std::string(RADARPLACE_SOURCE_DIR) + "/tests/radar/data/dicom_lookalike.bin",
+                   std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 100u);
+  auto decoded = DecodeOxfordPng(bytes, 0, "upload.png");
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(decoded.status().message().find("not a PNG"), std::string::npos) << decoded.status();
+  const std::string dir = MakeTempDir();
+  std::ofstream(dir + "/scan.png", std::ios::binary) << bytes;
+  auto read = ReadOxfordScan(dir + "/scan.png");
+  ASSERT_FALSE(read.ok());
+  EXPECT_NE(read.status().message().find("scan.png"), std::string::npos) << read.status();
+}
+
 TEST(OxfordPngTest, EncoderCountsRoundTrip) {
   for (int c = 0; c < 5600; ++c) {
     ASSERT_EQ(EncoderCountForAngle(AngleForEncoderCount(static_cast<uint16_t>(c))), c);
