@@ -244,6 +244,10 @@ grpc::Status MapServiceImpl::UploadTeachRun(grpc::ServerContext* context,
 
   std::vector<v1::TeachPlace> held;                  // owns the pending places
   held.reserve(kUploadEmbedGroup);
+  // A group is also kept under the message limit: with a remote embedding service the
+  // group travels as one EmbedRequest (16 cropped Oxford scans are ~13 MB).
+  const size_t group_bytes = static_cast<size_t>(ctx_->options.max_message_bytes) / 2;
+  size_t held_bytes = 0;
   int64_t last_timestamp = std::numeric_limits<int64_t>::min();
   size_t index = 0;
 
@@ -284,6 +288,7 @@ grpc::Status MapServiceImpl::UploadTeachRun(grpc::ServerContext* context,
       }
     }
     held.clear();
+    held_bytes = 0;
     return absl::OkStatus();
   };
 
@@ -315,6 +320,11 @@ grpc::Status MapServiceImpl::UploadTeachRun(grpc::ServerContext* context,
               absl::StrCat(field, ".scan: this server has no embedding model; send embeddings"));
           break;
         }
+        if (!held.empty() && held_bytes + place->scan().ByteSizeLong() > group_bytes) {
+          status = flush();
+          if (!status.ok()) break;
+        }
+        held_bytes += place->scan().ByteSizeLong();
         held.push_back(std::move(*place));
         ++index;
         if (held.size() >= kUploadEmbedGroup) status = flush();

@@ -379,5 +379,46 @@ TEST(ServerFlowTest, MapServerEmbedsThroughARemoteEmbeddingService) {
             grpc::StatusCode::UNIMPLEMENTED);
 }
 
+// Oxford-sized scans (400 azimuths cropped to the 2,100 bins the model reads, ~840 kB
+// each) through a remote embedding service: the upload's embedding groups must stay
+// under the 8 MiB message limit (16 such scans would not).
+TEST(ServerFlowTest, RemoteEmbeddingGroupsStayUnderTheMessageLimit) {
+  TestServerOptions embed_only;
+  embed_only.map_service = false;
+  auto embedder = TestServer::Start(embed_only);
+  ASSERT_NE(embedder, nullptr);
+  TestServerOptions map_only;
+  map_only.embedding_service = false;
+  map_only.embedding_target = embedder->target();
+  auto mapper = TestServer::Start(map_only);
+  ASSERT_NE(mapper, nullptr);
+  auto context = Context();
+  v1::UploadTeachRunResponse response;
+  auto writer = mapper->map().UploadTeachRun(context.get(), &response);
+  v1::UploadTeachRunRequest header;
+  header.mutable_header()->set_route_id("oxford-sized");
+  header.mutable_header()->set_run_name("r");
+  writer->Write(header);
+  constexpr int kAzimuths = 400, kBins = 2100, kPlaces = 20;
+  for (int i = 0; i < kPlaces; ++i) {
+    v1::UploadTeachRunRequest m;
+    m.mutable_place()->mutable_pose()->set_x_m(5.0 * i);
+    v1::PolarScan* polar = m.mutable_place()->mutable_scan()->mutable_polar();
+    polar->set_timestamp_us(PlaceTime(i));
+    polar->set_num_azimuths(kAzimuths);
+    polar->set_num_bins(kBins);
+    polar->set_range_resolution_m(0.0432);
+    std::string power(static_cast<size_t>(kAzimuths) * kBins, '\0');
+    for (size_t k = 0; k < power.size(); k += 997) power[k] = static_cast<char>(100 + (k + i) % 150);
+    polar->set_power(power);
+    ASSERT_TRUE(writer->Write(m));
+  }
+  writer->WritesDone();
+  grpc::Status status = writer->Finish();
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(response.route().num_places(), static_cast<uint64_t>(kPlaces));
+  EXPECT_EQ(embedder->embedder().images(), kPlaces);
+}
+
 }  // namespace
 }  // namespace radarplace::server::testing
