@@ -58,9 +58,18 @@ void LocalizeSession::ReadLoop() {
 }
 
 absl::Status LocalizeSession::Send(const v1::Scan& scan) {
+  return SendRequest(scan, nullptr);
+}
+
+absl::Status LocalizeSession::Send(const v1::Scan& scan, const v1::Odometry& odometry) {
+  return SendRequest(scan, &odometry);
+}
+
+absl::Status LocalizeSession::SendRequest(const v1::Scan& scan, const v1::Odometry* odometry) {
   v1::LocalizeRequest request;
   request.set_route_id(route_id_);
   *request.mutable_scan() = scan;
+  if (odometry != nullptr) *request.mutable_odometry() = *odometry;
   request.set_top_k(top_k_);
   request.set_samples(samples_);
   {

@@ -54,6 +54,9 @@ class LocalizeSession {
   // Sends one scan; blocks while `window` results are outstanding. Errors when the
   // stream has failed (the stream's status) or was finished.
   absl::Status Send(const v1::Scan& scan);
+  // The same with the vehicle's motion since its previous scan (the server's sequence
+  // filter uses it; see LocalizeRequest.odometry).
+  absl::Status Send(const v1::Scan& scan, const v1::Odometry& odometry);
   // The next result in send order; blocks until it arrives. OUT_OF_RANGE when every
   // sent scan's result has been received and the session is finished; the stream's
   // status when it failed.
@@ -66,6 +69,7 @@ class LocalizeSession {
 
  private:
   void ReadLoop();
+  absl::Status SendRequest(const v1::Scan& scan, const v1::Odometry* odometry);
 
   const Connection& connection_;
   std::string route_id_;

@@ -77,6 +77,8 @@ int RunLocalize(const std::vector<std::string>& args) {
       .Flag("stream", "one LocalizeStream session (a vehicle's way) instead of unary calls")
       .Option("window", "N", "scans in flight at most on the stream", "8")
       .Option("rate", "HZ", "send at most this many scans per second (a radar: 4; 0 = unpaced)", "0")
+      .Flag("odometry", "stream: send each scan's distance and heading change since the "
+                        "previous one, from the foray's ground truth (as a vehicle's odometry)")
       .Option("map-foray", "DIR", "the teach foray: exact rpt/rev denominators for Recall@1")
       .Option("top-k", "K", "candidates per scan", "5")
       .Option("samples", "T", "MC-dropout passes per query (0 = model default)", "0")
@@ -127,6 +129,11 @@ int RunLocalize(const std::vector<std::string>& args) {
   LatencyRecorder latency;
   uint64_t bytes_sent = 0, bytes_received = 0;
   const bool stream = parser.GetBool("stream");
+  const bool odometry = parser.GetBool("odometry");
+  if (odometry && !stream) return Fail(absl::InvalidArgumentError("--odometry: only with --stream"));
+  if (odometry && !foray->has_ground_truth()) {
+    return Fail(absl::InvalidArgumentError("--odometry: " + parser.Get("foray") + " has no ground truth to take it from"));
+  }
   std::fprintf(stderr, "localize: %zu scans of %s against route '%s' on %s (%s, sent as %s)\n",
                indices.size(), parser.Get("foray").c_str(), route.c_str(),
                (*client)->ShardFor(route).target().c_str(),
@@ -169,7 +176,19 @@ int RunLocalize(const std::vector<std::string>& args) {
       auto wire = (*preparer)->Prepare(*scan);
       if (!wire.ok()) { failure = wire.status(); break; }
       pace(k);
-      if (absl::Status sent = session->Send(*wire); !sent.ok()) failure = sent;
+      absl::Status sent;
+      if (odometry && k > 0 && foray->has_ground_truth()) {
+        const radar::Pose2D& a = foray->poses()[indices[k - 1]];
+        const radar::Pose2D& b = foray->poses()[indices[k]];
+        v1::Odometry motion;
+        motion.set_distance_m(radar::PlanarDistance(a, b));
+        motion.set_yaw_change_rad(std::remainder(b.yaw - a.yaw, 2 * M_PI));
+        motion.set_has_yaw_change(true);
+        sent = session->Send(*wire, motion);
+      } else {
+        sent = session->Send(*wire);
+      }
+      if (!sent.ok()) failure = sent;
     }
     absl::Status finished = session->Finish();
     receiver.join();
