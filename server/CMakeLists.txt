@@ -4,7 +4,7 @@
 radarplace_library(radarplace_server_lib
   SOURCES grpc_status.cc auth.cc metrics.cc metrics_http.cc embed_batcher.cc scan_decoder.cc
           embedding_core.cc embedding_source.cc embedding_service.cc durable_file.cc
-          calibration.cc route_store.cc localizer.cc route_sequence.cc stream_tracker.cc
+          calibration.cc route_store.cc route_store_load.cc localizer.cc route_sequence.cc stream_tracker.cc
           map_service.cc server.cc
   DEPS PUBLIC radarplace_proto radarplace_place radarplace_radar radarplace_model
               radarplace_sequence

@@ -34,6 +34,38 @@ absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& m
                             field + ".");
 }
 
+float RankDistance(const place::Candidate& c, place::Rerank rank_by) {
+  return rank_by == place::Rerank::kKl ? c.kl : c.cosine_distance;
+}
+
+absl::StatusOr<std::vector<HeadingCandidate>> SearchHeadings(
+    const place::RouteIndex& index, const std::vector<v1::Embedding>& headings,
+    const place::SearchOptions& search) {
+  std::vector<HeadingCandidate> merged;
+  for (const v1::Embedding& query : headings) {
+    auto found = index.Search(query.mean().data(), query.variance().data(), search);
+    if (!found.ok()) return found.status();
+    for (place::Candidate& c : *found) {
+      auto same = std::find_if(merged.begin(), merged.end(), [&](const HeadingCandidate& f) {
+        return f.candidate.place_id == c.place_id;
+      });
+      const float d = RankDistance(c, search.rerank);
+      if (same == merged.end()) {
+        merged.push_back({std::move(c), query.quarter_turns()});
+      } else if (d < RankDistance(same->candidate, search.rerank)) {  // ties: earlier heading
+        *same = {std::move(c), query.quarter_turns()};
+      }
+    }
+  }
+  std::sort(merged.begin(), merged.end(), [&](const HeadingCandidate& a, const HeadingCandidate& b) {
+    const float da = RankDistance(a.candidate, search.rerank);
+    const float db = RankDistance(b.candidate, search.rerank);
+    return da != db ? da < db : a.candidate.place_id < b.candidate.place_id;
+  });
+  if (merged.size() > static_cast<size_t>(search.top_k)) merged.resize(search.top_k);
+  return merged;
+}
+
 absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
                                                     const std::vector<v1::Embedding>& headings,
                                                     uint32_t top_k,
@@ -49,33 +81,8 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
   search.top_k = static_cast<int>(top_k);
   search.num_candidates = std::max(num_candidates, search.top_k);
   search.rerank = rank_by;
-  // Each place at its nearest heading (ties: the earlier heading, so as driven wins).
-  struct Found {
-    place::Candidate candidate;
-    uint32_t quarter_turns = 0;
-  };
-  std::vector<Found> merged;
-  const auto score = [rank_by](const place::Candidate& c) {
-    return rank_by == place::Rerank::kKl ? c.kl : c.cosine_distance;
-  };
-  for (const v1::Embedding& query : headings) {
-    auto found = route.index->Search(query.mean().data(), query.variance().data(), search);
-    if (!found.ok()) return found.status();
-    for (place::Candidate& c : *found) {
-      auto same = std::find_if(merged.begin(), merged.end(), [&](const Found& f) {
-        return f.candidate.place_id == c.place_id;
-      });
-      if (same == merged.end()) {
-        merged.push_back({std::move(c), query.quarter_turns()});
-      } else if (score(c) < score(same->candidate)) {
-        *same = {std::move(c), query.quarter_turns()};
-      }
-    }
-  }
-  std::stable_sort(merged.begin(), merged.end(), [&](const Found& a, const Found& b) {
-    return score(a.candidate) < score(b.candidate);
-  });
-  if (merged.size() > top_k) merged.resize(top_k);
+  auto merged = SearchHeadings(*route.index, headings, search);
+  if (!merged.ok()) return merged.status();
   const v1::Embedding& query = headings.front();
 
   v1::LocalizeResponse response;
@@ -85,8 +92,8 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
   const std::vector<float> variance(query.variance().begin(), query.variance().end());
   const double uncertainty = MeanVariance(variance);
   response.set_query_uncertainty(uncertainty);
-  for (size_t r = 0; r < merged.size(); ++r) {
-    const place::Candidate& c = merged[r].candidate;
+  for (size_t r = 0; r < merged->size(); ++r) {
+    const place::Candidate& c = (*merged)[r].candidate;
     v1::Candidate* out = response.add_candidates();
     out->set_rank(static_cast<uint32_t>(r));
     out->set_place_index(static_cast<uint64_t>(c.place_id));
@@ -97,7 +104,7 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
     out->mutable_pose()->set_yaw_rad(c.pose.yaw);
     out->set_kl_divergence(c.kl);
     out->set_cosine_distance(c.cosine_distance);
-    out->set_query_quarter_turns(merged[r].quarter_turns);
+    out->set_query_quarter_turns((*merged)[r].quarter_turns);
   }
 
   const v1::AcceptanceThresholds& own = route.info.thresholds();
@@ -107,10 +114,10 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
   response.mutable_thresholds()->set_max_kl(max_kl);
   response.mutable_thresholds()->set_max_uncertainty(max_uncertainty);
   std::string reason;
-  if (merged.empty()) {
+  if (merged->empty()) {
     reason = "route has no places";
-  } else if (max_kl > 0 && merged.front().candidate.kl > max_kl) {
-    reason = absl::StrFormat("kl %.4g > max_kl %.4g", merged.front().candidate.kl, max_kl);
+  } else if (max_kl > 0 && merged->front().candidate.kl > max_kl) {
+    reason = absl::StrFormat("kl %.4g > max_kl %.4g", merged->front().candidate.kl, max_kl);
   } else if (max_uncertainty > 0 && uncertainty > max_uncertainty) {
     reason = absl::StrFormat("uncertainty %.4g > max_uncertainty %.4g", uncertainty, max_uncertainty);
   }

@@ -28,6 +28,23 @@ inline constexpr uint32_t kMaxTopK = 100;
 absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& model_id, int dim,
                             const std::string& field);
 
+// One place found by a heading search, with the heading (clockwise quarter turns of
+// the query) at which it was nearest.
+struct HeadingCandidate {
+  place::Candidate candidate;
+  uint32_t quarter_turns = 0;
+};
+
+// The `rank_by` distance a candidate is ordered by (KL or cosine).
+float RankDistance(const place::Candidate& c, place::Rerank rank_by);
+
+// Searches `index` with each family of one scan (as driven first, then turned) and keeps
+// every place once, at its nearest heading (ties: the earlier heading); sorted by
+// search.rerank's distance (ties by place), at most search.top_k.
+absl::StatusOr<std::vector<HeadingCandidate>> SearchHeadings(
+    const place::RouteIndex& index, const std::vector<v1::Embedding>& headings,
+    const place::SearchOptions& search);
+
 // Searches `route` with validated families of one scan, the first as driven and any
 // others the same scan turned (heading search; each carries its quarter_turns). Each
 // place is kept at its nearest heading; candidates come in `rank_by` order and the

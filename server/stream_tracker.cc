@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "server/grpc_status.h"
+#include "server/localizer.h"
 
 namespace radarplace::server {
 namespace {
@@ -24,26 +25,14 @@ class HeadingsScorer : public sequence::PlaceScorer {
     search.top_k = std::max(1, k);
     search.num_candidates = std::max(search.top_k, 25);
     search.rerank = rank_by_;
-    std::vector<sequence::ScoredPlace> merged;
-    for (const v1::Embedding& e : headings_) {
-      auto found = index_.Search(e.mean().data(), e.variance().data(), search);
-      if (!found.ok()) return found.status();
-      for (const place::Candidate& c : *found) {
-        const float d = rank_by_ == place::Rerank::kKl ? c.kl : c.cosine_distance;
-        auto same = std::find_if(merged.begin(), merged.end(),
-                                 [&](const sequence::ScoredPlace& s) { return s.place == c.place_id; });
-        if (same == merged.end()) {
-          merged.push_back({c.place_id, d});
-        } else {
-          same->distance = std::min(same->distance, d);
-        }
-      }
+    auto found = SearchHeadings(index_, headings_, search);
+    if (!found.ok()) return found.status();
+    std::vector<sequence::ScoredPlace> nearest;
+    nearest.reserve(found->size());
+    for (const HeadingCandidate& c : *found) {
+      nearest.push_back({c.candidate.place_id, RankDistance(c.candidate, rank_by_)});
     }
-    std::sort(merged.begin(), merged.end(), [](const auto& a, const auto& b) {
-      return a.distance != b.distance ? a.distance < b.distance : a.place < b.place;
-    });
-    if (static_cast<int>(merged.size()) > k) merged.resize(std::max(0, k));
-    return merged;
+    return nearest;
   }
 
   absl::Status Score(const std::vector<int64_t>& places, std::vector<float>* out) override {

@@ -165,8 +165,7 @@ def main():
     server = Server(args.server, data_dir, log)
     server.start(map_pb2_grpc)
     runs = [("run-0", 1000)]
-    list(server.stub.UploadTeachRun(upload_requests("r", "run-0", 1000, False, 0), timeout=30)
-         for _ in [0])
+    server.stub.UploadTeachRun(upload_requests("r", "run-0", 1000, False, 0), timeout=30)
     errors = check_route(server.stub, runs, "initial")
     outcomes = {"old": 0, "new": 0}
     for kill in range(args.kills):

@@ -358,16 +358,22 @@ TEST(ServerFlowTest, LocalizingWhileATeachRunUploads) {
   EXPECT_EQ(max_seen.load(), 50u);
 }
 
-TEST(ServerFlowTest, MapServerEmbedsThroughARemoteEmbeddingService) {
+// An embedding-only server and a map-only server that embeds through it.
+void StartSplitServers(std::unique_ptr<TestServer>* embedder, std::unique_ptr<TestServer>* mapper) {
   TestServerOptions embed_only;
   embed_only.map_service = false;
-  auto embedder = TestServer::Start(embed_only);
-  ASSERT_NE(embedder, nullptr);
+  *embedder = TestServer::Start(embed_only);
+  ASSERT_NE(*embedder, nullptr);
   TestServerOptions map_only;
   map_only.embedding_service = false;
-  map_only.embedding_target = embedder->target();
-  auto mapper = TestServer::Start(map_only);
-  ASSERT_NE(mapper, nullptr);
+  map_only.embedding_target = (*embedder)->target();
+  *mapper = TestServer::Start(map_only);
+  ASSERT_NE(*mapper, nullptr);
+}
+
+TEST(ServerFlowTest, MapServerEmbedsThroughARemoteEmbeddingService) {
+  std::unique_ptr<TestServer> embedder, mapper;
+  ASSERT_NO_FATAL_FAILURE(StartSplitServers(&embedder, &mapper));
   ASSERT_TRUE(UploadScans(mapper->map(), {}).ok());
   EXPECT_GT(embedder->embedder().images(), 0);  // the embedding server did the work
   v1::LocalizeResponse answer;
@@ -383,15 +389,8 @@ TEST(ServerFlowTest, MapServerEmbedsThroughARemoteEmbeddingService) {
 // each) through a remote embedding service: the upload's embedding groups must stay
 // under the 8 MiB message limit (16 such scans would not).
 TEST(ServerFlowTest, RemoteEmbeddingGroupsStayUnderTheMessageLimit) {
-  TestServerOptions embed_only;
-  embed_only.map_service = false;
-  auto embedder = TestServer::Start(embed_only);
-  ASSERT_NE(embedder, nullptr);
-  TestServerOptions map_only;
-  map_only.embedding_service = false;
-  map_only.embedding_target = embedder->target();
-  auto mapper = TestServer::Start(map_only);
-  ASSERT_NE(mapper, nullptr);
+  std::unique_ptr<TestServer> embedder, mapper;
+  ASSERT_NO_FATAL_FAILURE(StartSplitServers(&embedder, &mapper));
   auto context = Context();
   v1::UploadTeachRunResponse response;
   auto writer = mapper->map().UploadTeachRun(context.get(), &response);

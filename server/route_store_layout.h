@@ -1,0 +1,40 @@
+// The route store's on-disk names and the checks both its writer (route_store.cc) and
+// its loader (route_store_load.cc) apply: file names, version folder names, the index
+// checksum. Internal to server/.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <string>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_format.h"
+
+namespace radarplace::server::route_layout {
+
+inline constexpr char kCurrent[] = "CURRENT";
+inline constexpr char kIndexFile[] = "index.bin";
+inline constexpr char kManifestFile[] = "manifest.json";
+inline constexpr char kTempPrefix[] = ".tmp-";
+inline constexpr char kDeletedPrefix[] = ".deleted-";
+
+inline std::string VersionDirName(uint64_t version) { return absl::StrFormat("v%08d", version); }
+
+// "v" and eight or more digits: what VersionDirName writes, and all CURRENT may name.
+inline bool IsVersionDirName(const std::string& name) {
+  if (name.size() < 9 || name[0] != 'v') return false;
+  return std::all_of(name.begin() + 1, name.end(),
+                     [](char c) { return absl::ascii_isdigit(static_cast<unsigned char>(c)); });
+}
+
+// FNV-1a 64 of a version's index file, as RouteInfo.index_checksum stores it.
+inline std::string IndexChecksum(const std::string& bytes) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return absl::StrFormat("%016x", h);
+}
+
+}  // namespace radarplace::server::route_layout
