@@ -24,7 +24,6 @@ using route_layout::kIndexFile;
 using route_layout::kManifestFile;
 using route_layout::kTempPrefix;
 using route_layout::kDeletedPrefix;
-using route_layout::VersionDirName;
 using route_layout::IsVersionDirName;
 using route_layout::IndexChecksum;
 
