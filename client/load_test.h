@@ -27,6 +27,22 @@ struct LoadTestOptions {
   double rate_qps = 0.0;   // 0: closed loop, as fast as the workers go
   uint32_t top_k = 5;
   uint32_t samples = 0;    // T; 0 = model default
+  // Streams (RunStreamLoadTest): vehicles, each one LocalizeStream sending a scan
+  // every 1/stream_hz s, replaying the prepared scans in order from its own offset.
+  int streams = 0;
+  double stream_hz = 4.0;
+  // A local server's pid (loopback tests): its CPU and RSS are sampled (0 = not).
+  int64_t server_pid = 0;
+};
+
+// What the server process used during the test (when LoadTestOptions::server_pid).
+struct ServerUsage {
+  bool sampled = false;
+  double cpu_cores = 0;        // CPU seconds used / wall seconds
+  uint64_t rss_before = 0;     // bytes, before the first call
+  uint64_t rss_peak = 0;       // highest sample during the test
+  uint64_t rss_after = 0;
+  int threads_peak = 0;
 };
 
 struct LoadTestReport {
@@ -39,12 +55,31 @@ struct LoadTestReport {
   LatencySummary latency;                           // successful calls only
   uint64_t request_bytes = 0;                       // successful calls, serialised
   uint64_t response_bytes = 0;
+  uint64_t streams_opened = 0;                      // streams: sessions that ran
+  uint64_t late_sends = 0;                          // streams: sends > 1 period late
+  ServerUsage server;
   double throughput_qps() const { return wall_s > 0 ? ok / wall_s : 0; }
 };
 
-// `scans` must be non-empty; they are reused round-robin.
-LoadTestReport RunLoadTest(const RadarplaceClient& client, const std::vector<v1::Scan>& scans,
+// What a call or a stream sends per scan: a scan, or its precomputed family (then the
+// test measures the map service alone: search, and on streams the sequence filter).
+struct StreamItem {
+  v1::Scan scan;
+  v1::Embedding embedding;
+  bool has_embedding = false;
+};
+
+// Unary LocalizeScan callers. `items` must be non-empty; they are reused round-robin.
+LoadTestReport RunLoadTest(const RadarplaceClient& client, const std::vector<StreamItem>& items,
                            const LoadTestOptions& options);
+
+// options.streams vehicles, started evenly over one period so their sends interleave;
+// latency is from each scan's due time to its result (queueing included). `items` are
+// a contiguous stretch of a foray; vehicle v starts at item v·|items|/streams and, at
+// the stretch's end, finishes its stream and opens a new one from the start (a new drive).
+LoadTestReport RunStreamLoadTest(const RadarplaceClient& client,
+                                 const std::vector<StreamItem>& items,
+                                 const LoadTestOptions& options);
 
 std::string LoadTestReportJson(const LoadTestReport& report);
 std::string LoadTestReportText(const LoadTestReport& report);

@@ -58,17 +58,27 @@ void LocalizeSession::ReadLoop() {
 }
 
 absl::Status LocalizeSession::Send(const v1::Scan& scan) {
-  return SendRequest(scan, nullptr);
+  v1::LocalizeRequest request;
+  *request.mutable_scan() = scan;
+  return SendRequest(std::move(request), nullptr);
 }
 
 absl::Status LocalizeSession::Send(const v1::Scan& scan, const v1::Odometry& odometry) {
-  return SendRequest(scan, &odometry);
+  v1::LocalizeRequest request;
+  *request.mutable_scan() = scan;
+  return SendRequest(std::move(request), &odometry);
 }
 
-absl::Status LocalizeSession::SendRequest(const v1::Scan& scan, const v1::Odometry* odometry) {
+absl::Status LocalizeSession::SendEmbedding(const v1::Embedding& embedding,
+                                            const v1::Odometry* odometry) {
   v1::LocalizeRequest request;
+  *request.mutable_embedding() = embedding;
+  return SendRequest(std::move(request), odometry);
+}
+
+absl::Status LocalizeSession::SendRequest(v1::LocalizeRequest request,
+                                          const v1::Odometry* odometry) {
   request.set_route_id(route_id_);
-  *request.mutable_scan() = scan;
   if (odometry != nullptr) *request.mutable_odometry() = *odometry;
   request.set_top_k(top_k_);
   request.set_samples(samples_);

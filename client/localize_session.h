@@ -57,6 +57,9 @@ class LocalizeSession {
   // The same with the vehicle's motion since its previous scan (the server's sequence
   // filter uses it; see LocalizeRequest.odometry).
   absl::Status Send(const v1::Scan& scan, const v1::Odometry& odometry);
+  // A precomputed family instead of a scan (the map service then only searches and
+  // filters); `odometry` may be null.
+  absl::Status SendEmbedding(const v1::Embedding& embedding, const v1::Odometry* odometry);
   // The next result in send order; blocks until it arrives. OUT_OF_RANGE when every
   // sent scan's result has been received and the session is finished; the stream's
   // status when it failed.
@@ -69,7 +72,7 @@ class LocalizeSession {
 
  private:
   void ReadLoop();
-  absl::Status SendRequest(const v1::Scan& scan, const v1::Odometry* odometry);
+  absl::Status SendRequest(v1::LocalizeRequest request, const v1::Odometry* odometry);
 
   const Connection& connection_;
   std::string route_id_;

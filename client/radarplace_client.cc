@@ -94,6 +94,34 @@ absl::StatusOr<v1::ModelInfo> RadarplaceClient::GetModelInfo() const {
   return info;
 }
 
+absl::StatusOr<std::vector<v1::Embedding>> RadarplaceClient::Embed(
+    const std::vector<v1::Scan>& scans, uint32_t samples, int per_request) const {
+  auto stub = v1::EmbeddingService::NewStub(embedding_->channel());
+  std::vector<v1::Embedding> out;
+  out.reserve(scans.size());
+  const size_t step = static_cast<size_t>(std::max(1, per_request));
+  for (size_t first = 0; first < scans.size(); first += step) {
+    v1::EmbedRequest request;
+    request.set_samples(samples);
+    for (size_t i = first; i < std::min(scans.size(), first + step); ++i) {
+      *request.add_scans() = scans[i];
+    }
+    v1::EmbedResponse response;
+    const grpc::Status status = embedding_->CallWithRetries([&](grpc::ClientContext* context) {
+      response.Clear();
+      return stub->Embed(context, request, &response);
+    });
+    if (!status.ok()) return FromGrpc(status, absl::StrCat("Embed at ", embedding_->target()));
+    if (response.embeddings_size() != request.scans_size()) {
+      return absl::InternalError(absl::StrCat("Embed at ", embedding_->target(), ": ",
+                                              request.scans_size(), " scans gave ",
+                                              response.embeddings_size(), " embeddings"));
+    }
+    for (auto& e : *response.mutable_embeddings()) out.push_back(std::move(e));
+  }
+  return out;
+}
+
 absl::StatusOr<v1::LocalizeResponse> RadarplaceClient::LocalizeScan(
     const v1::LocalizeRequest& request, size_t* request_bytes, size_t* response_bytes) const {
   v1::LocalizeResponse response;

@@ -84,6 +84,11 @@ class RadarplaceClient {
   std::vector<const Connection*> ReplicasFor(const std::string& route_id) const;
 
   absl::StatusOr<v1::ModelInfo> GetModelInfo() const;
+  // Families of `scans` from the EmbeddingService (T = samples, 0 = the model's
+  // default), in order, sent in requests of at most `per_request` scans.
+  absl::StatusOr<std::vector<v1::Embedding>> Embed(const std::vector<v1::Scan>& scans,
+                                                   uint32_t samples = 0,
+                                                   int per_request = 8) const;
 
   // One query; request.route_id picks the shard. `request_bytes`/`response_bytes`,
   // when given, receive the serialised sizes.

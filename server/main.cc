@@ -54,6 +54,17 @@ ArgParser MakeParser() {
       .Flag("allow-plaintext", "serve without TLS on a non-loopback address (an encrypting "
                                "network in front; tokens otherwise travel in clear)")
       .Flag("no-stream-sequence", "streams answer scan by scan (no sequence filter)")
+      .Option("route-index", "KIND",
+              "route search structure: auto (flat, then hnsw from --approximate-above places), "
+              "flat, hnsw or ivf", "auto")
+      .Option("approximate-above", "N", "auto: routes of at least N places search with hnsw",
+              "50000")
+      .Option("hnsw-ef-search", "N", "hnsw: candidate list per search (recall vs time)", "128")
+      .Option("ivf-nprobe", "N", "ivf: cells visited per search (recall vs time)", "24")
+      .Flag("compact-families", "new routes store families projected by the model's "
+                                "projection.bin (radarplace fit-projection), 8-bit variances")
+      .Option("projection", "FILE", "the projection for --compact-families (default: "
+                                    "<model-dir>/projection.bin)")
       .Option("max-kl", "X", "default acceptance limit on the best KL (0 = none)", "0")
       .Option("max-uncertainty", "X", "default limit on the query's mean variance (0 = none)", "0")
       .Option("calibration-exclusion-s", "S",
@@ -135,6 +146,9 @@ int main(int argc, char** argv) {
       {"max-scans-per-request", nullptr, &o.max_scans_per_request},
       {"max-message-bytes", nullptr, &o.max_message_bytes},
       {"localize-candidates", nullptr, &o.localize_candidates},
+      {"approximate-above", &o.route_index.approximate_above, nullptr},
+      {"hnsw-ef-search", nullptr, &o.route_index.approximate.hnsw_ef_search},
+      {"ivf-nprobe", nullptr, &o.route_index.approximate.ivf_nprobe},
   };
   for (const IntFlag& flag : ints) {
     auto value = parser.GetInt(flag.name);
@@ -158,6 +172,21 @@ int main(int argc, char** argv) {
     o.rank_by = radarplace::place::Rerank::kCosine;
   } else {
     return Fail("--rank-by: expected kl or cosine, got '" + rank_by + "'");
+  }
+  if (const std::string kind = parser.Get("route-index"); kind != "auto") {
+    auto parsed = radarplace::place::ParseSearchKind(kind);
+    if (!parsed.ok()) return Fail("--route-index: expected auto, flat, hnsw or ivf, got '" + kind + "'");
+    o.route_index.forced = *parsed;
+    o.route_index.approximate.kind = *parsed;
+  }
+  if (o.route_index.approximate.hnsw_ef_search < 1 || o.route_index.approximate.ivf_nprobe < 1 ||
+      o.route_index.approximate_above < 1) {
+    return Fail("--approximate-above, --hnsw-ef-search and --ivf-nprobe: expected >= 1");
+  }
+  o.compact_families = parser.GetBool("compact-families");
+  o.projection_file = parser.Get("projection");
+  if (!o.projection_file.empty() && !o.compact_families) {
+    return Fail("--projection: only used with --compact-families");
   }
   o.stream_accept_confidence = *accept_confidence;
   o.stream_sequence = !parser.GetBool("no-stream-sequence");

@@ -12,7 +12,7 @@ absl::StatusOr<std::shared_ptr<const RouteSequence>> BuildRouteSequence(
   const int64_t n = static_cast<int64_t>(index.size());
   std::vector<sequence::TrackPlace> places(n);
   for (int64_t i = 0; i < n; ++i) {
-    auto p = index.GetPlace(i);
+    auto p = index.GetPlaceInfo(i);
     if (!p.ok()) return p.status();
     places[i].run = std::move(p->run);
     places[i].timestamp_us = p->timestamp_us;
@@ -24,9 +24,7 @@ absl::StatusOr<std::shared_ptr<const RouteSequence>> BuildRouteSequence(
   // Teach places as queries against their own route, in the ranking streams will use.
   const sequence::TeachScorer scorer = [&](int64_t anchor, const std::vector<int64_t>& ids,
                                            std::vector<float>* out) -> absl::Status {
-    auto query = index.GetPlace(anchor);
-    if (!query.ok()) return query.status();
-    return index.Distances(query->mean.data(), query->variance.data(), ids, rank_by, out);
+    return index.PlaceDistances(anchor, ids, rank_by, out);
   };
   auto model = sequence::CalibrateObservation(*shared, scorer);
   if (!model.ok()) return model.status();

@@ -268,13 +268,18 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::Commit(TeachRun
   }
 
   absl::StatusOr<place::RouteIndex> index =
-      old ? CopyIndex(*old->index) : absl::StatusOr<place::RouteIndex>(place::RouteIndex(run.dim));
+      old ? CopyIndex(*old->index) : NewRouteIndex(options_.index, run.model_id, run.dim);
   if (!index.ok()) return index.status();
   const size_t added = run.places.size();
   if (absl::Status s = index->AddBatch(std::move(run.places)); !s.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("places: ", s.message()));
   }
+  if (ApplySearchPolicy(options_.index, &*index)) {
+    spdlog::info("route {}: search structure now {} ({} places)", route_id,
+                 place::SearchKindName(index->search_options().kind), index->size());
+  }
   next->info.set_num_places(index->size());
+  DescribeIndex(*index, &next->info);
   const std::string index_bytes = index->Serialize();
   next->info.set_index_checksum(IndexChecksum(index_bytes));
   next->index = std::make_shared<const place::RouteIndex>(std::move(*index));

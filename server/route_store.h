@@ -32,6 +32,7 @@
 #include "lib/place/route_index.h"
 #include "radarplace/v1/map.pb.h"
 #include "server/calibration.h"
+#include "server/route_index_policy.h"
 
 namespace radarplace::server {
 
@@ -53,6 +54,7 @@ struct TeachRun {
 
 struct RouteStoreOptions {
   CalibrationOptions calibration;
+  RouteIndexPolicy index;
 };
 
 class RouteStore {

@@ -97,6 +97,7 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::LoadVersion(
         index_path, ": holds ", index->size(), " places of dim ", index->dim(),
         ", manifest says ", snapshot->info.num_places(), " of dim ", snapshot->info.dim()));
   }
+  DescribeIndex(*index, &snapshot->info);
   snapshot->index = std::make_shared<const place::RouteIndex>(std::move(*index));
   return std::shared_ptr<const RouteSnapshot>(std::move(snapshot));
 }

@@ -6,6 +6,7 @@
 #include <grpcpp/security/server_credentials.h>
 
 #include <atomic>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -15,6 +16,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 #include "absl/synchronization/notification.h"
+#include "lib/model/default_model.h"
 #include "lib/model/embedder.h"
 #include "server/embedding_core.h"
 #include "server/embedding_service.h"
@@ -273,6 +275,27 @@ absl::StatusOr<std::unique_ptr<Server>> StartServer(ServerOptions options) {
     RouteStoreOptions store_options;
     store_options.calibration.exclusion_us = options.calibration_exclusion_us;
     store_options.calibration.rank_by = options.rank_by;
+    store_options.index = options.route_index;
+    if (options.compact_families) {
+      std::string path = options.projection_file;
+      if (path.empty()) {
+        path = (std::filesystem::path(options.model_dir.empty() ? model::DefaultModelDir()
+                                                                 : options.model_dir) /
+                place::FamilyProjection::kFileName)
+                   .string();
+      }
+      auto projection = place::FamilyProjection::Load(path);
+      if (!projection.ok()) {
+        return absl::Status(projection.status().code(),
+                            absl::StrCat("--compact-families: ", projection.status().message(),
+                                         " (fit one with `radarplace fit-projection`)"));
+      }
+      spdlog::info("map: new routes store compact families ({} → {} dims, model {}, {:.1f}% of "
+                   "the variance kept)", projection->in_dim(), projection->out_dim(),
+                   projection->model_id(), 100 * projection->explained_variance());
+      store_options.index.projection =
+          std::make_shared<const place::FamilyProjection>(std::move(*projection));
+    }
     auto store = RouteStore::Open(options.data_dir, store_options, server->metrics_.get());
     if (!store.ok()) return store.status();
     server->routes_ = std::move(*store);

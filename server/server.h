@@ -16,6 +16,7 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "lib/place/route_index.h"
+#include "server/route_index_policy.h"
 
 namespace radarplace::model {
 class Embedder;
@@ -72,6 +73,12 @@ struct ServerOptions {
   // streams answer scan by scan, as LocalizeScan does.
   bool stream_sequence = true;
   double stream_accept_confidence = 0.9;
+  // Which structure each route searches with and whether new routes store compact
+  // families (docs/scaling.md). The projection for compact families is read from
+  // projection_file, or <model_dir>/projection.bin when that is empty.
+  RouteIndexPolicy route_index;
+  bool compact_families = false;
+  std::string projection_file;
   // A calibrated route ignores places closer than this in time to the held-out place.
   int64_t calibration_exclusion_us = 10'000'000;
 

@@ -102,7 +102,7 @@ absl::Status StreamTracker::Track(const v1::LocalizeRequest& request, const Rout
     return absl::Status(estimate.status().code(),
                         absl::StrCat(field, estimate.status().message()));
   }
-  auto place = route.index->GetPlace(estimate->place);
+  auto place = route.index->GetPlaceInfo(estimate->place);
   if (!place.ok()) return place.status();
   v1::SequenceEstimate* out = response->mutable_estimate();
   out->set_place_index(static_cast<uint64_t>(estimate->place));

@@ -1,6 +1,5 @@
 #include "lib/place/route_index.h"
 
-#include <faiss/IndexFlat.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -8,79 +7,65 @@
 #include <cstring>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <shared_mutex>
 #include <sstream>
 
 #include "absl/strings/str_cat.h"
+#include "lib/place/byte_image.h"
 #include "lib/place/family_bounds.h"
+#include "lib/place/variance_codec.h"
 
 namespace radarplace::place {
-
-static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
-              "route index images are little-endian; add byte swapping for this host");
 
 namespace {
 
 constexpr char kMagic[8] = {'R', 'P', 'R', 'O', 'U', 'T', 'E', '1'};
-constexpr uint32_t kVersion = 1;
+// 1: exact families, flat search. 2: adds the projection, the variance encoding and the
+// persisted search structure.
+constexpr uint32_t kVersion = 2;
 
-uint64_t Fnv1a(const char* data, size_t n) {
-  uint64_t h = 1469598103934665603ull;
-  for (size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 1099511628211ull;
-  }
-  return h;
-}
+enum class VarianceEncoding : uint8_t { kFloat = 0, kLog8 = 1 };
 
-template <typename T>
-void Put(std::string* out, const T& v) {
-  out->append(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-
-// Reads fixed-size values from a byte image, failing with the offset on truncation.
-class Reader {
- public:
-  explicit Reader(std::string_view bytes) : bytes_(bytes) {}
-  template <typename T>
-  absl::Status Get(T* v, const char* what) {
-    return GetBytes(v, sizeof(T), what);
-  }
-  absl::Status GetBytes(void* dst, size_t n, const char* what) {
-    if (bytes_.size() - pos_ < n) {
-      return absl::DataLossError(absl::StrCat("route index: truncated reading ", what,
-                                              " at byte ", pos_, " (need ", n, ", have ",
-                                              bytes_.size() - pos_, ")"));
-    }
-    std::memcpy(dst, bytes_.data() + pos_, n);
-    pos_ += n;
-    return absl::OkStatus();
-  }
-  size_t pos() const { return pos_; }
-
- private:
-  std::string_view bytes_;
-  size_t pos_ = 0;
+// A query (or stored place used as a query) in the index's stored space.
+struct StoredQuery {
+  std::vector<float> mean;      // raw stored-space mean (ỹ when compact)
+  std::vector<float> variance;  // empty when the query has none
+  std::vector<float> unit;      // the search vector: (mean / s) normalised
+  double log_sum = 0;           // Σ log max(variance, floor)
 };
 
 }  // namespace
 
 struct RouteIndex::Impl {
-  Impl(int d, RouteIndexOptions o) : dim(d), options(o), faiss_index(d) {}
+  Impl(int d, RouteIndexOptions o)
+      : dim(d),
+        stored_dim(o.projection ? o.projection->out_dim() : d),
+        options(std::move(o)),
+        codec(options.variance_floor),
+        search(SearchStructure::Create(stored_dim, options.search)) {
+    if (options.projection) scale = options.projection->search_scale();
+  }
   int dim;
+  int stored_dim;
   RouteIndexOptions options;
-  // FAISS holds the unit-length means (inner product = cosine); the raw mean is that
-  // times `norms[i]`, so the means are stored once.
-  faiss::IndexFlatIP faiss_index;
+  VarianceCodec codec;
+  std::vector<float> scale;  // search space = stored mean / scale (compact, whitened)
+  std::unique_ptr<SearchStructure> search;  // owns the unit search vectors
+  // The raw stored mean is unit ⊙ scale × norms[i], so the means are stored once.
   std::vector<float> norms;
-  std::vector<float> variances;  // size()×dim
+  std::vector<float> variances;          // exact: size()×dim
+  std::vector<uint8_t> variance_codes;   // compact: size()×stored_dim
   // Σ_d log max(σp², floor) per place: the only logarithms KL(q‖p) needs from the map
-  // side, computed once at Add so a re-rank costs divisions, not d logarithms per pair.
+  // side, computed once at Add so a re-rank costs no d logarithms per pair.
   std::vector<double> log_variance_sums;
   std::vector<int64_t> timestamps;
   std::vector<radar::Pose2D> poses;
   std::vector<std::string> runs;
   mutable std::shared_mutex mutex;
+
+  bool compact() const { return options.projection != nullptr; }
+  float Scale(int k) const { return scale.empty() ? 1.0f : scale[k]; }
 
   absl::Status Validate(const Place& p, size_t which) const {
     auto where = [&] { return absl::StrCat("route index: place ", which, ": "); };
@@ -92,62 +77,244 @@ struct RouteIndex::Impl {
     return CheckFamily(p.mean.data(), p.variance.data(), dim, where());
   }
 
-  void AppendUnlocked(const Place& p) {
-    double nn = 0;
-    for (float v : p.mean) nn += double(v) * v;
-    const float norm = static_cast<float>(std::sqrt(nn));
-    std::vector<float> unit(p.mean);
-    for (float& v : unit) v /= norm;
-    faiss_index.add(1, unit.data());
-    norms.push_back(norm);
-    variances.insert(variances.end(), p.variance.begin(), p.variance.end());
-    double logs = 0;
-    for (float v : p.variance) logs += std::log(double(std::max(v, options.variance_floor)));
-    log_variance_sums.push_back(logs);
-    timestamps.push_back(p.timestamp_us);
-    poses.push_back(p.pose);
-    runs.push_back(p.run);
+  // A validated input family (dim floats) in stored space.
+  StoredQuery ToStored(const float* mean, const float* variance) const {
+    StoredQuery q;
+    if (compact()) {
+      q.mean.resize(stored_dim);
+      if (variance != nullptr) q.variance.resize(stored_dim);
+      // The model id was checked when the index was created; queries are the route's.
+      (void)options.projection->Project(options.projection->model_id(), mean, variance,
+                                        q.mean.data(), variance ? q.variance.data() : nullptr);
+    } else {
+      q.mean.assign(mean, mean + dim);
+      if (variance != nullptr) q.variance.assign(variance, variance + dim);
+    }
+    Finish(&q);
+    return q;
   }
 
-  // KL(q‖p) = ½ [Σ log σp² − Σ log σq² + Σ (σq² + (μq − μp)²)/σp² − d], variances floored;
-  // `query_log_sum` is Σ log max(σq², floor), computed once per search.
-  float Kl(const float* mean_q, const float* var_q, double query_log_sum, int64_t id,
-           float* scratch) const {
-    RawMean(id, scratch);
-    const float* vp = variances.data() + id * dim;
-    const float floor = options.variance_floor;
-    float s = 0;
-    for (int k = 0; k < dim; ++k) {
-      const float dm = mean_q[k] - scratch[k];
-      s += (std::max(var_q[k], floor) + dm * dm) / std::max(vp[k], floor);
+  void Finish(StoredQuery* q) const {
+    q->unit.resize(stored_dim);
+    double nn = 0;
+    for (int k = 0; k < stored_dim; ++k) {
+      q->unit[k] = q->mean[k] / Scale(k);
+      nn += double(q->unit[k]) * q->unit[k];
     }
-    return static_cast<float>(0.5 * (log_variance_sums[id] - query_log_sum + s - dim));
+    // A projected mean can sit at the projection's centre; any direction is then as good.
+    const float inv = nn > 0 ? static_cast<float>(1.0 / std::sqrt(nn)) : 0.0f;
+    for (float& v : q->unit) v *= inv;
+    q->log_sum = 0;
+    for (float v : q->variance) q->log_sum += std::log(double(std::max(v, options.variance_floor)));
+  }
+
+  // The search vector of a raw stored-space mean: (mean / scale) normalised, and its norm.
+  float ToUnit(const float* mean, float* unit) const {
+    double nn = 0;
+    for (int k = 0; k < stored_dim; ++k) {
+      unit[k] = mean[k] / Scale(k);
+      nn += double(unit[k]) * unit[k];
+    }
+    const float norm = static_cast<float>(std::sqrt(nn));
+    const float inv = norm > 0 ? 1.0f / norm : 0.0f;
+    for (int k = 0; k < stored_dim; ++k) unit[k] *= inv;
+    return norm;
+  }
+
+  // Appends a place in stored space: its unit search vector (copied to `units_out` for
+  // the structure), norm, and variances as floats or, compact, as codes.
+  void AppendUnit(const float* unit, float norm, const float* variance, const uint8_t* codes,
+                  const PlaceInfo& info, std::vector<float>* units_out) {
+    units_out->insert(units_out->end(), unit, unit + stored_dim);
+    norms.push_back(norm);
+    double logs = 0;
+    if (compact()) {
+      for (int k = 0; k < stored_dim; ++k) {
+        const uint8_t c = codes != nullptr ? codes[k] : codec.Encode(variance[k]);
+        variance_codes.push_back(c);
+        logs += std::log(double(codec.Decode(c)));
+      }
+    } else {
+      variances.insert(variances.end(), variance, variance + stored_dim);
+      for (int k = 0; k < stored_dim; ++k) {
+        logs += std::log(double(std::max(variance[k], options.variance_floor)));
+      }
+    }
+    log_variance_sums.push_back(logs);
+    timestamps.push_back(info.timestamp_us);
+    poses.push_back(info.pose);
+    runs.push_back(info.run);
+  }
+
+  void AppendStored(const float* mean, const float* variance, const PlaceInfo& info,
+                    std::vector<float>* units_out) {
+    std::vector<float> unit(stored_dim);
+    const float norm = ToUnit(mean, unit.data());
+    AppendUnit(unit.data(), norm, variance, nullptr, info, units_out);
+  }
+
+  // Validated input places → stored, then into the search structure in one batch.
+  void AppendPlaces(const std::vector<Place>& places) {
+    std::vector<float> units;
+    units.reserve(places.size() * stored_dim);
+    for (const Place& p : places) {
+      const PlaceInfo info{p.timestamp_us, p.pose, p.run};
+      if (compact()) {
+        StoredQuery q = ToStored(p.mean.data(), p.variance.data());
+        AppendStored(q.mean.data(), q.variance.data(), info, &units);
+      } else {
+        AppendStored(p.mean.data(), p.variance.data(), info, &units);
+      }
+    }
+    search->Add(static_cast<int64_t>(places.size()), units.data());
+  }
+
+  float VarianceOf(int64_t id, int k) const {
+    return compact() ? codec.Decode(variance_codes[id * stored_dim + k])
+                     : variances[id * stored_dim + k];
   }
 
   void RawMean(int64_t id, float* out) const {
-    const float* unit = faiss_index.get_xb() + id * dim;
-    for (int k = 0; k < dim; ++k) out[k] = unit[k] * norms[id];
+    const float* unit = search->Vector(id);
+    for (int k = 0; k < stored_dim; ++k) out[k] = unit[k] * Scale(k) * norms[id];
+  }
+
+  // KL(q‖p) = ½ [Σ log σp² − Σ log σq² + Σ (σq² + (μq − μp)²)/σp² − d], variances floored.
+  float Kl(const StoredQuery& q, int64_t id, float* scratch) const {
+    RawMean(id, scratch);
+    const float floor = options.variance_floor;
+    float s = 0;
+    if (compact()) {
+      const uint8_t* codes = variance_codes.data() + id * stored_dim;
+      for (int k = 0; k < stored_dim; ++k) {
+        const float dm = q.mean[k] - scratch[k];
+        s += (std::max(q.variance[k], floor) + dm * dm) * codec.Inverse(codes[k]);
+      }
+    } else {
+      const float* vp = variances.data() + id * stored_dim;
+      for (int k = 0; k < stored_dim; ++k) {
+        const float dm = q.mean[k] - scratch[k];
+        s += (std::max(q.variance[k], floor) + dm * dm) / std::max(vp[k], floor);
+      }
+    }
+    return static_cast<float>(0.5 * (log_variance_sums[id] - q.log_sum + s - stored_dim));
+  }
+
+  float CosineDistance(const StoredQuery& q, int64_t id) const {
+    const float* unit = search->Vector(id);
+    float dot = 0;
+    for (int k = 0; k < stored_dim; ++k) dot += unit[k] * q.unit[k];
+    return 1.0f - dot;
+  }
+
+  // A stored place as a query (compact: its decoded variances).
+  StoredQuery PlaceAsQuery(int64_t id) const {
+    StoredQuery q;
+    q.mean.resize(stored_dim);
+    RawMean(id, q.mean.data());
+    q.variance.resize(stored_dim);
+    for (int k = 0; k < stored_dim; ++k) q.variance[k] = VarianceOf(id, k);
+    Finish(&q);
+    return q;
+  }
+
+  absl::Status DistancesLocked(const StoredQuery& q, const std::vector<int64_t>& ids,
+                               Rerank rerank, std::vector<float>* out) const {
+    const int64_t n = static_cast<int64_t>(norms.size());
+    std::vector<float> raw(stored_dim);
+    out->resize(ids.size());
+    for (size_t i = 0; i < ids.size(); ++i) {
+      const int64_t id = ids[i];
+      if (id < 0 || id >= n) {
+        return absl::OutOfRangeError(
+            absl::StrCat("route distances: place ", id, " not in [0, ", n, ")"));
+      }
+      (*out)[i] = rerank == Rerank::kKl ? Kl(q, id, raw.data()) : CosineDistance(q, id);
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status CheckId(int64_t id) const {
+    const int64_t n = static_cast<int64_t>(norms.size());
+    if (id < 0 || id >= n) {
+      return absl::OutOfRangeError(absl::StrCat("route index: place ", id, " not in [0, ", n, ")"));
+    }
+    return absl::OkStatus();
+  }
+
+  std::vector<float> AllUnits() const {
+    std::vector<float> units(norms.size() * stored_dim);
+    for (size_t i = 0; i < norms.size(); ++i) {
+      std::memcpy(units.data() + i * stored_dim, search->Vector(i), stored_dim * sizeof(float));
+    }
+    return units;
   }
 };
 
-RouteIndex::RouteIndex(int dim, RouteIndexOptions options)
-    : impl_(std::make_unique<Impl>(std::max(1, dim), options)) {}
+RouteIndex::RouteIndex(int dim, RouteIndexOptions options) {
+  options.projection.reset();
+  impl_ = std::make_unique<Impl>(std::max(1, dim), std::move(options));
+}
+
+absl::StatusOr<RouteIndex> RouteIndex::Create(int dim, RouteIndexOptions options) {
+  if (options.projection) {
+    const FamilyProjection& p = *options.projection;
+    if (p.model_id() != options.model_id) {
+      return absl::FailedPreconditionError(absl::StrCat("projection: fit for model \"", p.model_id(),
+                                                        "\", not for model \"", options.model_id,
+                                                        "\""));
+    }
+    if (p.in_dim() != dim) {
+      return absl::FailedPreconditionError(absl::StrCat("projection: maps ", p.in_dim(),
+                                                        "-dim families, the route has ", dim));
+    }
+  }
+  RouteIndex index(1);
+  index.impl_ = std::make_unique<Impl>(std::max(1, dim), std::move(options));
+  return index;
+}
+
 RouteIndex::~RouteIndex() = default;
 RouteIndex::RouteIndex(RouteIndex&&) noexcept = default;
 RouteIndex& RouteIndex::operator=(RouteIndex&&) noexcept = default;
 
 int RouteIndex::dim() const { return impl_->dim; }
+int RouteIndex::stored_dim() const { return impl_->stored_dim; }
+bool RouteIndex::compact() const { return impl_->compact(); }
 const RouteIndexOptions& RouteIndex::options() const { return impl_->options; }
 size_t RouteIndex::size() const {
   std::shared_lock lock(impl_->mutex);
   return impl_->norms.size();
 }
 
-absl::Status RouteIndex::Add(Place place) {
+SearchStructureOptions RouteIndex::search_options() const {
+  std::shared_lock lock(impl_->mutex);
+  return impl_->search->options();
+}
+
+size_t RouteIndex::MemoryBytes() const {
+  std::shared_lock lock(impl_->mutex);
+  const Impl& m = *impl_;
+  size_t bytes = m.search->MemoryBytes() + m.norms.size() * sizeof(float) +
+                 m.variances.size() * sizeof(float) + m.variance_codes.size() +
+                 m.log_variance_sums.size() * sizeof(double) +
+                 m.timestamps.size() * sizeof(int64_t) + m.poses.size() * sizeof(radar::Pose2D);
+  for (const std::string& r : m.runs) bytes += sizeof(std::string) + (r.size() > 15 ? r.capacity() : 0);
+  return bytes;
+}
+
+void RouteIndex::Rebuild(const SearchStructureOptions& search) {
   std::unique_lock lock(impl_->mutex);
-  if (auto s = impl_->Validate(place, impl_->norms.size()); !s.ok()) return s;
-  impl_->AppendUnlocked(place);
-  return absl::OkStatus();
+  const std::vector<float> units = impl_->AllUnits();
+  auto next = SearchStructure::Create(impl_->stored_dim, search);
+  next->Add(static_cast<int64_t>(impl_->norms.size()), units.data());
+  impl_->search = std::move(next);
+}
+
+absl::Status RouteIndex::Add(Place place) {
+  std::vector<Place> one;
+  one.push_back(std::move(place));
+  return AddBatch(std::move(one));
 }
 
 absl::Status RouteIndex::AddBatch(std::vector<Place> places) {
@@ -155,7 +322,7 @@ absl::Status RouteIndex::AddBatch(std::vector<Place> places) {
   for (size_t i = 0; i < places.size(); ++i) {
     if (auto s = impl_->Validate(places[i], impl_->norms.size() + i); !s.ok()) return s;
   }
-  for (const Place& p : places) impl_->AppendUnlocked(p);
+  impl_->AppendPlaces(places);
   return absl::OkStatus();
 }
 
@@ -173,38 +340,27 @@ absl::StatusOr<std::vector<Candidate>> RouteIndex::Search(const float* mean,
                                                    options.num_candidates));
   }
   if (auto s = CheckFamily(mean, variance, d, "route search: query "); !s.ok()) return s;
-  double nn = 0;
-  for (int k = 0; k < d; ++k) nn += double(mean[k]) * mean[k];
-  std::vector<float> unit(mean, mean + d);
-  for (float& v : unit) v /= static_cast<float>(std::sqrt(nn));
+  const StoredQuery q = impl_->ToStored(mean, variance);
 
   std::shared_lock lock(impl_->mutex);
   const int64_t n = static_cast<int64_t>(impl_->norms.size());
   std::vector<Candidate> result;
   if (n == 0) return result;
   const int64_t k = std::min<int64_t>(std::max(options.num_candidates, options.top_k), n);
-  std::vector<float> sims(k);
-  std::vector<faiss::Index::idx_t> ids(k);
+  std::vector<int64_t> ids;
   omp_set_num_threads(std::max(1, options.faiss_threads));  // this thread's OpenMP only
-  impl_->faiss_index.search(1, unit.data(), k, sims.data(), ids.data());
+  impl_->search->Search(q.unit.data(), k, &ids);
 
-  double query_log_sum = 0;
-  if (variance != nullptr) {
-    for (int j = 0; j < d; ++j) {
-      query_log_sum += std::log(double(std::max(variance[j], impl_->options.variance_floor)));
-    }
-  }
-  std::vector<float> raw(d);
-  result.reserve(k);
-  for (int64_t c = 0; c < k; ++c) {
-    if (ids[c] < 0) continue;
+  std::vector<float> raw(impl_->stored_dim);
+  result.reserve(ids.size());
+  for (int64_t id : ids) {
     Candidate cand;
-    cand.place_id = ids[c];
-    cand.cosine_distance = 1.0f - sims[c];
-    if (variance != nullptr) cand.kl = impl_->Kl(mean, variance, query_log_sum, ids[c], raw.data());
-    cand.timestamp_us = impl_->timestamps[ids[c]];
-    cand.pose = impl_->poses[ids[c]];
-    cand.run = impl_->runs[ids[c]];
+    cand.place_id = id;
+    cand.cosine_distance = impl_->CosineDistance(q, id);
+    if (variance != nullptr) cand.kl = impl_->Kl(q, id, raw.data());
+    cand.timestamp_us = impl_->timestamps[id];
+    cand.pose = impl_->poses[id];
+    cand.run = impl_->runs[id];
     result.push_back(std::move(cand));
   }
   const bool by_kl = options.rerank == Rerank::kKl;
@@ -221,135 +377,216 @@ absl::StatusOr<std::vector<Candidate>> RouteIndex::Search(const float* mean,
 absl::Status RouteIndex::Distances(const float* mean, const float* variance,
                                    const std::vector<int64_t>& ids, Rerank rerank,
                                    std::vector<float>* out) const {
-  const int d = impl_->dim;
   if (rerank == Rerank::kKl && variance == nullptr) {
     return absl::InvalidArgumentError("route distances: KL needs the query variance");
   }
-  if (auto s = CheckFamily(mean, variance, d, "route distances: query "); !s.ok()) return s;
-  double nn = 0;
-  for (int k = 0; k < d; ++k) nn += double(mean[k]) * mean[k];
-  const float inv_norm = static_cast<float>(1.0 / std::sqrt(nn));
-  double query_log_sum = 0;
-  if (rerank == Rerank::kKl) {
-    for (int j = 0; j < d; ++j) {
-      query_log_sum += std::log(double(std::max(variance[j], impl_->options.variance_floor)));
-    }
-  }
+  if (auto s = CheckFamily(mean, variance, impl_->dim, "route distances: query "); !s.ok()) return s;
+  const StoredQuery q = impl_->ToStored(mean, rerank == Rerank::kKl ? variance : nullptr);
   std::shared_lock lock(impl_->mutex);
-  const int64_t n = static_cast<int64_t>(impl_->norms.size());
-  std::vector<float> raw(d);
-  out->resize(ids.size());
-  for (size_t i = 0; i < ids.size(); ++i) {
-    const int64_t id = ids[i];
-    if (id < 0 || id >= n) {
-      return absl::OutOfRangeError(absl::StrCat("route distances: place ", id, " not in [0, ", n, ")"));
-    }
-    if (rerank == Rerank::kKl) {
-      (*out)[i] = impl_->Kl(mean, variance, query_log_sum, id, raw.data());
-    } else {
-      const float* unit = impl_->faiss_index.get_xb() + id * d;
-      float dot = 0;
-      for (int k = 0; k < d; ++k) dot += unit[k] * mean[k];
-      (*out)[i] = 1.0f - dot * inv_norm;
-    }
-  }
-  return absl::OkStatus();
+  return impl_->DistancesLocked(q, ids, rerank, out);
+}
+
+absl::Status RouteIndex::PlaceDistances(int64_t anchor, const std::vector<int64_t>& ids,
+                                        Rerank rerank, std::vector<float>* out) const {
+  std::shared_lock lock(impl_->mutex);
+  if (auto s = impl_->CheckId(anchor); !s.ok()) return s;
+  return impl_->DistancesLocked(impl_->PlaceAsQuery(anchor), ids, rerank, out);
 }
 
 absl::StatusOr<Place> RouteIndex::GetPlace(int64_t id) const {
   std::shared_lock lock(impl_->mutex);
-  const int64_t n = static_cast<int64_t>(impl_->norms.size());
-  if (id < 0 || id >= n) {
-    return absl::OutOfRangeError(absl::StrCat("route index: place ", id, " not in [0, ", n, ")"));
-  }
-  const int d = impl_->dim;
+  if (auto s = impl_->CheckId(id); !s.ok()) return s;
+  const StoredQuery q = impl_->PlaceAsQuery(id);
   Place p;
-  p.mean.resize(d);
-  impl_->RawMean(id, p.mean.data());
-  p.variance.assign(impl_->variances.begin() + id * d, impl_->variances.begin() + (id + 1) * d);
+  p.mean = q.mean;
+  p.variance = q.variance;
   p.timestamp_us = impl_->timestamps[id];
   p.pose = impl_->poses[id];
   p.run = impl_->runs[id];
   return p;
 }
 
+absl::StatusOr<PlaceInfo> RouteIndex::GetPlaceInfo(int64_t id) const {
+  std::shared_lock lock(impl_->mutex);
+  if (auto s = impl_->CheckId(id); !s.ok()) return s;
+  return PlaceInfo{impl_->timestamps[id], impl_->poses[id], impl_->runs[id]};
+}
+
 std::string RouteIndex::Serialize() const {
   std::shared_lock lock(impl_->mutex);
-  const int d = impl_->dim;
-  const uint64_t n = impl_->norms.size();
-  std::string out;
-  out.reserve(64 + n * (2 * d * sizeof(float) + 64));
-  out.append(kMagic, sizeof(kMagic));
-  Put(&out, kVersion);
-  Put(&out, static_cast<uint32_t>(d));
-  Put(&out, n);
-  std::vector<float> raw(d);
+  const Impl& m = *impl_;
+  const int sd = m.stored_dim;
+  const uint64_t n = m.norms.size();
+  ByteWriter w;
+  w.Reserve(128 + n * (sd * (m.compact() ? 5 : 8) + 68));
+  w.Bytes(kMagic, sizeof(kMagic));
+  w.Put(kVersion);
+  w.Put(static_cast<uint32_t>(m.dim));
+  w.Put(n);
+  w.Put(static_cast<uint32_t>(sd));
+  w.Put(static_cast<uint8_t>(m.compact() ? VarianceEncoding::kLog8 : VarianceEncoding::kFloat));
+  w.String(m.compact() ? m.options.projection->Serialize() : std::string());
   for (uint64_t i = 0; i < n; ++i) {
-    Put(&out, impl_->timestamps[i]);
-    Put(&out, impl_->poses[i].x);
-    Put(&out, impl_->poses[i].y);
-    Put(&out, impl_->poses[i].yaw);
-    Put(&out, static_cast<uint32_t>(impl_->runs[i].size()));
-    out.append(impl_->runs[i]);
-    impl_->RawMean(i, raw.data());
-    out.append(reinterpret_cast<const char*>(raw.data()), d * sizeof(float));
-    out.append(reinterpret_cast<const char*>(impl_->variances.data() + i * d), d * sizeof(float));
+    w.Put(m.timestamps[i]);
+    w.Put(m.poses[i].x);
+    w.Put(m.poses[i].y);
+    w.Put(m.poses[i].yaw);
+    w.String(m.runs[i]);
+    // The unit vector and norm exactly as held, so a reload is bit-identical.
+    w.Put(m.norms[i]);
+    w.Bytes(m.search->Vector(i), sd * sizeof(float));
+    if (m.compact()) {
+      w.Bytes(m.variance_codes.data() + i * sd, sd);
+    } else {
+      w.Bytes(m.variances.data() + i * sd, sd * sizeof(float));
+    }
   }
-  Put(&out, Fnv1a(out.data(), out.size()));
-  return out;
+  const SearchStructureOptions& so = m.search->options();
+  w.Put(static_cast<uint8_t>(so.kind));
+  w.Put(static_cast<int32_t>(so.hnsw_m));
+  w.Put(static_cast<int32_t>(so.hnsw_ef_construction));
+  w.Put(static_cast<int32_t>(so.hnsw_ef_search));
+  w.Put(static_cast<int32_t>(so.ivf_nlist));
+  w.Put(static_cast<int32_t>(so.ivf_nprobe));
+  w.String(m.search->Serialize());
+  return w.Finish();
 }
 
 absl::StatusOr<RouteIndex> RouteIndex::Deserialize(std::string_view bytes,
                                                    RouteIndexOptions options) {
-  if (bytes.size() < sizeof(kMagic) + sizeof(uint64_t) ||
-      std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
-    return absl::DataLossError("route index: not a route index image (bad magic)");
-  }
-  uint64_t stored_sum;
-  std::memcpy(&stored_sum, bytes.data() + bytes.size() - sizeof(uint64_t), sizeof(uint64_t));
-  const std::string_view body = bytes.substr(0, bytes.size() - sizeof(uint64_t));
-  if (Fnv1a(body.data(), body.size()) != stored_sum) {
-    return absl::DataLossError("route index: checksum mismatch (corrupted or truncated image)");
-  }
-  Reader r(body);
-  char magic[8];
-  uint32_t version = 0, dim = 0;
+  auto opened = ByteReader::Open(bytes, kMagic, "route index");
+  if (!opened.ok()) return opened.status();
+  ByteReader& r = *opened;
+  uint32_t version = 0, dim = 0, stored_dim = 0;
   uint64_t n = 0;
-  if (auto s = r.GetBytes(magic, 8, "magic"); !s.ok()) return s;
+  uint8_t encoding = 0;
   if (auto s = r.Get(&version, "version"); !s.ok()) return s;
-  if (version != kVersion) {
-    return absl::DataLossError(absl::StrCat("route index: version expected ", kVersion, ", got ",
-                                            version));
+  if (version != 1 && version != kVersion) {
+    return absl::DataLossError(absl::StrCat("route index: version expected 1 or ", kVersion,
+                                            ", got ", version));
   }
   if (auto s = r.Get(&dim, "dim"); !s.ok()) return s;
   if (auto s = r.Get(&n, "count"); !s.ok()) return s;
   if (dim == 0 || dim > (1u << 20)) {
     return absl::DataLossError(absl::StrCat("route index: implausible dim ", dim));
   }
-  RouteIndex index(static_cast<int>(dim), options);
-  std::vector<Place> places;
-  for (uint64_t i = 0; i < n; ++i) {
-    Place p;
-    uint32_t run_len = 0;
-    if (auto s = r.Get(&p.timestamp_us, "timestamp"); !s.ok()) return s;
-    if (auto s = r.Get(&p.pose.x, "pose.x"); !s.ok()) return s;
-    if (auto s = r.Get(&p.pose.y, "pose.y"); !s.ok()) return s;
-    if (auto s = r.Get(&p.pose.yaw, "pose.yaw"); !s.ok()) return s;
-    if (auto s = r.Get(&run_len, "run length"); !s.ok()) return s;
-    if (run_len > body.size()) return absl::DataLossError("route index: implausible run length");
-    p.run.resize(run_len);
-    if (auto s = r.GetBytes(p.run.data(), run_len, "run"); !s.ok()) return s;
-    p.mean.resize(dim);
-    p.variance.resize(dim);
-    if (auto s = r.GetBytes(p.mean.data(), dim * sizeof(float), "mean"); !s.ok()) return s;
-    if (auto s = r.GetBytes(p.variance.data(), dim * sizeof(float), "variance"); !s.ok()) return s;
-    places.push_back(std::move(p));
+  stored_dim = dim;
+  options.projection.reset();
+  if (version >= 2) {
+    std::string projection_bytes;
+    if (auto s = r.Get(&stored_dim, "stored dim"); !s.ok()) return s;
+    if (auto s = r.Get(&encoding, "variance encoding"); !s.ok()) return s;
+    if (auto s = r.String(&projection_bytes, "projection"); !s.ok()) return s;
+    const bool compact = encoding == static_cast<uint8_t>(VarianceEncoding::kLog8);
+    if (encoding > 1 || compact == projection_bytes.empty()) {
+      return absl::DataLossError(absl::StrCat("route index: variance encoding ", int(encoding),
+                                              " does not match its projection"));
+    }
+    if (compact) {
+      auto projection = FamilyProjection::Deserialize(projection_bytes);
+      if (!projection.ok()) return projection.status();
+      if (projection->in_dim() != static_cast<int>(dim) ||
+          projection->out_dim() != static_cast<int>(stored_dim)) {
+        return absl::DataLossError("route index: projection sizes differ from the index's");
+      }
+      options.model_id = projection->model_id();
+      options.projection = std::make_shared<const FamilyProjection>(std::move(*projection));
+    } else if (stored_dim != dim) {
+      return absl::DataLossError(absl::StrCat("route index: exact index stores ", stored_dim,
+                                              " of ", dim, " dims"));
+    }
   }
-  if (r.pos() != body.size()) {
-    return absl::DataLossError(absl::StrCat("route index: ", body.size() - r.pos(),
+  const bool compact = options.projection != nullptr;
+  const size_t variance_bytes = compact ? stored_dim : stored_dim * sizeof(float);
+  // Each place needs at least its fixed fields and family: reject impossible counts
+  // before allocating for them.
+  if (n > r.remaining() / (variance_bytes + stored_dim * sizeof(float) + 36 + (version >= 2 ? 4 : 0))) {
+    return absl::DataLossError(absl::StrCat("route index: ", n, " places cannot fit in ",
+                                            r.remaining(), " bytes"));
+  }
+  SearchStructureOptions flat;  // the structure is read after the places
+  RouteIndexOptions staging = options;
+  staging.search = flat;
+  RouteIndex index(1);
+  index.impl_ = std::make_unique<Impl>(static_cast<int>(dim), staging);
+  Impl& m = *index.impl_;
+  std::vector<float> units;
+  units.reserve(n * stored_dim);
+  std::vector<float> mean(stored_dim), unit(stored_dim), variance(stored_dim);
+  std::vector<uint8_t> codes(stored_dim);
+  for (uint64_t i = 0; i < n; ++i) {
+    PlaceInfo info;
+    if (auto s = r.Get(&info.timestamp_us, "timestamp"); !s.ok()) return s;
+    if (auto s = r.Get(&info.pose.x, "pose.x"); !s.ok()) return s;
+    if (auto s = r.Get(&info.pose.y, "pose.y"); !s.ok()) return s;
+    if (auto s = r.Get(&info.pose.yaw, "pose.yaw"); !s.ok()) return s;
+    if (auto s = r.String(&info.run, "run"); !s.ok()) return s;
+    float norm = 0;
+    if (version >= 2) {
+      if (auto s = r.Get(&norm, "norm"); !s.ok()) return s;
+      if (auto s = r.GetBytes(unit.data(), stored_dim * sizeof(float), "unit mean"); !s.ok()) return s;
+      double nn = 0;
+      for (float v : unit) nn += double(v) * v;
+      // Unit length (or zero: a compact mean at the projection's centre), norm bounded.
+      if (!std::isfinite(nn) || (std::fabs(nn - 1) > 1e-3 && nn != 0) || !std::isfinite(norm) ||
+          norm < 0 || norm > 1e6f) {
+        return absl::DataLossError(absl::StrCat("route index: place ", i,
+                                                ": search vector of squared length ", nn,
+                                                " and norm ", norm, " is not a stored mean"));
+      }
+      for (uint32_t k = 0; k < stored_dim; ++k) mean[k] = unit[k] * m.Scale(k) * norm;
+    } else {
+      if (auto s = r.GetBytes(mean.data(), stored_dim * sizeof(float), "mean"); !s.ok()) return s;
+    }
+    if (compact) {
+      if (auto s = r.GetBytes(codes.data(), stored_dim, "variance codes"); !s.ok()) return s;
+    } else {
+      if (auto s = r.GetBytes(variance.data(), stored_dim * sizeof(float), "variance"); !s.ok()) {
+        return s;
+      }
+      if (auto s = CheckFamily(mean.data(), variance.data(), stored_dim,
+                               absl::StrCat("route index: place ", i, ": "));
+          !s.ok()) {
+        return s;
+      }
+    }
+    if (version >= 2) {
+      m.AppendUnit(unit.data(), norm, variance.data(), compact ? codes.data() : nullptr, info,
+                   &units);
+    } else {
+      m.AppendStored(mean.data(), variance.data(), info, &units);
+    }
+  }
+  SearchStructureOptions search;  // version 1: flat
+  std::string structure_bytes;
+  if (version >= 2) {
+    uint8_t kind = 0;
+    int32_t v[5];
+    if (auto s = r.Get(&kind, "search kind"); !s.ok()) return s;
+    for (int32_t& x : v) {
+      if (auto s = r.Get(&x, "search parameters"); !s.ok()) return s;
+    }
+    if (kind > static_cast<uint8_t>(SearchKind::kIvf)) {
+      return absl::DataLossError(absl::StrCat("route index: unknown search kind ", int(kind)));
+    }
+    search.kind = static_cast<SearchKind>(kind);
+    search.hnsw_m = v[0];
+    search.hnsw_ef_construction = v[1];
+    search.hnsw_ef_search = v[2];
+    search.ivf_nlist = v[3];
+    search.ivf_nprobe = v[4];
+    if (auto s = r.String(&structure_bytes, "search structure"); !s.ok()) return s;
+  }
+  if (r.remaining() != 0) {
+    return absl::DataLossError(absl::StrCat("route index: ", r.remaining(),
                                             " trailing bytes after ", n, " places"));
   }
-  if (auto s = index.AddBatch(std::move(places)); !s.ok()) return s;
+  auto structure = SearchStructure::Deserialize(static_cast<int>(stored_dim),
+                                                static_cast<int64_t>(n), units.data(), search,
+                                                structure_bytes);
+  if (!structure.ok()) return structure.status();
+  m.search = std::move(*structure);
+  m.options.search = search;
   return index;
 }
 

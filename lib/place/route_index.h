@@ -1,9 +1,16 @@
 // The map service's index of one route: every taught place with its MC-dropout family.
 //
-// Search is two-stage: FAISS (exact inner product over the
-// L2-normalised means, i.e. cosine) proposes `num_candidates` places, then those are
+// Search is two-stage: a FAISS search structure over the L2-normalised means
+// (search_structure.h: exact flat, or approximate HNSW / IVF for large routes) proposes
+// `num_candidates` places, whose cosine distances are then computed exactly and which are
 // re-ranked by KL(query ‖ place) using the stored variances (see distances.h for the
 // direction). Each result carries both distances so callers can threshold either.
+//
+// Compact families (RouteIndexOptions::projection): places and queries are mapped by a
+// model's FamilyProjection to k ≪ d dimensions, and variances are kept as 8-bit codes
+// (variance_codec.h); search and KL then run in that space. At d = 4096 → k = 256 a
+// place's family takes 1.3 KiB instead of 32 KiB. GetPlace and the distances then refer
+// to the projected family.
 //
 // Threading: FAISS parallelises a search with OpenMP on the *calling* thread. A server
 // answers many single-query searches concurrently from its own threads, so by default
@@ -25,6 +32,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "lib/place/distances.h"
+#include "lib/place/family_projection.h"
+#include "lib/place/search_structure.h"
 #include "lib/radar/ground_truth.h"
 
 namespace radarplace::place {
@@ -62,19 +71,46 @@ struct SearchOptions {
 
 struct RouteIndexOptions {
   float variance_floor = kDefaultVarianceFloor;
+  // The structure a new index searches with; an index read from an image keeps the one
+  // it was saved with.
+  SearchStructureOptions search;
+  // Compact families: set (with the route's model id) to store projected families.
+  // RouteIndex::Create checks that the projection was fit for this model and dim.
+  std::shared_ptr<const FamilyProjection> projection;
+  std::string model_id;
+};
+
+// A place's descriptive fields without its family.
+struct PlaceInfo {
+  int64_t timestamp_us = 0;
+  radar::Pose2D pose;
+  std::string run;
 };
 
 class RouteIndex {
  public:
-  // An empty index for embeddings of `dim` floats (dim ≥ 1).
+  // An empty exact-family index for embeddings of `dim` floats (dim ≥ 1); a projection
+  // in `options` is ignored (use Create).
   explicit RouteIndex(int dim, RouteIndexOptions options = {});
+  // An empty index, compact when options.projection is set. FAILED_PRECONDITION when the
+  // projection was fit for another model id or embedding length.
+  static absl::StatusOr<RouteIndex> Create(int dim, RouteIndexOptions options);
   ~RouteIndex();
   RouteIndex(RouteIndex&&) noexcept;
   RouteIndex& operator=(RouteIndex&&) noexcept;
 
-  int dim() const;
+  int dim() const;          // the families' length, as added and queried
+  int stored_dim() const;   // the length stored and searched (k when compact)
+  bool compact() const;
   size_t size() const;
   const RouteIndexOptions& options() const;
+  SearchStructureOptions search_options() const;
+  // Resident bytes of the places' families, search structure and descriptions.
+  size_t MemoryBytes() const;
+
+  // Rebuilds the search structure over the current places with `search` (e.g. when a
+  // route outgrows flat search, or its IVF cells were trained on a small first upload).
+  void Rebuild(const SearchStructureOptions& search);
 
   // Appends one place. Errors (nothing added): wrong mean/variance length, a
   // non-finite value, a negative variance, or an all-zero mean.
@@ -94,12 +130,23 @@ class RouteIndex {
   absl::Status Distances(const float* mean, const float* variance, const std::vector<int64_t>& ids,
                          Rerank rerank, std::vector<float>* out) const;
 
-  // A copy of place `id` (bounds-checked).
-  absl::StatusOr<Place> GetPlace(int64_t id) const;
+  // The same distances from stored place `anchor` (as a query) to the places `ids`:
+  // what calibrating a route against its own teach run asks, without copying families.
+  absl::Status PlaceDistances(int64_t anchor, const std::vector<int64_t>& ids, Rerank rerank,
+                              std::vector<float>* out) const;
 
-  // A self-contained binary image of the index (magic, version, dim, places, FNV-1a
-  // checksum). Deserialize rejects truncated, corrupted or foreign data, naming what
-  // is wrong; the FAISS index is rebuilt from the stored means.
+  // A copy of place `id` (bounds-checked); compact indices return the projected family
+  // (stored_dim floats, variances as decoded).
+  absl::StatusOr<Place> GetPlace(int64_t id) const;
+  // Place `id`'s timestamp, pose and run.
+  absl::StatusOr<PlaceInfo> GetPlaceInfo(int64_t id) const;
+
+  // A self-contained binary image of the index (magic, version, dim, projection,
+  // places, search structure, FNV-1a checksum). Deserialize rejects truncated,
+  // corrupted or foreign data, naming what is wrong; a flat structure is rebuilt from
+  // the stored means, HNSW and IVF are read back as saved. Version-1 images (exact
+  // families, flat) still load. The image's projection and structure override
+  // `options`; only the variance floor is taken from it.
   std::string Serialize() const;
   static absl::StatusOr<RouteIndex> Deserialize(std::string_view bytes,
                                                 RouteIndexOptions options = {});

@@ -119,6 +119,23 @@ TEST(ClientCliTest, TeachLocalizeManageAndLoadTest) {
   ASSERT_EQ(paced.exit_code, 0) << paced.output;
   EXPECT_TRUE(Contains(paced.output, "20.0 QPS offered")) << paced.output;
 
+  // A fleet of streams sending families; the server runs in this process, so its
+  // usage is this process's.
+  CliRun fleet = Client("loadtest --route street --foray " + World().query +
+                        " --streams 12 --stream-hz 4 --duration 2 --scans 10 --send families"
+                        " --server-pid " + std::to_string(::getpid()) + " --json" + op);
+  ASSERT_EQ(fleet.exit_code, 0) << fleet.output;
+  nlohmann::json streams = nlohmann::json::parse(fleet.output.substr(fleet.output.find('{')));
+  EXPECT_GE(streams["streams"]["opened"].get<int>(), 12) << fleet.output;
+  EXPECT_EQ(streams["failed"].get<int>(), 0) << fleet.output;
+  EXPECT_GE(streams["ok"].get<int>(), 12) << fleet.output;  // at least one scan per vehicle
+  EXPECT_GT(streams["server"]["rss_peak"].get<double>(), 0) << fleet.output;
+  EXPECT_GE(streams["server"]["cpu_cores"].get<double>(), 0) << fleet.output;
+  CliRun bad_streams = Client("loadtest --route street --foray " + World().query +
+                              " --streams 3 --send photons" + op);
+  EXPECT_EQ(bad_streams.exit_code, 2) << bad_streams.output;
+  EXPECT_TRUE(Contains(bad_streams.output, "--send")) << bad_streams.output;
+
   CliRun vehicle_delete = Client("routes delete street" + target + " --token " + kVehicleToken);
   EXPECT_EQ(vehicle_delete.exit_code, 1);
   EXPECT_TRUE(Contains(vehicle_delete.output, "PERMISSION_DENIED")) << vehicle_delete.output;

@@ -6,25 +6,10 @@
 
 #include "gtest/gtest.h"
 #include "tests/common/scratch_dir.h"
+#include "tests/place/place_fixtures.h"
 
 namespace radarplace::place {
 namespace {
-
-Place MakePlace(int d, std::mt19937* rng, int64_t ts, float var_scale = 1e-3f) {
-  std::normal_distribution<float> g(0, 1);
-  std::uniform_real_distribution<float> u(0.5f, 1.5f);
-  Place p;
-  p.mean.resize(d);
-  p.variance.resize(d);
-  double nn = 0;
-  for (float& v : p.mean) nn += std::pow(v = g(*rng), 2);
-  for (float& v : p.mean) v /= std::sqrt(nn);
-  for (float& v : p.variance) v = u(*rng) * var_scale;
-  p.timestamp_us = ts;
-  p.pose = {double(ts), -double(ts), 0.25};
-  p.run = "teach-" + std::to_string(ts % 3);
-  return p;
-}
 
 TEST(RouteIndex, FindsItselfFirstWithZeroDistances) {
   std::mt19937 rng(7);

@@ -140,7 +140,7 @@ TEST(HealthMetricsTest, NotServingUntilTheRoutesAreLoaded) {
   EXPECT_EQ(HealthStatus(channel.get(), ""), 1);
   ASSERT_TRUE(map->ListRoutes(Context().get(), {}, &listed).ok());
   ASSERT_EQ(listed.routes_size(), 1);
-  EXPECT_EQ(listed.routes(0).num_places(), 20u);
+  EXPECT_EQ(listed.routes(0).num_places(), 20u) << listed.DebugString();
   EXPECT_NE(HttpGet(metrics_port, "/metrics").find("\nradarplace_serving 1\n"), std::string::npos);
   (*server)->Shutdown();
 }

@@ -1,0 +1,162 @@
+// Approximate route search: HNSW and IVF structures find revisited places, persist
+// with the route image (same answers after a reload), and a flat route can be rebuilt
+// as approximate without changing what it holds. Version-1 images still load.
+#include "lib/place/search_structure.h"
+
+#include <cstring>
+#include <random>
+
+#include "gtest/gtest.h"
+#include "lib/place/byte_image.h"
+#include "lib/place/route_index.h"
+#include "tests/place/place_fixtures.h"
+
+namespace radarplace::place {
+namespace {
+
+constexpr int kDim = 32;
+
+std::vector<Place> Places(int n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::vector<Place> places;
+  for (int i = 0; i < n; ++i) places.push_back(MakePlace(kDim, &rng, 1000 + i));
+  return places;
+}
+
+// Fraction of noisy revisits of every 10th place whose best candidate is that place.
+double RevisitRecall(const RouteIndex& index, const std::vector<Place>& places) {
+  std::mt19937 rng(99);
+  int hits = 0, total = 0;
+  for (size_t i = 0; i < places.size(); i += 10) {
+    const Place q = Revisit(places[i], 0.02f, &rng);
+    auto r = index.Search(q.mean.data(), q.variance.data(), {1, 25, Rerank::kKl});
+    EXPECT_TRUE(r.ok()) << r.status();
+    hits += r.ok() && !r->empty() && (*r)[0].place_id == static_cast<int64_t>(i);
+    ++total;
+  }
+  return double(hits) / total;
+}
+
+RouteIndex IndexWith(SearchKind kind, const std::vector<Place>& places) {
+  RouteIndexOptions o;
+  o.search.kind = kind;
+  RouteIndex index(kDim, o);
+  EXPECT_TRUE(index.AddBatch(places).ok());
+  return index;
+}
+
+TEST(SearchStructure, ParsesKindNames) {
+  EXPECT_EQ(*ParseSearchKind("hnsw"), SearchKind::kHnsw);
+  EXPECT_EQ(*ParseSearchKind("ivf"), SearchKind::kIvf);
+  EXPECT_EQ(*ParseSearchKind("flat"), SearchKind::kFlat);
+  auto bad = ParseSearchKind("annoy");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("annoy"), std::string::npos);
+}
+
+TEST(SearchStructure, ApproximateIndicesRecoverKnownPlaces) {
+  const auto places = Places(4000, 3);
+  for (SearchKind kind : {SearchKind::kFlat, SearchKind::kHnsw, SearchKind::kIvf}) {
+    RouteIndex index = IndexWith(kind, places);
+    EXPECT_EQ(index.search_options().kind, kind);
+    EXPECT_GE(RevisitRecall(index, places), 0.95) << SearchKindName(kind);
+  }
+}
+
+TEST(SearchStructure, ApproximateCandidatesCarryExactDistances) {
+  const auto places = Places(2000, 4);
+  RouteIndex flat = IndexWith(SearchKind::kFlat, places);
+  RouteIndex hnsw = IndexWith(SearchKind::kHnsw, places);
+  std::mt19937 rng(5);
+  const Place q = Revisit(places[123], 0.02f, &rng);
+  auto a = flat.Search(q.mean.data(), q.variance.data(), {1, 10});
+  auto b = hnsw.Search(q.mean.data(), q.variance.data(), {1, 10});
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ((*a)[0].place_id, (*b)[0].place_id);
+  EXPECT_FLOAT_EQ((*a)[0].kl, (*b)[0].kl);
+  EXPECT_FLOAT_EQ((*a)[0].cosine_distance, (*b)[0].cosine_distance);
+}
+
+TEST(SearchStructure, PersistsWithTheRouteImageAndAnswersIdentically) {
+  const auto places = Places(3000, 6);
+  for (SearchKind kind : {SearchKind::kHnsw, SearchKind::kIvf}) {
+    RouteIndex index = IndexWith(kind, places);
+    auto back = RouteIndex::Deserialize(index.Serialize());
+    ASSERT_TRUE(back.ok()) << back.status();
+    EXPECT_EQ(back->search_options().kind, kind);
+    EXPECT_EQ(back->search_options().ivf_nlist, index.search_options().ivf_nlist);
+    std::mt19937 rng(8);
+    for (int i = 0; i < 3000; i += 97) {
+      const Place q = Revisit(places[i], 0.05f, &rng);
+      auto a = index.Search(q.mean.data(), q.variance.data(), {10, 25});
+      auto b = back->Search(q.mean.data(), q.variance.data(), {10, 25});
+      ASSERT_TRUE(a.ok() && b.ok());
+      ASSERT_EQ(a->size(), b->size());
+      for (size_t j = 0; j < a->size(); ++j) {
+        EXPECT_EQ((*a)[j].place_id, (*b)[j].place_id) << SearchKindName(kind) << " query " << i;
+        EXPECT_EQ((*a)[j].kl, (*b)[j].kl);
+      }
+    }
+    // Appending after a reload keeps using the same structure.
+    auto more = Places(50, 60);
+    ASSERT_TRUE(back->AddBatch(more).ok());
+    EXPECT_EQ(back->size(), 3050u);
+    auto found = back->Search(more[7].mean.data(), more[7].variance.data(), {1, 25});
+    ASSERT_TRUE(found.ok());
+    EXPECT_EQ((*found)[0].place_id, 3007);
+  }
+}
+
+TEST(SearchStructure, RebuildChangesStructureNotPlaces) {
+  const auto places = Places(1500, 9);
+  RouteIndex index = IndexWith(SearchKind::kFlat, places);
+  SearchStructureOptions hnsw;
+  hnsw.kind = SearchKind::kHnsw;
+  index.Rebuild(hnsw);
+  EXPECT_EQ(index.search_options().kind, SearchKind::kHnsw);
+  EXPECT_EQ(index.size(), 1500u);
+  EXPECT_GE(RevisitRecall(index, places), 0.95);
+  auto p = index.GetPlace(42);
+  ASSERT_TRUE(p.ok());
+  for (int k = 0; k < kDim; ++k) EXPECT_NEAR(p->mean[k], places[42].mean[k], 1e-6);
+}
+
+TEST(SearchStructure, ReadsVersionOneImages) {
+  // The first image format: exact families, flat search, no structure section.
+  const auto places = Places(20, 10);
+  ByteWriter w;
+  const char magic[8] = {'R', 'P', 'R', 'O', 'U', 'T', 'E', '1'};
+  w.Bytes(magic, 8);
+  w.Put(uint32_t{1});
+  w.Put(uint32_t{kDim});
+  w.Put(uint64_t{places.size()});
+  for (const Place& p : places) {
+    w.Put(p.timestamp_us);
+    w.Put(p.pose.x);
+    w.Put(p.pose.y);
+    w.Put(p.pose.yaw);
+    w.String(p.run);
+    w.Floats(p.mean);
+    w.Floats(p.variance);
+  }
+  auto index = RouteIndex::Deserialize(w.Finish());
+  ASSERT_TRUE(index.ok()) << index.status();
+  EXPECT_EQ(index->size(), 20u);
+  EXPECT_EQ(index->search_options().kind, SearchKind::kFlat);
+  auto r = index->Search(places[11].mean.data(), places[11].variance.data(), {1, 5});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ((*r)[0].place_id, 11);
+  EXPECT_EQ((*r)[0].run, places[11].run);
+}
+
+TEST(SearchStructure, CorruptStructureBytesAreDataLoss) {
+  RouteIndex index = IndexWith(SearchKind::kHnsw, Places(200, 11));
+  std::string bytes = index.Serialize();
+  bytes[bytes.size() - 40] ^= 0x5a;  // inside the HNSW section
+  auto back = RouteIndex::Deserialize(bytes);
+  ASSERT_FALSE(back.ok());
+  EXPECT_EQ(back.status().code(), absl::StatusCode::kDataLoss);
+}
+
+}  // namespace
+}  // namespace radarplace::place
