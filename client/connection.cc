@@ -51,6 +51,8 @@ std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target,
   } else {
     grpc::SslCredentialsOptions ssl;
     ssl.pem_root_certs = options.tls_root_cert_pem;
+    ssl.pem_cert_chain = options.tls_client_cert_pem;
+    ssl.pem_private_key = options.tls_client_key_pem;
     credentials = grpc::SslCredentials(ssl);
   }
   return grpc::CreateCustomChannel(target, credentials, args);

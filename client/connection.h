@@ -30,6 +30,11 @@ struct ConnectionOptions {
   // PEM root certificates; empty means a plaintext channel (loopback, in-cluster mTLS
   // sidecars). With TLS the server's certificate must chain to these roots.
   std::string tls_root_cert_pem;
+  // Mutual TLS: this client's certificate chain and private key (PEM), presented to a
+  // server that verifies client certificates (radarplace-server --tls-client-ca). Both
+  // or neither; only with tls_root_cert_pem.
+  std::string tls_client_cert_pem;
+  std::string tls_client_key_pem;
   // Sent as "authorization: Bearer <token>" on every call; empty sends nothing.
   std::string token;
   // Deadline of each unary attempt, seconds; 0 = none.

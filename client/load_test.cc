@@ -157,7 +157,8 @@ LoadTestReport RunStreamLoadTest(const RadarplaceClient& client,
     const auto phase = start + period * v / streams;
     for (int64_t k = 0;; ++k) {
       const auto due = phase + period * k;
-      if (due >= end) break;
+      // Bounded in wall time too: a vehicle behind schedule does not catch up afterwards.
+      if (due >= end || Clock::now() >= end) break;
       const size_t index = (offset + k) % items.size();
       if (index == 0 && k > 0) {
         // The end of the stretch: that drive is over (a stream's scan times only move

@@ -97,15 +97,27 @@ absl::StatusOr<v1::ModelInfo> RadarplaceClient::GetModelInfo() const {
 absl::StatusOr<std::vector<v1::Embedding>> RadarplaceClient::Embed(
     const std::vector<v1::Scan>& scans, uint32_t samples, int per_request) const {
   auto stub = v1::EmbeddingService::NewStub(embedding_->channel());
+  // Within the server's advertised limits: scans per request, and half its message
+  // limit in bytes (headroom for framing); older servers advertise neither.
+  auto info = GetModelInfo();
+  if (!info.ok()) return info.status();
+  size_t step = static_cast<size_t>(std::max(1, per_request));
+  if (info->max_scans_per_request() > 0) step = std::min<size_t>(step, info->max_scans_per_request());
+  const size_t max_bytes = info->max_message_bytes() > 0 ? info->max_message_bytes() / 2 : SIZE_MAX;
   std::vector<v1::Embedding> out;
   out.reserve(scans.size());
-  const size_t step = static_cast<size_t>(std::max(1, per_request));
-  for (size_t first = 0; first < scans.size(); first += step) {
+  for (size_t first = 0; first < scans.size();) {
     v1::EmbedRequest request;
     request.set_samples(samples);
-    for (size_t i = first; i < std::min(scans.size(), first + step); ++i) {
+    size_t bytes = 0;
+    size_t i = first;
+    for (; i < scans.size() && i - first < step; ++i) {
+      const size_t size = scans[i].ByteSizeLong();
+      if (i > first && bytes + size > max_bytes) break;  // one scan always goes
+      bytes += size;
       *request.add_scans() = scans[i];
     }
+    first = i;
     v1::EmbedResponse response;
     const grpc::Status status = embedding_->CallWithRetries([&](grpc::ClientContext* context) {
       response.Clear();

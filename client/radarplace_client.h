@@ -85,7 +85,8 @@ class RadarplaceClient {
 
   absl::StatusOr<v1::ModelInfo> GetModelInfo() const;
   // Families of `scans` from the EmbeddingService (T = samples, 0 = the model's
-  // default), in order, sent in requests of at most `per_request` scans.
+  // default), in order, sent in requests of at most `per_request` scans and within the
+  // server's advertised limits (ModelInfo.max_scans_per_request, max_message_bytes).
   absl::StatusOr<std::vector<v1::Embedding>> Embed(const std::vector<v1::Scan>& scans,
                                                    uint32_t samples = 0,
                                                    int per_request = 8) const;

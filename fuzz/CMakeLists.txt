@@ -35,24 +35,35 @@ add_link_options(${SANITIZE})
 
 set(PROTO_OUT ${PROJECT_BINARY_DIR}/proto)
 file(MAKE_DIRECTORY ${PROTO_OUT})
-add_custom_command(
-  OUTPUT ${PROTO_OUT}/radarplace/v1/scan.pb.cc ${PROTO_OUT}/radarplace/v1/scan.pb.h
-  COMMAND protobuf::protoc --proto_path=${ROOT}/proto --cpp_out=${PROTO_OUT}
-          ${ROOT}/proto/radarplace/v1/scan.proto
-  DEPENDS ${ROOT}/proto/radarplace/v1/scan.proto)
+set(PROTO_MESSAGES scan embedding map)  # messages only: no gRPC stubs here
+set(PROTO_SOURCES)
+foreach(name ${PROTO_MESSAGES})
+  add_custom_command(
+    OUTPUT ${PROTO_OUT}/radarplace/v1/${name}.pb.cc ${PROTO_OUT}/radarplace/v1/${name}.pb.h
+    COMMAND protobuf::protoc --proto_path=${ROOT}/proto --cpp_out=${PROTO_OUT}
+            ${ROOT}/proto/radarplace/v1/${name}.proto
+    DEPENDS ${ROOT}/proto/radarplace/v1/${name}.proto)
+  list(APPEND PROTO_SOURCES ${PROTO_OUT}/radarplace/v1/${name}.pb.cc)
+endforeach()
+
+add_library(fuzz_common STATIC ${ROOT}/lib/common/env.cc)
+target_include_directories(fuzz_common PUBLIC ${ROOT})
+target_link_libraries(fuzz_common PUBLIC absl::status absl::statusor absl::strings)
 
 add_library(fuzz_radar STATIC
   ${ROOT}/lib/radar/polar_scan.cc ${ROOT}/lib/radar/png_file.cc ${ROOT}/lib/radar/oxford_png.cc
   ${ROOT}/lib/radar/mulran_png.cc ${ROOT}/lib/radar/cartesian.cc
   ${ROOT}/lib/radar/cartesian_cache.cc)
 target_include_directories(fuzz_radar PUBLIC ${ROOT})
-target_link_libraries(fuzz_radar PUBLIC absl::status absl::statusor absl::strings
+target_link_libraries(fuzz_radar PUBLIC fuzz_common absl::status absl::statusor absl::strings
                       opencv_core opencv_imgcodecs opencv_imgproc Threads::Threads)
 
 add_library(fuzz_place STATIC ${ROOT}/lib/place/route_index.cc ${ROOT}/lib/place/family_bounds.cc
+                              ${ROOT}/lib/place/family_projection.cc ${ROOT}/lib/place/search_structure.cc
+                              ${ROOT}/lib/place/variance_codec.cc
                               ${ROOT}/lib/place/distances.cc)
 target_include_directories(fuzz_place PUBLIC ${ROOT})
-target_link_libraries(fuzz_place PUBLIC absl::status absl::statusor absl::strings faiss
+target_link_libraries(fuzz_place PUBLIC fuzz_common absl::status absl::statusor absl::strings faiss
                       OpenMP::OpenMP_CXX ${BLAS_LIBRARIES})
 
 add_library(fuzz_scan_decoder STATIC ${ROOT}/server/scan_decoder.cc
@@ -60,7 +71,14 @@ add_library(fuzz_scan_decoder STATIC ${ROOT}/server/scan_decoder.cc
 target_include_directories(fuzz_scan_decoder PUBLIC ${ROOT} ${PROTO_OUT})
 target_link_libraries(fuzz_scan_decoder PUBLIC fuzz_radar protobuf::libprotobuf)
 
-foreach(target oxford_png mulran_png scan_decoder route_index)
+# CURRENT and manifest.json, as the route store's loader parses them.
+add_library(fuzz_route_files STATIC ${ROOT}/server/route_files.cc ${ROOT}/server/user_string.cc
+                                    ${PROTO_SOURCES})
+target_include_directories(fuzz_route_files PUBLIC ${ROOT} ${PROTO_OUT})
+target_link_libraries(fuzz_route_files PUBLIC protobuf::libprotobuf absl::status absl::statusor
+                      absl::strings)
+
+foreach(target oxford_png mulran_png scan_decoder route_index route_files)
   add_executable(${target}_fuzzer ${target}_fuzzer.cc)
   target_link_options(${target}_fuzzer PRIVATE -fsanitize=fuzzer)
 endforeach()
@@ -68,6 +86,7 @@ target_link_libraries(oxford_png_fuzzer PRIVATE fuzz_radar)
 target_link_libraries(mulran_png_fuzzer PRIVATE fuzz_radar)
 target_link_libraries(scan_decoder_fuzzer PRIVATE fuzz_scan_decoder)
 target_link_libraries(route_index_fuzzer PRIVATE fuzz_place)
+target_link_libraries(route_files_fuzzer PRIVATE fuzz_route_files)
 
 # Seed corpus writer (not a fuzzer: its own main).
 add_executable(make_seeds make_seeds.cc)

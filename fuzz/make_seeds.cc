@@ -94,6 +94,40 @@ int main(int argc, char** argv) {
     }
     Write(out / "route_index" / ("dim" + std::to_string(dim) + ".bin"), index.Serialize());
   }
+  // One image of each search structure and of compact families, so mutations start
+  // from every section the parser has.
+  {
+    std::mt19937 rng(5);
+    std::normal_distribution<float> normal;
+    std::vector<place::Place> places(60);
+    std::vector<float> means;
+    for (size_t i = 0; i < places.size(); ++i) {
+      places[i].mean.resize(8);
+      float nn = 0;
+      for (float& v : places[i].mean) nn += (v = normal(rng)) * v;
+      for (float& v : places[i].mean) v /= std::sqrt(nn);
+      places[i].variance.assign(8, 0.02f);
+      places[i].timestamp_us = int64_t(i) * 250'000;
+      places[i].run = "r";
+      means.insert(means.end(), places[i].mean.begin(), places[i].mean.end());
+    }
+    for (place::SearchKind kind : {place::SearchKind::kHnsw, place::SearchKind::kIvf}) {
+      place::RouteIndexOptions o;
+      o.search.kind = kind;
+      place::RouteIndex index(8, o);
+      if (!index.AddBatch(places).ok()) return 1;
+      Write(out / "route_index" / (std::string(place::SearchKindName(kind)) + ".bin"),
+            index.Serialize());
+    }
+    auto projection = place::FamilyProjection::Fit("seed-model", 8, means.data(), 60, {3, true});
+    if (!projection.ok()) return 1;
+    place::RouteIndexOptions o;
+    o.model_id = "seed-model";
+    o.projection = std::make_shared<const place::FamilyProjection>(*projection);
+    auto compact = place::RouteIndex::Create(8, o);
+    if (!compact.ok() || !compact->AddBatch(places).ok()) return 1;
+    Write(out / "route_index" / "compact.bin", compact->Serialize());
+  }
   fs::remove(tmp);
   return 0;
 }

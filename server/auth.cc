@@ -12,12 +12,70 @@ namespace radarplace::server {
 
 const char* RoleName(Role role) { return role == Role::kOperator ? "operator" : "vehicle"; }
 
-absl::StatusOr<TokenTable> TokenTable::Load(const std::string& path) {
+namespace {
+
+absl::StatusOr<std::string> ReadTable(const std::string& path, const char* what) {
   std::ifstream in(path);
-  if (!in) return absl::NotFoundError(absl::StrCat("tokens file ", path, ": cannot open"));
+  if (!in) return absl::NotFoundError(absl::StrCat(what, " ", path, ": cannot open"));
   std::stringstream text;
   text << in.rdbuf();
-  return Parse(text.str(), path);
+  return text.str();
+}
+
+absl::StatusOr<Role> ParseRole(absl::string_view field, const std::string& where) {
+  if (field == "vehicle") return Role::kVehicle;
+  if (field == "operator") return Role::kOperator;
+  return absl::InvalidArgumentError(
+      absl::StrCat(where, "role must be vehicle or operator, got \"", field, "\""));
+}
+
+}  // namespace
+
+absl::StatusOr<TokenTable> TokenTable::Load(const std::string& path) {
+  auto text = ReadTable(path, "tokens file");
+  if (!text.ok()) return text.status();
+  return Parse(*text, path);
+}
+
+absl::Status TokenTable::LoadCertificateRoles(const std::string& path) {
+  auto text = ReadTable(path, "certificate roles file");
+  if (!text.ok()) return text.status();
+  return ParseCertificateRoles(*text, path);
+}
+
+absl::Status TokenTable::ParseCertificateRoles(const std::string& text, const std::string& origin) {
+  int line_number = 0;
+  for (absl::string_view line : absl::StrSplit(text, '\n')) {
+    ++line_number;
+    if (size_t hash = line.find('#'); hash != absl::string_view::npos) line = line.substr(0, hash);
+    std::vector<absl::string_view> fields =
+        absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
+    if (fields.empty()) continue;
+    const std::string where =
+        absl::StrCat("certificate roles file ", origin, " line ", line_number, ": ");
+    if (fields.size() != 2) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          where, "expected \"<certificate common name> <role>\", got ", fields.size(), " fields"));
+    }
+    auto role = ParseRole(fields[1], where);
+    if (!role.ok()) return role.status();
+    if (!certificates_.emplace(std::string(fields[0]), Entry{*role, std::string(fields[0])}).second) {
+      return absl::InvalidArgumentError(absl::StrCat(where, "duplicate common name"));
+    }
+  }
+  if (certificates_.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("certificate roles file ", origin, ": no entries"));
+  }
+  enabled_ = true;
+  return absl::OkStatus();
+}
+
+grpc::Status TokenTable::Admit(const Entry& entry, const char* kind, Role needed,
+                               const char* what) {
+  if (static_cast<int>(entry.role) >= static_cast<int>(needed)) return grpc::Status::OK;
+  return grpc::Status(grpc::StatusCode::PERMISSION_DENIED,
+                      absl::StrCat(what, " needs role ", RoleName(needed), "; ", kind, " \"",
+                                   entry.name, "\" has role ", RoleName(entry.role)));
 }
 
 absl::StatusOr<TokenTable> TokenTable::Parse(const std::string& text, const std::string& origin) {
@@ -35,15 +93,9 @@ absl::StatusOr<TokenTable> TokenTable::Parse(const std::string& text, const std:
       return absl::InvalidArgumentError(
           absl::StrCat(where(), "expected \"<token> <role> [name]\", got ", fields.size(), " fields"));
     }
-    Role role;
-    if (fields[1] == "vehicle") {
-      role = Role::kVehicle;
-    } else if (fields[1] == "operator") {
-      role = Role::kOperator;
-    } else {
-      return absl::InvalidArgumentError(
-          absl::StrCat(where(), "role must be vehicle or operator, got \"", fields[1], "\""));
-    }
+    auto parsed_role = ParseRole(fields[1], where());
+    if (!parsed_role.ok()) return parsed_role.status();
+    const Role role = *parsed_role;
     if (fields[0].size() < 8) {
       return absl::InvalidArgumentError(absl::StrCat(where(), "token shorter than 8 characters"));
     }
@@ -61,6 +113,17 @@ absl::StatusOr<TokenTable> TokenTable::Parse(const std::string& text, const std:
 grpc::Status TokenTable::Check(const grpc::ServerContext& context, Role needed,
                                const char* what) const {
   if (!enabled_) return grpc::Status::OK;
+  if (!certificates_.empty()) {
+    // gRPC reports a client certificate's subject only once it has verified it against
+    // the client CA.
+    std::shared_ptr<const grpc::AuthContext> auth = context.auth_context();
+    if (auth != nullptr && auth->IsPeerAuthenticated()) {
+      for (const grpc::string_ref& name : auth->FindPropertyValues("x509_common_name")) {
+        auto it = certificates_.find(std::string(name.data(), name.size()));
+        if (it != certificates_.end()) return Admit(it->second, "certificate", needed, what);
+      }
+    }
+  }
   const auto& metadata = context.client_metadata();
   auto it = metadata.find("authorization");
   if (it == metadata.end()) {
@@ -78,13 +141,7 @@ grpc::Status TokenTable::Check(const grpc::ServerContext& context, Role needed,
   if (entry == tokens_.end()) {
     return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "unknown bearer token");
   }
-  if (static_cast<int>(entry->second.role) < static_cast<int>(needed)) {
-    return grpc::Status(grpc::StatusCode::PERMISSION_DENIED,
-                        absl::StrCat(what, " needs role ", RoleName(needed), "; token \"",
-                                     entry->second.name, "\" has role ",
-                                     RoleName(entry->second.role)));
-  }
-  return grpc::Status::OK;
+  return Admit(entry->second, "token", needed, what);
 }
 
 }  // namespace radarplace::server

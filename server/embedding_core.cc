@@ -23,12 +23,14 @@ v1::ModelInfo ToProto(const model::ModelInfo& info, int bins_needed_oxford) {
 
 EmbeddingCore::EmbeddingCore(std::shared_ptr<model::Embedder> embedder,
                              const BatchingOptions& batching, int max_scans_per_request,
-                             ServerMetrics* metrics)
+                             ServerMetrics* metrics, int64_t max_message_bytes)
     : embedder_(std::move(embedder)),
       decoder_(embedder_->info().width, embedder_->info().metres_per_pixel),
       max_scans_per_request_(max_scans_per_request),
       batcher_(std::make_unique<EmbedBatcher>(embedder_, batching, metrics)) {
   info_ = ToProto(embedder_->info(), decoder_.BinsNeeded(radar::kOxfordRangeResolutionM));
+  info_.set_max_scans_per_request(static_cast<uint32_t>(std::max(0, max_scans_per_request)));
+  info_.set_max_message_bytes(static_cast<uint64_t>(std::max<int64_t>(0, max_message_bytes)));
 }
 
 absl::StatusOr<v1::EmbedResponse> EmbeddingCore::Embed(const v1::EmbedRequest& request,

@@ -22,7 +22,8 @@ inline constexpr uint32_t kMaxSamples = 256;
 class EmbeddingCore {
  public:
   EmbeddingCore(std::shared_ptr<model::Embedder> embedder, const BatchingOptions& batching,
-                int max_scans_per_request, ServerMetrics* metrics);
+                int max_scans_per_request, ServerMetrics* metrics,
+                int64_t max_message_bytes = 0);
 
   const v1::ModelInfo& info() const { return info_; }
   // INVALID_ARGUMENT naming "scans[i]..." or "samples"; RESOURCE_EXHAUSTED when the

@@ -7,12 +7,6 @@
 
 namespace radarplace::server {
 
-std::string QuoteUserString(absl::string_view value) {
-  if (value.size() <= kMaxQuotedBytes) return absl::StrCat("\"", absl::CEscape(value), "\"");
-  return absl::StrCat("\"", absl::CEscape(value.substr(0, kMaxQuotedBytes)), "...\" (",
-                      value.size(), " bytes)");
-}
-
 // Both enums follow google.rpc.Code, so the numeric values coincide.
 grpc::Status ToGrpcStatus(const absl::Status& status) {
   if (status.ok()) return grpc::Status::OK;

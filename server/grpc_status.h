@@ -8,6 +8,7 @@
 #include "absl/strings/string_view.h"
 
 #include "absl/status/status.h"
+#include "server/user_string.h"
 
 namespace radarplace::server {
 
@@ -15,12 +16,6 @@ namespace radarplace::server {
 // one over the peer's metadata limit (8 KiB by default) would reach it as
 // RESOURCE_EXHAUSTED instead of the real status.
 inline constexpr size_t kMaxStatusMessageBytes = 1024;
-// How much of a client-supplied string (a route id, a model id) an error quotes.
-inline constexpr size_t kMaxQuotedBytes = 64;
-
-// `value` in double quotes, C-escaped, cut to kMaxQuotedBytes with its full length
-// noted: "abc…" (10000 bytes).
-std::string QuoteUserString(absl::string_view value);
 
 // Same code, same message (cut to kMaxStatusMessageBytes).
 grpc::Status ToGrpcStatus(const absl::Status& status);

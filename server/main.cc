@@ -71,6 +71,9 @@ ArgParser MakeParser() {
               "calibration ignores places this close in time to the held-out one", "10")
       .Option("tls-cert", "PEM", "server certificate chain (with --tls-key: TLS)")
       .Option("tls-key", "PEM", "server private key")
+      .Option("tls-client-ca", "PEM", "mutual TLS: verify client certificates against this CA")
+      .Option("cert-roles", "FILE", "client certificate common names to roles, one "
+                                    "\"<common name> <vehicle|operator>\" per line")
       .Option("tokens-file", "FILE",
               "bearer tokens, one \"<token> <vehicle|operator> [name]\" per line; without it "
               "only loopback plaintext is allowed")
@@ -128,6 +131,8 @@ int main(int argc, char** argv) {
   o.tls_cert_file = parser.Get("tls-cert");
   o.tls_key_file = parser.Get("tls-key");
   o.tokens_file = parser.Get("tokens-file");
+  o.tls_client_ca_file = parser.Get("tls-client-ca");
+  o.cert_roles_file = parser.Get("cert-roles");
   o.metrics_address = parser.Get("metrics-address");
 
   struct IntFlag {

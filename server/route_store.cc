@@ -16,7 +16,6 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "server/durable_file.h"
 #include "server/grpc_status.h"
 #include "server/metrics.h"
 #include "server/route_store_layout.h"
@@ -99,6 +98,7 @@ RouteStore::RouteStore(std::string data_dir, RouteStoreOptions options, ServerMe
     : data_dir_(std::move(data_dir)),
       routes_dir_((fs::path(data_dir_) / "routes").string()),
       options_(std::move(options)),
+      env_(options_.env != nullptr ? options_.env : Env::Default()),
       metrics_(metrics) {}
 
 absl::StatusOr<std::unique_ptr<RouteStore>> RouteStore::Open(const std::string& data_dir,
@@ -106,10 +106,8 @@ absl::StatusOr<std::unique_ptr<RouteStore>> RouteStore::Open(const std::string& 
                                                              ServerMetrics* metrics) {
   if (data_dir.empty()) return absl::InvalidArgumentError("--data-dir: required for the map service");
   std::unique_ptr<RouteStore> store(new RouteStore(data_dir, options, metrics));
-  std::error_code ec;
-  fs::create_directories(store->routes_dir_, ec);
-  if (ec) {
-    return absl::InternalError(absl::StrCat("--data-dir ", store->routes_dir_, ": ", ec.message()));
+  if (absl::Status s = store->env_->CreateDirs(store->routes_dir_); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat("--data-dir: ", s.message()));
   }
   if (absl::Status s = store->LoadAll(); !s.ok()) return s;
   store->UpdateGauges();
@@ -122,32 +120,36 @@ std::string RouteStore::RouteDir(const std::string& route_id) const {
 
 absl::Status RouteStore::Persist(const RouteSnapshot& snapshot, const std::string& index_bytes) {
   const std::string& route_id = snapshot.info.route_id();
-  const fs::path dir = RouteDir(route_id);
+  const std::string dir = RouteDir(route_id);
   const std::string version_name = VersionDirName(snapshot.info.version());
-  const fs::path temp = dir / (kTempPrefix + version_name);
-  const fs::path final_dir = dir / version_name;
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) return absl::InternalError(absl::StrCat(dir.string(), ": ", ec.message()));
+  const std::string temp = (fs::path(dir) / (kTempPrefix + version_name)).string();
+  const std::string final_dir = (fs::path(dir) / version_name).string();
+  const std::string current_path = (fs::path(dir) / kCurrent).string();
+  if (absl::Status s = env_->CreateDirs(dir); !s.ok()) return s;
   // A failed write leaves nothing behind: the space goes back at once (after ENOSPC the
   // next upload must not fail for the last one's leftovers), and a version folder that
-  // CURRENT does not name is removed.
+  // CURRENT does not name is removed. Never the live version: a version number is
+  // only reused when CURRENT does not name it (the commit that made it failed).
   bool renamed = false;
-  auto clean_up = [&](absl::Status failure) {
-    std::error_code ignored;
-    fs::remove_all(temp, ignored);
+  auto names_this_version = [&] {
     std::string current;
-    if (renamed && !(ReadFile((dir / kCurrent).string(), &current).ok() &&
-                     absl::StripAsciiWhitespace(current) == version_name)) {
-      fs::remove_all(final_dir, ignored);
-    }
+    return env_->ReadFile(current_path, &current).ok() &&
+           absl::StripAsciiWhitespace(current) == version_name;
+  };
+  auto clean_up = [&](absl::Status failure) {
+    env_->RemoveAll(temp).IgnoreError();
+    if (renamed && !names_this_version()) env_->RemoveAll(final_dir).IgnoreError();
     return failure;
   };
-  fs::remove_all(temp, ec);
-  fs::create_directory(temp, ec);
-  if (ec) return clean_up(absl::InternalError(absl::StrCat(temp.string(), ": ", ec.message())));
+  if (names_this_version()) {
+    return absl::InternalError(absl::StrCat(current_path, " already names ", version_name,
+                                            ", which this server does not serve; restart it"));
+  }
+  env_->RemoveAll(temp).IgnoreError();
+  if (absl::Status s = env_->CreateDirs(temp); !s.ok()) return clean_up(s);
 
-  if (absl::Status s = WriteFileSynced((temp / kIndexFile).string(), index_bytes); !s.ok()) {
+  const std::string index_path = (fs::path(temp) / kIndexFile).string();
+  if (absl::Status s = env_->WriteFile(index_path, index_bytes, /*sync=*/true); !s.ok()) {
     return clean_up(s);
   }
   std::string manifest;
@@ -156,28 +158,50 @@ absl::Status RouteStore::Persist(const RouteSnapshot& snapshot, const std::strin
   json.preserve_proto_field_names = true;
   auto printed = google::protobuf::util::MessageToJsonString(snapshot.info, &manifest, json);
   if (!printed.ok()) return clean_up(absl::InternalError(printed.ToString()));
-  if (absl::Status s = WriteFileSynced((temp / kManifestFile).string(), manifest); !s.ok()) {
+  const std::string manifest_path = (fs::path(temp) / kManifestFile).string();
+  if (absl::Status s = env_->WriteFile(manifest_path, manifest, /*sync=*/true); !s.ok()) {
     return clean_up(s);
   }
-  if (absl::Status s = FsyncPath(temp.string()); !s.ok()) return clean_up(s);
-  fs::remove_all(final_dir, ec);
-  fs::rename(temp, final_dir, ec);
-  if (ec) {
-    return clean_up(absl::InternalError(absl::StrCat("rename ", temp.string(), ": ", ec.message())));
-  }
+  if (absl::Status s = env_->SyncPath(temp); !s.ok()) return clean_up(s);
+  env_->RemoveAll(final_dir).IgnoreError();
+  if (absl::Status s = env_->Rename(temp, final_dir); !s.ok()) return clean_up(s);
   renamed = true;
-  if (absl::Status s = FsyncPath(dir.string()); !s.ok()) return clean_up(s);
+  if (absl::Status s = env_->SyncPath(dir); !s.ok()) return clean_up(s);
   CommitWindowFailpoint();
-  // The commit point: CURRENT now names the new version.
-  if (absl::Status s = WriteFileAtomically((dir / kCurrent).string(), version_name + "\n");
-      !s.ok()) {
-    return clean_up(s);
+  // The commit point: CURRENT's rename makes it name the new version.
+  bool committed = false;
+  absl::Status current = env_->WriteFileAtomically(current_path, version_name + "\n", &committed);
+  if (!current.ok() && !committed) return clean_up(current);
+  if (!current.ok()) {
+    // CURRENT names the new version, but its folder's sync failed: the version is what
+    // a restart serves, so it is what this server serves too.
+    spdlog::warn("route {}: version {} committed, but syncing {} failed: {}", route_id,
+                 version_name, dir, std::string(current.message()));
   }
-  for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name != kCurrent && name != version_name) fs::remove_all(entry.path(), ec);
+  auto entries = env_->ListDir(dir);
+  if (entries.ok()) {
+    for (const DirEntry& entry : *entries) {
+      if (entry.name != kCurrent && entry.name != version_name) {
+        env_->RemoveAll((fs::path(dir) / entry.name).string()).IgnoreError();
+      }
+    }
   }
   return absl::OkStatus();
+}
+
+uint64_t RouteStore::HighestVersionOnDisk(const std::string& route_id) const {
+  uint64_t highest = 0;
+  auto entries = env_->ListDir(RouteDir(route_id));
+  if (!entries.ok()) return 0;
+  for (const DirEntry& entry : *entries) {
+    std::string name = entry.name;
+    if (absl::StartsWith(name, kTempPrefix)) name = name.substr(std::string(kTempPrefix).size());
+    uint64_t version = 0;
+    if (route_layout::IsVersionDirName(name) && absl::SimpleAtoi(name.substr(1), &version)) {
+      highest = std::max(highest, version);
+    }
+  }
+  return highest;
 }
 
 std::shared_ptr<const RouteSnapshot> RouteStore::Get(const std::string& route_id) const {
@@ -246,7 +270,11 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::Commit(TeachRun
     next->info.set_dim(run.dim);
     next->info.set_created_unix_ms(now);
   }
-  next->info.set_version(previous ? previous->info.version() + 1 : 1);
+  // Above every version on disk too: a quarantined route being replaced still has the
+  // folder its CURRENT names, which must never be overwritten in place.
+  next->info.set_version(
+      std::max<uint64_t>(previous ? previous->info.version() : 0, HighestVersionOnDisk(route_id)) +
+      1);
   next->info.set_updated_unix_ms(now);
   *next->info.add_runs() = DescribeRun(header.run_name(), run.places);
 
@@ -312,16 +340,14 @@ absl::StatusOr<bool> RouteStore::Delete(const std::string& route_id) {
   }
   // Rename first (atomic), then remove at leisure: a crash mid-removal leaves a
   // ".deleted-" folder that Open cleans up, never a half-deleted live route.
-  const fs::path dir = RouteDir(route_id);
-  const fs::path graveyard =
-      fs::path(routes_dir_) / absl::StrCat(kDeletedPrefix, route_id, "-", NowUnixMs());
-  std::error_code ec;
-  fs::rename(dir, graveyard, ec);
-  if (ec) {
-    spdlog::error("route {}: rename for delete failed: {}", route_id, ec.message());
+  const std::string dir = RouteDir(route_id);
+  const std::string graveyard =
+      (fs::path(routes_dir_) / absl::StrCat(kDeletedPrefix, route_id, "-", NowUnixMs())).string();
+  if (absl::Status s = env_->Rename(dir, graveyard); !s.ok()) {
+    spdlog::error("route {}: rename for delete failed: {}", route_id, std::string(s.message()));
   } else {
-    FsyncPath(routes_dir_).IgnoreError();
-    fs::remove_all(graveyard, ec);
+    env_->SyncPath(routes_dir_).IgnoreError();
+    env_->RemoveAll(graveyard).IgnoreError();
   }
   UpdateGauges();
   spdlog::info("route {}: deleted", route_id);

@@ -11,7 +11,11 @@
 //           <data_dir>/routes/<route_id>/v<version>/manifest.json   the RouteInfo
 // A version is written into a temporary directory, fsync'd, renamed into place, and
 // only then named by CURRENT (itself replaced by an fsync'd rename). A crash at any
-// point leaves the previous version live; leftovers are removed at the next Open.
+// point leaves the previous version live; leftovers are removed at the next Open. A
+// failed write, fsync or rename before CURRENT's rename leaves the previous version
+// live and removes what the commit wrote; once CURRENT names the new version, the
+// commit stands (published and reported OK) even if the final directory sync fails,
+// since a restart would serve it.
 // CURRENT must name a version folder of its own route; a manifest must carry its
 // folder's route id and the checksum of its index. A route that fails any check is
 // quarantined (reported by Unavailable(), not served, left on disk untouched) while
@@ -29,6 +33,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "lib/common/env.h"
 #include "lib/place/route_index.h"
 #include "radarplace/v1/map.pb.h"
 #include "server/calibration.h"
@@ -55,6 +60,8 @@ struct TeachRun {
 struct RouteStoreOptions {
   CalibrationOptions calibration;
   RouteIndexPolicy index;
+  // Every file operation goes through this (tests inject faults); null = Env::Default().
+  Env* env = nullptr;
 };
 
 class RouteStore {
@@ -99,6 +106,8 @@ class RouteStore {
   absl::StatusOr<std::shared_ptr<const RouteSnapshot>> LoadVersion(
       const std::string& route_id, const std::string& version_dir_name) const;
   absl::Status Persist(const RouteSnapshot& snapshot, const std::string& index_bytes);
+  // The largest N of the route's v<N> (or .tmp-v<N>) folders on disk; 0 when none.
+  uint64_t HighestVersionOnDisk(const std::string& route_id) const;
   std::shared_ptr<std::mutex> WriterLock(const std::string& route_id);
   std::string RouteDir(const std::string& route_id) const;
   void UpdateGauges() const;
@@ -106,6 +115,7 @@ class RouteStore {
   std::string data_dir_;
   std::string routes_dir_;
   RouteStoreOptions options_;
+  Env* env_;
   ServerMetrics* metrics_;
 
   mutable std::mutex mutex_;  // guards the maps below (not the snapshots: immutable)

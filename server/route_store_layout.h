@@ -9,6 +9,7 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/string_view.h"
 
 namespace radarplace::server::route_layout {
 
@@ -28,7 +29,7 @@ inline bool IsVersionDirName(const std::string& name) {
 }
 
 // FNV-1a 64 of a version's index file, as RouteInfo.index_checksum stores it.
-inline std::string IndexChecksum(const std::string& bytes) {
+inline std::string IndexChecksum(absl::string_view bytes) {
   uint64_t h = 1469598103934665603ull;
   for (unsigned char c : bytes) {
     h ^= c;

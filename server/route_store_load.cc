@@ -1,7 +1,5 @@
 // RouteStore's start-up half: loading every route, recovering a lost CURRENT, and
 // quarantining a route that fails its checks (route_store.h).
-#include <google/protobuf/util/json_util.h>
-
 #include <algorithm>
 #include <filesystem>
 #include <system_error>
@@ -9,8 +7,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "server/durable_file.h"
-#include "server/grpc_status.h"
+#include "server/route_files.h"
 #include "server/route_store.h"
 #include "server/route_store_layout.h"
 #include "spdlog/spdlog.h"
@@ -25,18 +22,21 @@ using route_layout::kManifestFile;
 using route_layout::kTempPrefix;
 using route_layout::kDeletedPrefix;
 using route_layout::IsVersionDirName;
-using route_layout::IndexChecksum;
 
 absl::Status RouteStore::LoadAll() {
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(routes_dir_, ec)) {
-    const std::string name = entry.path().filename().string();
+  auto entries = env_->ListDir(routes_dir_);
+  if (!entries.ok()) return entries.status();
+  std::sort(entries->begin(), entries->end(),
+            [](const DirEntry& a, const DirEntry& b) { return a.name < b.name; });
+  for (const DirEntry& entry : *entries) {
+    const std::string& name = entry.name;
+    const std::string path = (fs::path(routes_dir_) / name).string();
     if (absl::StartsWith(name, kDeletedPrefix) || absl::StartsWith(name, kTempPrefix)) {
-      fs::remove_all(entry.path(), ec);  // an interrupted delete
+      env_->RemoveAll(path).IgnoreError();  // an interrupted delete
       continue;
     }
-    if (!entry.is_directory() || !ValidateName(name, "route").ok()) {
-      spdlog::warn("route store: ignoring {}", entry.path().string());
+    if (!entry.is_directory || !ValidateName(name, "route").ok()) {
+      spdlog::warn("route store: ignoring {}", path);
       continue;
     }
     auto snapshot = LoadRoute(name);
@@ -53,7 +53,6 @@ absl::Status RouteStore::LoadAll() {
     spdlog::info("route store: loaded route {} version {} ({} places)", name,
                  (*snapshot)->info.version(), (*snapshot)->info.num_places());
   }
-  if (ec) return absl::InternalError(absl::StrCat(routes_dir_, ": ", ec.message()));
   return absl::OkStatus();
 }
 
@@ -62,31 +61,19 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::LoadVersion(
   const fs::path version_dir = fs::path(RouteDir(route_id)) / version_dir_name;
   const std::string manifest_path = (version_dir / kManifestFile).string();
   std::string manifest;
-  if (absl::Status s = ReadFile(manifest_path, &manifest); !s.ok()) {
+  if (absl::Status s = env_->ReadFile(manifest_path, &manifest); !s.ok()) {
     return absl::DataLossError(absl::StrCat("route ", route_id, ": ", s.message()));
   }
   auto snapshot = std::make_shared<RouteSnapshot>();
-  auto parsed = google::protobuf::util::JsonStringToMessage(manifest, &snapshot->info);
-  if (!parsed.ok()) {
-    return absl::DataLossError(absl::StrCat(manifest_path, ": ", parsed.ToString()));
-  }
-  if (snapshot->info.route_id() != route_id) {
-    return absl::DataLossError(absl::StrCat(manifest_path, ": route_id ",
-                                            QuoteUserString(snapshot->info.route_id()),
-                                            " does not match its folder \"", route_id, "\""));
-  }
+  auto info = ParseManifest(manifest, route_id, manifest_path);
+  if (!info.ok()) return info.status();
+  snapshot->info = std::move(*info);
   const std::string index_path = (version_dir / kIndexFile).string();
   std::string bytes;
-  if (absl::Status s = ReadFile(index_path, &bytes); !s.ok()) {
+  if (absl::Status s = env_->ReadFile(index_path, &bytes); !s.ok()) {
     return absl::DataLossError(absl::StrCat("route ", route_id, ": ", s.message()));
   }
-  // Versions written before checksums were recorded have none to check.
-  if (!snapshot->info.index_checksum().empty() &&
-      IndexChecksum(bytes) != snapshot->info.index_checksum()) {
-    return absl::DataLossError(absl::StrCat(index_path, ": checksum ", IndexChecksum(bytes),
-                                            ", the manifest records ",
-                                            QuoteUserString(snapshot->info.index_checksum())));
-  }
+  if (absl::Status s = CheckIndexChecksum(snapshot->info, bytes, index_path); !s.ok()) return s;
   auto index = place::RouteIndex::Deserialize(bytes);
   if (!index.ok()) {
     return absl::DataLossError(absl::StrCat(index_path, ": ", index.status().message()));
@@ -106,8 +93,7 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::LoadRoute(
     const std::string& route_id) {
   const fs::path dir = RouteDir(route_id);
   std::string current;
-  absl::Status read = ReadFile((dir / kCurrent).string(), &current);
-  std::error_code ec;
+  absl::Status read = env_->ReadFile((dir / kCurrent).string(), &current);
   std::string version_dir_name;
   if (absl::IsNotFound(read)) {
     // No CURRENT: either a first upload that never committed (only temporary folders,
@@ -116,16 +102,16 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::LoadRoute(
     // and anything else is never deleted unless it is only temporary leftovers.
     std::vector<std::string> versions;
     bool only_temporary = true;
-    for (const auto& entry : fs::directory_iterator(dir, ec)) {
-      const std::string name = entry.path().filename().string();
-      if (IsVersionDirName(name) && entry.is_directory()) versions.push_back(name);
-      if (!absl::StartsWith(name, kTempPrefix)) only_temporary = false;
+    auto entries = env_->ListDir(dir.string());
+    if (!entries.ok()) return entries.status();
+    for (const DirEntry& entry : *entries) {
+      if (IsVersionDirName(entry.name) && entry.is_directory) versions.push_back(entry.name);
+      if (!absl::StartsWith(entry.name, kTempPrefix)) only_temporary = false;
     }
-    if (ec) return absl::InternalError(absl::StrCat(dir.string(), ": ", ec.message()));
     if (only_temporary) {
       spdlog::warn("route store: {} holds only an interrupted first upload; removing it",
                    dir.string());
-      fs::remove_all(dir, ec);
+      env_->RemoveAll(dir.string()).IgnoreError();
       return std::shared_ptr<const RouteSnapshot>();
     }
     std::sort(versions.rbegin(), versions.rend());
@@ -138,7 +124,8 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::LoadRoute(
       }
       spdlog::warn("route store: {} has no {}; adopting its complete version {}", dir.string(),
                    kCurrent, name);
-      if (absl::Status s = WriteFileAtomically((dir / kCurrent).string(), name + "\n"); !s.ok()) {
+      if (absl::Status s = env_->WriteFileAtomically((dir / kCurrent).string(), name + "\n");
+          !s.ok()) {
         return s;
       }
       version_dir_name = name;
@@ -152,13 +139,10 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::LoadRoute(
   } else if (!read.ok()) {
     return read;
   } else {
-    version_dir_name = std::string(absl::StripAsciiWhitespace(current));
-    if (!IsVersionDirName(version_dir_name)) {
-      return absl::DataLossError(absl::StrCat(
-          (dir / kCurrent).string(), ": expected the name of a version folder of this route ",
-          "(like v00000001), got ", QuoteUserString(version_dir_name)));
-    }
-    if (!fs::is_directory(dir / version_dir_name, ec)) {
+    auto named = ParseCurrent(current, (dir / kCurrent).string());
+    if (!named.ok()) return named.status();
+    version_dir_name = std::move(*named);
+    if (!env_->IsDirectory((dir / version_dir_name).string())) {
       return absl::DataLossError(absl::StrCat((dir / kCurrent).string(), ": names ",
                                               version_dir_name, ", which is not a folder of ",
                                               dir.string()));
@@ -167,9 +151,12 @@ absl::StatusOr<std::shared_ptr<const RouteSnapshot>> RouteStore::LoadRoute(
   auto snapshot = LoadVersion(route_id, version_dir_name);
   if (!snapshot.ok()) return snapshot.status();
   // Versions other than the live one are leftovers of interrupted or superseded writes.
-  for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name != kCurrent && name != version_dir_name) fs::remove_all(entry.path(), ec);
+  if (auto entries = env_->ListDir(dir.string()); entries.ok()) {
+    for (const DirEntry& entry : *entries) {
+      if (entry.name != kCurrent && entry.name != version_dir_name) {
+        env_->RemoveAll((dir / entry.name).string()).IgnoreError();
+      }
+    }
   }
   return snapshot;
 }

@@ -66,6 +66,12 @@ absl::Status CheckOptions(const ServerOptions& o) {
   if (o.tls_cert_file.empty() != o.tls_key_file.empty()) {
     return absl::InvalidArgumentError("--tls-cert and --tls-key: give both or neither");
   }
+  if (!o.tls_client_ca_file.empty() && o.tls_cert_file.empty()) {
+    return absl::InvalidArgumentError("--tls-client-ca: needs --tls-cert and --tls-key");
+  }
+  if (!o.cert_roles_file.empty() && o.tls_client_ca_file.empty()) {
+    return absl::InvalidArgumentError("--cert-roles: needs --tls-client-ca to verify certificates");
+  }
   if (o.map_service && o.data_dir.empty()) {
     return absl::InvalidArgumentError("--data-dir: required for the map service");
   }
@@ -176,6 +182,14 @@ absl::StatusOr<std::unique_ptr<Server>> StartServer(ServerOptions options) {
     if (!tokens.ok()) return tokens.status();
     ctx.tokens = std::move(*tokens);
     spdlog::info("auth: {} bearer tokens from {}", ctx.tokens.size(), options.tokens_file);
+  }
+  if (!options.cert_roles_file.empty()) {
+    if (absl::Status s = ctx.tokens.LoadCertificateRoles(options.cert_roles_file); !s.ok()) return s;
+    spdlog::info("auth: {} certificate identities from {}", ctx.tokens.certificate_identities(),
+                 options.cert_roles_file);
+  }
+  if (ctx.tokens.enabled()) {
+    // Calls are authenticated.
   } else if (!tls && !loopback) {
     return absl::FailedPreconditionError(absl::StrCat(
         "--listen ", options.listen_address,
@@ -192,6 +206,14 @@ absl::StatusOr<std::unique_ptr<Server>> StartServer(ServerOptions options) {
     if (!key.ok()) return key.status();
     grpc::SslServerCredentialsOptions ssl;
     ssl.pem_key_cert_pairs.push_back({*key, *cert});
+    if (!options.tls_client_ca_file.empty()) {
+      auto ca = ReadText(options.tls_client_ca_file, "--tls-client-ca");
+      if (!ca.ok()) return ca.status();
+      // Requested and verified when presented; token-only clients still connect.
+      ssl.pem_root_certs = *ca;
+      ssl.client_certificate_request = GRPC_SSL_REQUEST_CLIENT_CERTIFICATE_AND_VERIFY;
+      spdlog::info("tls: client certificates verified against {}", options.tls_client_ca_file);
+    }
     credentials = grpc::SslServerCredentials(ssl);
     spdlog::info("tls: serving with certificate {}", options.tls_cert_file);
   } else {
@@ -249,7 +271,8 @@ absl::StatusOr<std::unique_ptr<Server>> StartServer(ServerOptions options) {
   }
   if (embedder) {
     server->embedding_ = std::make_unique<EmbeddingCore>(
-        embedder, options.batching, options.max_scans_per_request, server->metrics_.get());
+        embedder, options.batching, options.max_scans_per_request, server->metrics_.get(),
+        options.max_message_bytes);
     ctx.embedding = server->embedding_.get();
     const auto& info = embedder->info();
     spdlog::info("model: {} ({}, W={} at {} m/px, d={}, T={}), batching max {} images / {} us",

@@ -101,6 +101,12 @@ struct ServerOptions {
   // Roles: vehicle (embed, localize, read routes), operator (also upload, delete).
   // Empty: no authentication, allowed only on a loopback listen address.
   std::string tokens_file;
+  // Mutual TLS (with tls_cert_file): clients may present a certificate signed by this CA
+  // (PEM); cert_roles_file maps verified certificates' common names to roles
+  // ("<common name> <role>" per line). Calls without a listed certificate fall back to
+  // their bearer token.
+  std::string tls_client_ca_file;
+  std::string cert_roles_file;
 
   // host:port for the Prometheus /metrics endpoint; empty = none. Port 0 = OS picks.
   std::string metrics_address;

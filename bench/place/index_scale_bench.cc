@@ -7,7 +7,7 @@
 // embeddings of a city occupy few directions; uniform random vectors would make every
 // approximate index look worse than it is on real routes) with dropout-like variances.
 //
-//   index_scale_bench [--quick] [--no-million]
+//   index_scale_bench [--quick] [--no-million | --million-only]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -207,17 +207,24 @@ void MemoryRow(int d, int k, int64_t n) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false, million = true;
+  bool quick = false, million = true, only_million = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") {
       quick = true;
     } else if (a == "--no-million") {
       million = false;
+    } else if (a == "--million-only") {
+      only_million = true;
     } else {
-      std::fprintf(stderr, "usage: index_scale_bench [--quick] [--no-million]\n");
+      std::fprintf(stderr, "usage: index_scale_bench [--quick] [--no-million | --million-only]\n");
       return 2;
     }
+  }
+  if (only_million) {
+    std::printf("== search per query (1 thread, 50 candidates, KL re-rank) ==\n");
+    ScaleRow(1000000, 64, 500, true);
+    return 0;
   }
   std::printf("== memory per place: exact vs compact (PCA + 8-bit variances) ==\n");
   MemoryRow(256, 64, quick ? 2000 : 10000);

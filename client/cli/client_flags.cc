@@ -27,6 +27,9 @@ void AddConnectionFlags(ArgParser& parser) {
       .Option("embedding-target", "HOST:PORT",
               "EmbeddingService for GetModelInfo (default: the first --target)")
       .Option("tls-ca", "PEM", "root certificate(s) of a TLS server; without it: plaintext")
+      .Option("tls-cert", "PEM", "this client's certificate, for a server that verifies "
+                                 "client certificates (with --tls-key and --tls-ca)")
+      .Option("tls-key", "PEM", "this client's private key (with --tls-cert)")
       .Option("token", "TOKEN", "bearer token (or set RADARPLACE_TOKEN)",
               Env("RADARPLACE_TOKEN", ""))
       .Option("token-file", "FILE", "read the bearer token from FILE (first line)")
@@ -62,6 +65,20 @@ absl::StatusOr<ClientOptions> ClientOptionsFromFlags(const ArgParser& parser) {
     auto pem = ReadSmallFile(parser.Get("tls-ca"));
     if (!pem.ok()) return absl::InvalidArgumentError(absl::StrCat("--tls-ca: ", pem.status().message()));
     options.connection.tls_root_cert_pem = *pem;
+  }
+  if (parser.Get("tls-cert").empty() != parser.Get("tls-key").empty()) {
+    return absl::InvalidArgumentError("--tls-cert and --tls-key: give both or neither");
+  }
+  if (!parser.Get("tls-cert").empty()) {
+    if (options.connection.tls_root_cert_pem.empty()) {
+      return absl::InvalidArgumentError("--tls-cert: a client certificate needs TLS (--tls-ca)");
+    }
+    auto cert = ReadSmallFile(parser.Get("tls-cert"));
+    if (!cert.ok()) return absl::InvalidArgumentError(absl::StrCat("--tls-cert: ", cert.status().message()));
+    auto key = ReadSmallFile(parser.Get("tls-key"));
+    if (!key.ok()) return absl::InvalidArgumentError(absl::StrCat("--tls-key: ", key.status().message()));
+    options.connection.tls_client_cert_pem = *cert;
+    options.connection.tls_client_key_pem = *key;
   }
   options.connection.token = parser.Get("token");
   if (!parser.Get("token-file").empty()) {

@@ -3,7 +3,7 @@
 radarplace_library(radarplace_model
   SOURCES network_config.cc model_manifest.cc networks.cc model_folder.cc embedder.cc
           tensor_memory_pool.cc default_model.cc
-  DEPS PUBLIC absl::status absl::statusor absl::strings absl::str_format ${TORCH_LIBRARIES}
+  DEPS PUBLIC radarplace_common absl::status absl::statusor absl::strings absl::str_format ${TORCH_LIBRARIES}
        PRIVATE nlohmann_json::nlohmann_json)
 # The shipped model (models/default), found from the source tree unless
 # RADARPLACE_MODEL_DIR names another copy.

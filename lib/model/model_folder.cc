@@ -6,6 +6,7 @@
 #include <iterator>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/env.h"
 #include "absl/strings/str_format.h"
 
 namespace radarplace::model {
@@ -29,16 +30,7 @@ absl::Status SaveWeights(EmbeddingNetImpl& net, const std::string& path) {
   } catch (const c10::Error& e) {
     return absl::InternalError(absl::StrCat(path, ": pickling weights failed: ", e.what()));
   }
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!out) return absl::InternalError(absl::StrCat(tmp, ": write failed"));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    return absl::InternalError(absl::StrCat("rename ", tmp, " -> ", path, " failed"));
-  }
-  return absl::OkStatus();
+  return Env::Default()->WriteFileAtomically(path, std::string_view(bytes.data(), bytes.size()));
 }
 
 absl::Status LoadWeights(EmbeddingNetImpl& net, const std::string& path) {

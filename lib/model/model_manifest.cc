@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/env.h"
 
 namespace radarplace::model {
 namespace {
@@ -57,16 +58,7 @@ absl::Status WriteManifest(const std::string& dir, const ModelManifest& m) {
     return absl::InvalidArgumentError(absl::StrCat("training_json is not JSON: ", e.what()));
   }
   const std::string path = dir + "/" + kManifestFile;
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << j.dump(2) << "\n";
-    if (!out) return absl::InternalError(absl::StrCat(tmp, ": write failed"));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    return absl::InternalError(absl::StrCat("rename ", tmp, " -> ", path, " failed"));
-  }
-  return absl::OkStatus();
+  return Env::Default()->WriteFileAtomically(path, j.dump(2) + "\n");
 }
 
 absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {

@@ -3,5 +3,5 @@
 radarplace_library(radarplace_place
   SOURCES distances.cc family_bounds.cc family_projection.cc route_index.cc search_structure.cc
           variance_codec.cc
-  DEPS PUBLIC absl::status absl::statusor absl::strings
+  DEPS PUBLIC radarplace_common absl::status absl::statusor absl::strings
        PRIVATE faiss OpenMP::OpenMP_CXX ${BLAS_LIBRARIES})

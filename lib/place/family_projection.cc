@@ -4,12 +4,10 @@
 
 #include <cmath>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <numeric>
-#include <sstream>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/env.h"
 #include "lib/place/byte_image.h"
 
 namespace radarplace::place {
@@ -51,6 +49,10 @@ absl::StatusOr<FamilyProjection> FamilyProjection::Fit(const std::string& model_
   const double total = std::accumulate(pca.eigenvalues.begin(), pca.eigenvalues.end(), 0.0);
   const double kept = std::accumulate(p.eigenvalues_.begin(), p.eigenvalues_.end(), 0.0);
   p.explained_variance_ = total > 0 ? kept / total : 0;
+  if (auto s = p.CheckShape(); !s.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        s.message(), ": the means span fewer than ", k, " directions; fit fewer components"));
+  }
   p.scale_.assign(k, 1.0f);
   if (options.whiten) {
     const double eps = kWhitenEpsilon * std::max(0.0f, p.eigenvalues_[0]) + 1e-12;
@@ -59,6 +61,38 @@ absl::StatusOr<FamilyProjection> FamilyProjection::Fit(const std::string& model_
     }
   }
   return p;
+}
+
+absl::Status FamilyProjection::CheckShape() const {
+  // What keeps every projected family finite and within the bounds its KL needs.
+  double centre = 0;
+  for (float v : center_) {
+    if (!std::isfinite(v)) return absl::InternalError("projection: non-finite centre");
+    centre += double(v) * v;
+  }
+  if (std::sqrt(centre) > 1.01) {
+    return absl::InternalError(absl::StrCat("projection: centre of norm ", std::sqrt(centre),
+                                            " (means have norm <= 1)"));
+  }
+  for (int i = 0; i < out_dim_; ++i) {
+    double nn = 0;
+    for (int j = 0; j < in_dim_; ++j) {
+      const float v = components_[size_t(i) * in_dim_ + j];
+      if (!std::isfinite(v)) return absl::InternalError("projection: non-finite component");
+      nn += double(v) * v;
+    }
+    if (std::fabs(nn - 1) > 1e-3) {
+      return absl::InternalError(absl::StrCat("projection: component ", i,
+                                              " has squared norm ", nn, ", not 1"));
+    }
+  }
+  for (size_t i = 0; i < scale_.size(); ++i) {
+    if (!(scale_[i] >= 1e-6f && scale_[i] <= 1e3f)) {
+      return absl::InternalError(absl::StrCat("projection: scale[", i, "] = ", scale_[i],
+                                              " outside [1e-6, 1e3]"));
+    }
+  }
+  return absl::OkStatus();
 }
 
 absl::Status FamilyProjection::Project(const std::string& model_id, const float* mean,
@@ -130,42 +164,18 @@ absl::StatusOr<FamilyProjection> FamilyProjection::Deserialize(std::string_view 
   if (auto s = r.Floats(&p.eigenvalues_, out_dim, "eigenvalues"); !s.ok()) return s;
   if (auto s = r.Floats(&p.scale_, out_dim, "scale"); !s.ok()) return s;
   if (auto s = r.ExpectEnd(); !s.ok()) return s;
-  for (size_t i = 0; i < p.components_.size(); ++i) {
-    if (!std::isfinite(p.components_[i])) {
-      return absl::DataLossError(absl::StrCat("projection: non-finite component ", i));
-    }
-  }
-  for (int i = 0; i < p.out_dim_; ++i) {
-    if (!(p.scale_[i] > 0) || !std::isfinite(p.scale_[i])) {
-      return absl::DataLossError(absl::StrCat("projection: scale[", i, "] must be > 0, got ",
-                                              p.scale_[i]));
-    }
-  }
+  if (auto s = p.CheckShape(); !s.ok()) return absl::DataLossError(s.message());
   return p;
 }
 
 absl::Status FamilyProjection::Save(const std::string& path) const {
-  const std::string bytes = Serialize();
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return absl::UnavailableError(absl::StrCat(tmp, ": cannot open for writing"));
-    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    f.close();
-    if (!f) return absl::DataLossError(absl::StrCat(tmp, ": write failed"));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return absl::DataLossError(absl::StrCat(path, ": rename failed: ", ec.message()));
-  return absl::OkStatus();
+  return Env::Default()->WriteFileAtomically(path, Serialize());
 }
 
 absl::StatusOr<FamilyProjection> FamilyProjection::Load(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return absl::NotFoundError(absl::StrCat(path, ": cannot open"));
-  std::stringstream ss;
-  ss << f.rdbuf();
-  auto p = Deserialize(ss.str());
+  std::string bytes;
+  if (absl::Status s = Env::Default()->ReadFile(path, &bytes); !s.ok()) return s;
+  auto p = Deserialize(bytes);
   if (!p.ok()) return absl::Status(p.status().code(), absl::StrCat(path, ": ", p.status().message()));
   return p;
 }

@@ -67,6 +67,10 @@ class FamilyProjection {
   static absl::StatusOr<FamilyProjection> Load(const std::string& path);
 
  private:
+  // Finite centre of norm ≤ 1, unit-length component rows, search scales in
+  // [1e-6, 1e3]; the message says which fails.
+  absl::Status CheckShape() const;
+
   std::string model_id_;
   int in_dim_ = 0;
   int out_dim_ = 0;

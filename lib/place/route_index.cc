@@ -540,6 +540,13 @@ absl::StatusOr<RouteIndex> RouteIndex::Deserialize(std::string_view bytes,
     }
     if (compact) {
       if (auto s = r.GetBytes(codes.data(), stored_dim, "variance codes"); !s.ok()) return s;
+      // ỹ = P(μ − c) with unit rows, ‖μ‖ ≤ 1 and ‖c‖ ≤ 1: no component beyond 2.
+      for (uint32_t k = 0; k < stored_dim; ++k) {
+        if (!(std::fabs(mean[k]) <= 2.01f)) {
+          return absl::DataLossError(absl::StrCat("route index: place ", i, ": projected mean[",
+                                                  k, "] = ", mean[k], " out of range"));
+        }
+      }
     } else {
       if (auto s = r.GetBytes(variance.data(), stored_dim * sizeof(float), "variance"); !s.ok()) {
         return s;

@@ -4,9 +4,6 @@
 #include <faiss/IndexHNSW.h>
 #include <faiss/IndexIVF.h>
 #include <faiss/IndexScalarQuantizer.h>
-#include <faiss/impl/FaissException.h>
-#include <faiss/impl/io.h>
-#include <faiss/index_io.h>
 
 #include <algorithm>
 #include <cmath>
@@ -39,24 +36,6 @@ absl::StatusOr<SearchKind> ParseSearchKind(std::string_view name) {
 namespace {
 
 using idx_t = faiss::Index::idx_t;
-
-std::string WriteFaiss(const faiss::Index& index) {
-  faiss::VectorIOWriter w;
-  faiss::write_index(&index, &w);
-  return std::string(w.data.begin(), w.data.end());
-}
-
-// FAISS's reader throws on malformed input; the route image's checksum has already
-// vouched for these bytes, so a throw here means a writer/reader mismatch.
-absl::StatusOr<std::unique_ptr<faiss::Index>> ReadFaiss(std::string_view bytes) {
-  faiss::VectorIOReader r;
-  r.data.assign(bytes.begin(), bytes.end());
-  try {
-    return std::unique_ptr<faiss::Index>(faiss::read_index(&r));
-  } catch (const std::exception& e) {
-    return absl::DataLossError(absl::StrCat("search structure: unreadable FAISS index: ", e.what()));
-  }
-}
 
 void CollectIds(const std::vector<idx_t>& found, std::vector<int64_t>* ids) {
   ids->clear();
@@ -96,8 +75,12 @@ class HnswStructure final : public SearchStructure {
     index_->hnsw.efConstruction = std::max(1, o.hnsw_ef_construction);
     index_->hnsw.efSearch = std::max(1, o.hnsw_ef_search);
   }
-  HnswStructure(int dim, const SearchStructureOptions& o, std::unique_ptr<faiss::IndexHNSWFlat> index)
-      : SearchStructure(dim, o), index_(std::move(index)) {}
+  // The graph as saved, over `units` (n × dim); DATA_LOSS unless every level, offset
+  // and link is one this graph could have (the bytes never reach FAISS's own reader).
+  static absl::StatusOr<std::unique_ptr<HnswStructure>> Restore(int dim, int64_t n,
+                                                                const float* units,
+                                                                const SearchStructureOptions& o,
+                                                                std::string_view bytes);
   int64_t size() const override { return index_->ntotal; }
   void Add(int64_t n, const float* units) override {
     if (n > 0) index_->add(n, units);
@@ -114,7 +97,20 @@ class HnswStructure final : public SearchStructure {
     if (k > 0) index_->search(1, unit, k, d.data(), found.data(), &params);
     CollectIds(found, ids);
   }
-  std::string Serialize() const override { return WriteFaiss(*index_); }
+  // entry point, max level, then levels (n), offsets (n + 1), links (offsets[n]).
+  std::string Serialize() const override {
+    const faiss::HNSW& h = index_->hnsw;
+    std::string out;
+    auto put = [&out](const void* p, size_t bytes) { out.append(static_cast<const char*>(p), bytes); };
+    const int32_t entry = h.entry_point, max_level = h.max_level;
+    put(&entry, 4);
+    put(&max_level, 4);
+    put(h.levels.data(), h.levels.size() * sizeof(int));
+    std::vector<uint64_t> offsets(h.offsets.begin(), h.offsets.end());
+    put(offsets.data(), offsets.size() * 8);
+    put(h.neighbors.data(), h.neighbors.size() * sizeof(faiss::HNSW::storage_idx_t));
+    return out;
+  }
   size_t MemoryBytes() const override {
     const auto& h = index_->hnsw;
     return size_t(size()) * dim_ * sizeof(float) + h.neighbors.size() * sizeof(int32_t) +
@@ -149,7 +145,34 @@ class IvfStructure final : public SearchStructure {
     if (k > 0 && index_ != nullptr) index_->search(1, unit, k, d.data(), found.data(), &params);
     CollectIds(found, ids);
   }
-  std::string Serialize() const override { return index_ ? WriteFaiss(*index_) : std::string(); }
+  // nlist, the cell centroids, the quantiser's trained ranges, each place's cell. The
+  // codes are recomputed at load (encoding is deterministic), so nothing FAISS-internal
+  // is stored.
+  std::string Serialize() const override {
+    if (index_ == nullptr) return {};
+    std::string out;
+    auto put = [&out](const void* p, size_t bytes) { out.append(static_cast<const char*>(p), bytes); };
+    const uint32_t nlist = static_cast<uint32_t>(index_->nlist);
+    put(&nlist, 4);
+    const auto* quantizer = static_cast<const faiss::IndexFlat*>(index_->quantizer);
+    put(quantizer->get_xb(), size_t(nlist) * dim_ * sizeof(float));
+    const uint32_t trained = static_cast<uint32_t>(index_->sq.trained.size());
+    put(&trained, 4);
+    put(index_->sq.trained.data(), trained * sizeof(float));
+    std::vector<int32_t> cell(size(), -1);
+    for (size_t l = 0; l < index_->nlist; ++l) {
+      const size_t count = index_->invlists->list_size(l);
+      const idx_t* ids = index_->invlists->get_ids(l);
+      for (size_t j = 0; j < count; ++j) cell[ids[j]] = static_cast<int32_t>(l);
+      index_->invlists->release_ids(l, ids);
+    }
+    put(cell.data(), cell.size() * sizeof(int32_t));
+    return out;
+  }
+  static absl::StatusOr<std::unique_ptr<IvfStructure>> Restore(int dim, int64_t n,
+                                                               const float* units,
+                                                               const SearchStructureOptions& o,
+                                                               std::string_view bytes);
   size_t MemoryBytes() const override {
     size_t bytes = units_.size() * sizeof(float);
     if (index_) bytes += size_t(index_->ntotal) * (index_->code_size + sizeof(idx_t)) +
@@ -176,6 +199,111 @@ class IvfStructure final : public SearchStructure {
   std::vector<float> units_;
 };
 
+absl::StatusOr<std::unique_ptr<HnswStructure>> HnswStructure::Restore(
+    int dim, int64_t n, const float* units, const SearchStructureOptions& o,
+    std::string_view bytes) {
+  auto bad = [](const std::string& what) {
+    return absl::DataLossError(absl::StrCat("search structure: HNSW graph: ", what));
+  };
+  if (o.hnsw_m < 2 || o.hnsw_m > 1024) return bad(absl::StrCat("M = ", o.hnsw_m));
+  auto s = std::make_unique<HnswStructure>(dim, o);
+  faiss::HNSW& h = s->index_->hnsw;
+  const size_t header = 8 + size_t(n) * sizeof(int) + size_t(n + 1) * 8;
+  if (bytes.size() < header) return bad(absl::StrCat(bytes.size(), " bytes for ", n, " nodes"));
+  int32_t entry = 0, max_level = 0;
+  std::memcpy(&entry, bytes.data(), 4);
+  std::memcpy(&max_level, bytes.data() + 4, 4);
+  h.levels.resize(n);
+  std::memcpy(h.levels.data(), bytes.data() + 8, size_t(n) * sizeof(int));
+  std::vector<uint64_t> offsets(n + 1);
+  std::memcpy(offsets.data(), bytes.data() + 8 + size_t(n) * sizeof(int), offsets.size() * 8);
+  // Levels within what M's level probabilities allow; offsets as those levels imply.
+  const int top = static_cast<int>(h.cum_nneighbor_per_level.size()) - 1;
+  int highest = 0;
+  if (offsets[0] != 0) return bad("offsets[0] != 0");
+  for (int64_t i = 0; i < n; ++i) {
+    if (h.levels[i] < 1 || h.levels[i] > top) {
+      return bad(absl::StrCat("node ", i, " has ", h.levels[i], " levels (1..", top, ")"));
+    }
+    highest = std::max(highest, h.levels[i]);
+    if (offsets[i + 1] != offsets[i] + uint64_t(h.cum_nb_neighbors(h.levels[i]))) {
+      return bad(absl::StrCat("offsets[", i + 1, "] does not follow from node ", i, "'s levels"));
+    }
+  }
+  const uint64_t links = offsets[n];
+  if (bytes.size() != header + links * sizeof(faiss::HNSW::storage_idx_t)) {
+    return bad(absl::StrCat(bytes.size(), " bytes, expected ", header + links * 4));
+  }
+  if (n > 0 && (entry < 0 || entry >= n || max_level != highest - 1 || h.levels[entry] != highest)) {
+    return bad(absl::StrCat("entry point ", entry, " at level ", max_level));
+  }
+  h.neighbors.resize(links);
+  std::memcpy(h.neighbors.data(), bytes.data() + header, links * 4);
+  for (uint64_t j = 0; j < links; ++j) {
+    if (h.neighbors[j] < -1 || h.neighbors[j] >= n) {
+      return bad(absl::StrCat("link ", j, " names node ", h.neighbors[j], " of ", n));
+    }
+  }
+  h.offsets.assign(offsets.begin(), offsets.end());
+  h.entry_point = n > 0 ? entry : -1;
+  h.max_level = n > 0 ? max_level : -1;
+  s->index_->storage->add(n, units);
+  s->index_->ntotal = n;
+  return s;
+}
+
+absl::StatusOr<std::unique_ptr<IvfStructure>> IvfStructure::Restore(
+    int dim, int64_t n, const float* units, const SearchStructureOptions& o,
+    std::string_view bytes) {
+  auto bad = [](const std::string& what) {
+    return absl::DataLossError(absl::StrCat("search structure: IVF cells: ", what));
+  };
+  size_t pos = 0;
+  auto take = [&](void* dst, size_t count) {
+    if (bytes.size() - pos < count) return false;
+    std::memcpy(dst, bytes.data() + pos, count);
+    pos += count;
+    return true;
+  };
+  uint32_t nlist = 0, trained = 0;
+  if (!take(&nlist, 4) || nlist == 0 || nlist > std::max<int64_t>(1, n)) {
+    return bad(absl::StrCat("nlist ", nlist, " for ", n, " places"));
+  }
+  std::vector<float> centroids(size_t(nlist) * dim);
+  if (!take(centroids.data(), centroids.size() * sizeof(float))) return bad("truncated centroids");
+  if (!take(&trained, 4) || trained != 2u * dim) return bad(absl::StrCat("trained ranges ", trained));
+  std::vector<float> ranges(trained);
+  if (!take(ranges.data(), trained * sizeof(float))) return bad("truncated ranges");
+  std::vector<int32_t> cell(n);
+  if (!take(cell.data(), size_t(n) * sizeof(int32_t)) || pos != bytes.size()) {
+    return bad("cell list does not match the places");
+  }
+  for (float v : centroids) {
+    if (!std::isfinite(v)) return bad("non-finite centroid");
+  }
+  for (float v : ranges) {
+    if (!std::isfinite(v)) return bad("non-finite range");
+  }
+  std::vector<idx_t> assign(n);
+  for (int64_t i = 0; i < n; ++i) {
+    if (cell[i] < 0 || uint32_t(cell[i]) >= nlist) {
+      return bad(absl::StrCat("place ", i, " in cell ", cell[i], " of ", nlist));
+    }
+    assign[i] = cell[i];
+  }
+  auto quantizer = new faiss::IndexFlatL2(dim);
+  quantizer->add(nlist, centroids.data());
+  auto index = std::make_unique<faiss::IndexIVFScalarQuantizer>(
+      quantizer, dim, nlist, faiss::ScalarQuantizer::QT_8bit, faiss::METRIC_L2);
+  index->own_fields = true;
+  index->sq.trained = std::move(ranges);
+  index->is_trained = true;
+  if (n > 0) index->add_core(n, units, nullptr, assign.data());
+  SearchStructureOptions restored = o;
+  restored.ivf_nlist = static_cast<int>(nlist);
+  return std::make_unique<IvfStructure>(dim, restored, std::move(index), units, n);
+}
+
 }  // namespace
 
 std::unique_ptr<SearchStructure> SearchStructure::Create(int dim,
@@ -199,31 +327,14 @@ absl::StatusOr<std::unique_ptr<SearchStructure>> SearchStructure::Deserialize(
     s->Add(n, units);
     return s;
   }
-  auto read = ReadFaiss(bytes);
-  if (!read.ok()) return read.status();
-  std::unique_ptr<faiss::Index> index = std::move(*read);
-  if (index->d != dim || index->ntotal != n) {
-    return absl::DataLossError(absl::StrCat("search structure: FAISS index holds ", index->ntotal,
-                                            " vectors of ", index->d, ", the route ", n, " of ",
-                                            dim));
-  }
   if (options.kind == SearchKind::kHnsw) {
-    auto* hnsw = dynamic_cast<faiss::IndexHNSWFlat*>(index.get());
-    if (hnsw == nullptr) return absl::DataLossError("search structure: expected an HNSW index");
-    index.release();
-    auto s = std::make_unique<HnswStructure>(dim, options, std::unique_ptr<faiss::IndexHNSWFlat>(hnsw));
-    if (n > 0 && std::memcmp(s->Vector(0), units, size_t(n) * dim * sizeof(float)) != 0) {
-      return absl::DataLossError("search structure: HNSW vectors differ from the route's places");
-    }
-    return std::unique_ptr<SearchStructure>(std::move(s));
+    auto s = HnswStructure::Restore(dim, n, units, options, bytes);
+    if (!s.ok()) return s.status();
+    return std::unique_ptr<SearchStructure>(std::move(*s));
   }
-  auto* ivf = dynamic_cast<faiss::IndexIVFScalarQuantizer*>(index.get());
-  if (ivf == nullptr) return absl::DataLossError("search structure: expected an IVF index");
-  index.release();
-  SearchStructureOptions o = options;
-  o.ivf_nlist = static_cast<int>(ivf->nlist);
-  return std::unique_ptr<SearchStructure>(std::make_unique<IvfStructure>(
-      dim, o, std::unique_ptr<faiss::IndexIVFScalarQuantizer>(ivf), units, n));
+  auto s = IvfStructure::Restore(dim, n, units, options, bytes);
+  if (!s.ok()) return s.status();
+  return std::unique_ptr<SearchStructure>(std::move(*s));
 }
 
 }  // namespace radarplace::place

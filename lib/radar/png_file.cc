@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/env.h"
 
 namespace radarplace::radar::internal {
 
@@ -104,29 +105,8 @@ absl::Status EncodeAndWriteAtomically(const std::string& path, const cv::Mat& im
   } catch (const cv::Exception& e) {
     return absl::InternalError(absl::StrCat(path, ": PNG encoding failed: ", e.what()));
   }
-  // A unique name per process and call, in the target folder so rename stays atomic.
-  static std::atomic<uint64_t> counter{0};
-  const std::string tmp =
-      absl::StrCat(path, ".tmp.", ::getpid(), ".", counter.fetch_add(1, std::memory_order_relaxed));
-  FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr) {
-    return absl::PermissionDeniedError(
-        absl::StrCat(path, ": cannot create ", tmp, ": ", std::strerror(errno)));
-  }
-  const size_t written = std::fwrite(encoded.data(), 1, encoded.size(), f);
-  const bool closed = std::fclose(f) == 0;
-  if (written != encoded.size() || !closed) {
-    std::remove(tmp.c_str());
-    return absl::DataLossError(absl::StrCat(path, ": short write to ", tmp, " (", written, " of ",
-                                            encoded.size(), " bytes)"));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    std::remove(tmp.c_str());
-    return absl::InternalError(
-        absl::StrCat(path, ": cannot rename ", tmp, " into place: ", std::strerror(err)));
-  }
-  return absl::OkStatus();
+  return Env::Default()->WriteFileAtomically(
+      path, std::string_view(reinterpret_cast<const char*>(encoded.data()), encoded.size()));
 }
 
 }  // namespace

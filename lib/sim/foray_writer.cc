@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/env.h"
 #include "absl/strings/str_format.h"
 #include "lib/common/progress.h"
 #include "lib/radar/oxford_png.h"
@@ -27,15 +28,7 @@ absl::Status EnsureDir(const std::string& dir) {
 }
 
 absl::Status WriteText(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) return absl::InternalError(absl::StrCat("cannot open ", tmp, " for writing"));
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok) return absl::InternalError(absl::StrCat("cannot write ", tmp));
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) return absl::InternalError(absl::StrCat("cannot rename ", tmp, " to ", path, ": ", ec.message()));
-  return absl::OkStatus();
+  return Env::Default()->WriteFileAtomically(path, text);
 }
 
 }  // namespace

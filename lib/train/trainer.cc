@@ -13,6 +13,7 @@
 #include <torch/torch.h>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/env.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "lib/common/progress.h"
@@ -179,16 +180,7 @@ json ConfigJson(const TrainOptions& o, const Setup& s) {
 }
 
 absl::Status WriteText(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) return absl::InternalError(absl::StrCat(tmp, ": write failed"));
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) return absl::InternalError(absl::StrCat("rename ", tmp, ": ", ec.message()));
-  return absl::OkStatus();
+  return Env::Default()->WriteFileAtomically(path, text);
 }
 
 // The checkpoint keeps its own copy of best_weights.pt, so that after a resume the best

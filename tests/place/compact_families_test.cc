@@ -156,14 +156,21 @@ TEST(FamilyProjection, RoundTripsAndRejectsCorruption) {
 
 class CompactIndex : public ::testing::TestWithParam<bool> {};
 
+// A compact index of `places` through a kLatent-component projection fit on them.
+absl::StatusOr<RouteIndex> CompactIndexOf(const std::vector<Place>& places, bool whiten) {
+  RouteIndexOptions o;
+  o.projection = std::make_shared<const FamilyProjection>(FitOn(places, kLatent, whiten));
+  o.model_id = "model-a";
+  auto index = RouteIndex::Create(kIn, o);
+  if (!index.ok()) return index.status();
+  if (auto s = index->AddBatch(places); !s.ok()) return s;
+  return index;
+}
+
 TEST_P(CompactIndex, FindsRevisitsLikeTheExactIndex) {
   const auto places = SubspacePlaces(600, 6);
-  RouteIndexOptions o;
-  o.projection = std::make_shared<const FamilyProjection>(FitOn(places, kLatent, GetParam()));
-  o.model_id = "model-a";
-  auto compact = RouteIndex::Create(kIn, o);
-  ASSERT_TRUE(compact.ok());
-  ASSERT_TRUE(compact->AddBatch(places).ok());
+  auto compact = CompactIndexOf(places, GetParam());
+  ASSERT_TRUE(compact.ok()) << compact.status();
   RouteIndex exact(kIn);
   ASSERT_TRUE(exact.AddBatch(places).ok());
   EXPECT_TRUE(compact->compact());
@@ -198,12 +205,8 @@ TEST_P(CompactIndex, FindsRevisitsLikeTheExactIndex) {
 
 TEST_P(CompactIndex, PersistsItsProjectionAndCodes) {
   const auto places = SubspacePlaces(300, 8);
-  RouteIndexOptions o;
-  o.projection = std::make_shared<const FamilyProjection>(FitOn(places, kLatent, GetParam()));
-  o.model_id = "model-a";
-  auto compact = RouteIndex::Create(kIn, o);
-  ASSERT_TRUE(compact.ok());
-  ASSERT_TRUE(compact->AddBatch(places).ok());
+  auto compact = CompactIndexOf(places, GetParam());
+  ASSERT_TRUE(compact.ok()) << compact.status();
   // Reloaded without being told about the projection: the image carries it.
   auto back = RouteIndex::Deserialize(compact->Serialize());
   ASSERT_TRUE(back.ok()) << back.status();

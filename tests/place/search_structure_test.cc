@@ -158,5 +158,32 @@ TEST(SearchStructure, CorruptStructureBytesAreDataLoss) {
   EXPECT_EQ(back.status().code(), absl::StatusCode::kDataLoss);
 }
 
+// An image whose checksum is right but whose graph is not one the writer could make
+// (a link to a node that does not exist) is refused before any search could follow it.
+TEST(SearchStructure, ImpossibleGraphIsDataLossEvenWithAValidChecksum) {
+  RouteIndex index = IndexWith(SearchKind::kHnsw, Places(200, 12));
+  std::string body = index.Serialize();
+  body.resize(body.size() - 8);  // drop the checksum
+  const int32_t missing = 1 << 30;
+  std::memcpy(&body[body.size() - 4], &missing, 4);  // the last link of the last node
+  ByteWriter w;
+  w.Bytes(body.data(), body.size());
+  auto back = RouteIndex::Deserialize(w.Finish());
+  ASSERT_FALSE(back.ok());
+  EXPECT_EQ(back.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(back.status().message().find("link"), std::string::npos) << back.status();
+
+  RouteIndex ivf = IndexWith(SearchKind::kIvf, Places(400, 13));
+  body = ivf.Serialize();
+  body.resize(body.size() - 8);
+  const int32_t no_cell = 99999;
+  std::memcpy(&body[body.size() - 4], &no_cell, 4);  // the last place's cell
+  ByteWriter v;
+  v.Bytes(body.data(), body.size());
+  auto bad_ivf = RouteIndex::Deserialize(v.Finish());
+  ASSERT_FALSE(bad_ivf.ok());
+  EXPECT_NE(bad_ivf.status().message().find("cell"), std::string::npos) << bad_ivf.status();
+}
+
 }  // namespace
 }  // namespace radarplace::place

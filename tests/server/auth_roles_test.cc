@@ -1,6 +1,7 @@
 // Bearer tokens and roles on a server started with a tokens file; plaintext rules.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -140,6 +141,96 @@ TEST(AuthRolesTest, TlsServesWithTheCertificateAndRefusesPlaintextClients) {
 
   options.tls_key_file = dir + "/missing.pem";
   EXPECT_EQ(StartServer(options).status().code(), absl::StatusCode::kNotFound);
+}
+
+// Makes a CA, a server certificate and client certificates with openssl; false when
+// openssl cannot (the test is then skipped).
+bool MakeCertificates(const std::string& dir) {
+  const std::string ec = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes ";
+  const std::string log = " >> " + dir + "/openssl.log 2>&1";
+  auto ca = [&](const std::string& name) {
+    return "openssl req -x509 " + ec + "-days 1 -subj /CN=" + name + " -keyout " + dir + "/" +
+           name + ".key -out " + dir + "/" + name + ".pem" + log;
+  };
+  auto signed_by = [&](const std::string& ca_name, const std::string& name,
+                       const std::string& cn, const std::string& ext) {
+    return "openssl req " + ec + "-subj /CN=" + cn + " -keyout " + dir + "/" + name +
+           ".key -out " + dir + "/" + name + ".csr" + log + " && printf '" + ext + "\\n' > " +
+           dir + "/" + name + ".ext && openssl x509 -req -in " + dir + "/" + name + ".csr -CA " +
+           dir + "/" + ca_name + ".pem -CAkey " + dir + "/" + ca_name + ".key -CAcreateserial -days 1 -out " +
+           dir + "/" + name + ".pem -extfile " + dir + "/" + name + ".ext" + log;
+  };
+  const std::string client_ext = "extendedKeyUsage=clientAuth";
+  for (const std::string& command :
+       {ca("fleet-ca"), ca("rogue-ca"),
+        signed_by("fleet-ca", "server", "localhost",
+                  "subjectAltName=DNS:localhost,IP:127.0.0.1"),
+        signed_by("fleet-ca", "vehicle", "vehicle-7", client_ext),
+        signed_by("fleet-ca", "ops", "ops-1", client_ext),
+        signed_by("rogue-ca", "rogue", "ops-1", client_ext)}) {
+    if (std::system(command.c_str()) != 0) return false;
+  }
+  return true;
+}
+
+TEST(AuthRolesTest, ClientCertificatesCarryRolesBesideTokens) {
+  const std::string dir = MakeTempDir("mtls");
+  if (!MakeCertificates(dir)) GTEST_SKIP() << "openssl could not make certificates";
+  std::ofstream(dir + "/roles.txt") << "# fleet certificates\nvehicle-7 vehicle\nops-1 operator\n";
+  std::ofstream(dir + "/tokens.txt") << "operator-token-0001 operator ops-desk\n";
+  ServerOptions options;
+  options.listen_address = "0.0.0.0:0";
+  options.embedder = std::make_shared<FakeEmbedder>();
+  options.data_dir = MakeTempDir("mtls-routes");
+  options.tls_cert_file = dir + "/server.pem";
+  options.tls_key_file = dir + "/server.key";
+  options.tls_client_ca_file = dir + "/fleet-ca.pem";
+  options.cert_roles_file = dir + "/roles.txt";
+  options.tokens_file = dir + "/tokens.txt";
+  auto server = StartServer(options);
+  ASSERT_TRUE(server.ok()) << server.status();
+  const std::string target = "localhost:" + std::to_string((*server)->port());
+  auto stub = [&](const std::string& client) {
+    grpc::SslCredentialsOptions ssl;
+    ssl.pem_root_certs = ReadAll(dir + "/fleet-ca.pem");
+    if (!client.empty()) {
+      ssl.pem_cert_chain = ReadAll(dir + "/" + client + ".pem");
+      ssl.pem_private_key = ReadAll(dir + "/" + client + ".key");
+    }
+    return v1::MapService::NewStub(grpc::CreateChannel(target, grpc::SslCredentials(ssl)));
+  };
+  auto delete_route = [&](v1::MapService::Stub& map, const std::string& token) {
+    v1::DeleteRouteRequest request;
+    request.set_route_id("nothing-here");
+    v1::DeleteRouteResponse response;
+    auto context = Context(token);
+    context->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    return map.DeleteRoute(context.get(), request, &response);
+  };
+  // A vehicle certificate may read but not delete; an operator certificate may delete
+  // (the route does not exist: NOT_FOUND, past authorisation).
+  auto vehicle = stub("vehicle");
+  v1::ListRoutesResponse listed;
+  EXPECT_TRUE(vehicle->ListRoutes(Context().get(), {}, &listed).ok());
+  grpc::Status denied = delete_route(*vehicle, "");
+  EXPECT_EQ(denied.error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_NE(denied.error_message().find("certificate \"vehicle-7\""), std::string::npos)
+      << denied.error_message();
+  EXPECT_EQ(delete_route(*stub("ops"), "").error_code(), grpc::StatusCode::NOT_FOUND);
+  // Without a certificate: the bearer token decides.
+  auto anonymous = stub("");
+  EXPECT_EQ(delete_route(*anonymous, "").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(delete_route(*anonymous, "operator-token-0001").error_code(),
+            grpc::StatusCode::NOT_FOUND);
+  // A certificate of another CA, whatever its name, does not get through the handshake.
+  EXPECT_EQ(delete_route(*stub("rogue"), "").error_code(), grpc::StatusCode::UNAVAILABLE);
+  (*server)->Shutdown();
+
+  ServerOptions no_ca = options;
+  no_ca.tls_client_ca_file.clear();
+  auto refused = StartServer(no_ca);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("--cert-roles"), std::string::npos);
 }
 
 TEST(AuthRolesTest, OptionsAreChecked) {

@@ -6,7 +6,6 @@
 
 #include <gtest/gtest.h>
 
-#include <random>
 
 #include "server/route_store.h"
 #include "tests/server/test_support.h"
@@ -16,28 +15,6 @@ namespace {
 
 constexpr int kDim = 16;
 
-TeachRun TeachRunOf(const std::string& name, int n, uint32_t seed, const std::string& model = "m1") {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> g;
-  TeachRun run;
-  run.header.set_route_id("r");
-  run.header.set_run_name(name);
-  run.model_id = model;
-  run.dim = kDim;
-  for (int i = 0; i < n; ++i) {
-    place::Place p;
-    p.mean.resize(kDim);
-    double nn = 0;
-    for (float& v : p.mean) nn += double(v = g(rng)) * v;
-    for (float& v : p.mean) v /= static_cast<float>(std::sqrt(nn));
-    p.variance.assign(kDim, 0.002f);
-    p.timestamp_us = 1000 + i * 250'000;
-    p.pose.x = i;
-    p.run = name;
-    run.places.push_back(std::move(p));
-  }
-  return run;
-}
 
 std::vector<int64_t> Answers(const RouteSnapshot& route, const TeachRun& probe) {
   std::vector<int64_t> ids;
@@ -63,7 +40,8 @@ TEST(RouteIndexPolicy, RouteTurnsApproximateAndKeepsItAcrossRestart) {
   const std::string dir = testing::MakeTempDir("policy");
   RouteStoreOptions grow;
   grow.index.approximate_above = 300;
-  const TeachRun first = TeachRunOf("a", 200, 1), second = TeachRunOf("b", 200, 2);
+  const TeachRun first = testing::RandomTeachRun("a", 200, 1, kDim);
+  const TeachRun second = testing::RandomTeachRun("b", 200, 2, kDim);
   std::vector<int64_t> before;
   {
     auto store = RouteStore::Open(dir, grow, nullptr);
@@ -97,7 +75,7 @@ TEST(RouteIndexPolicy, RouteTurnsApproximateAndKeepsItAcrossRestart) {
 
 TEST(RouteIndexPolicy, CompactRoutesPersistAndRefuseOtherModels) {
   const std::string dir = testing::MakeTempDir("compact");
-  const TeachRun teach = TeachRunOf("a", 300, 3);
+  const TeachRun teach = testing::RandomTeachRun("a", 300, 3, kDim);
   std::vector<float> means;
   for (const auto& p : teach.places) means.insert(means.end(), p.mean.begin(), p.mean.end());
   auto projection = place::FamilyProjection::Fit("m1", kDim, means.data(), 300, {8, false});
@@ -113,7 +91,7 @@ TEST(RouteIndexPolicy, CompactRoutesPersistAndRefuseOtherModels) {
     EXPECT_EQ((*v1)->info.stored_dim(), 8u);
     EXPECT_TRUE((*v1)->index->compact());
     before = Answers(**v1, teach);
-    TeachRun other = TeachRunOf("x", 10, 4, "m2");
+    TeachRun other = testing::RandomTeachRun("x", 10, 4, kDim, "m2");
     other.header.set_route_id("other");
     auto refused = (*store)->Commit(other);
     EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition);
@@ -127,7 +105,7 @@ TEST(RouteIndexPolicy, CompactRoutesPersistAndRefuseOtherModels) {
   EXPECT_EQ(route->info.stored_dim(), 8u);
   EXPECT_EQ(Answers(*route, teach), before);
   // Appending keeps the route compact even though this server would store exact.
-  auto v2 = (*store)->Commit(TeachRunOf("b", 20, 5));
+  auto v2 = (*store)->Commit(testing::RandomTeachRun("b", 20, 5, kDim));
   ASSERT_TRUE(v2.ok()) << v2.status();
   EXPECT_TRUE((*v2)->index->compact());
 }

@@ -90,6 +90,9 @@ TEST(ServerFlowTest, EmbedMatchesTheModelOnTheSdkConversion) {
   EXPECT_EQ(info.dim(), 32u);
   radar::CartesianGeometry geometry{64, 2.0};
   EXPECT_EQ(info.bins_needed_oxford(), static_cast<uint32_t>(geometry.BinsNeeded(0.0432)));
+  // The request limits a batching client must stay within (the server's defaults).
+  EXPECT_EQ(info.max_scans_per_request(), 64u);
+  EXPECT_EQ(info.max_message_bytes(), uint64_t{8} << 20);
 
   v1::EmbedRequest request;
   *request.add_scans() = MakeScan(4, 123);

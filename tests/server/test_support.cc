@@ -62,6 +62,33 @@ std::string MakeTempDir(const std::string& prefix) {
   return pattern;
 }
 
+TeachRun RandomTeachRun(const std::string& run_name, int n, uint32_t seed, int dim,
+                        const std::string& model_id) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> g;
+  TeachRun run;
+  run.header.set_route_id("r");
+  run.header.set_run_name(run_name);
+  run.model_id = model_id;
+  run.dim = dim;
+  for (int i = 0; i < n; ++i) {
+    place::Place p;
+    p.mean.resize(dim);
+    double nn = 0;
+    for (float& v : p.mean) {
+      v = g(rng);
+      nn += double(v) * v;
+    }
+    for (float& v : p.mean) v /= static_cast<float>(std::sqrt(nn));
+    p.variance.assign(dim, 0.002f);
+    p.timestamp_us = 1000 + int64_t(i) * 250'000;
+    p.pose.x = i;
+    p.run = run_name;
+    run.places.push_back(std::move(p));
+  }
+  return run;
+}
+
 std::unique_ptr<TestServer> TestServer::Start() {
   TestServerOptions defaults;
   return Start(defaults);

@@ -10,6 +10,7 @@
 
 #include "radarplace/v1/embedding.grpc.pb.h"
 #include "radarplace/v1/map.grpc.pb.h"
+#include "server/route_store.h"
 #include "server/server.h"
 #include "server/testing/fake_embedder.h"
 
@@ -30,6 +31,11 @@ int64_t PlaceTime(int i);
 
 // A fresh directory under the test temp dir.
 std::string MakeTempDir(const std::string& prefix);
+
+// A teach run of `n` random unit-mean families (variances 0.002) for route "r", places a
+// quarter second apart, for route-store tests that need no scans.
+TeachRun RandomTeachRun(const std::string& run_name, int n, uint32_t seed, int dim,
+                        const std::string& model_id = "m1");
 
 // A loopback TCP port the OS just reported free (bound to port 0, then released), for a
 // child process or an HTTP listener that must be told its port in advance.
