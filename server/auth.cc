@@ -1,6 +1,7 @@
 #include "server/auth.h"
 
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include "absl/strings/ascii.h"
@@ -29,6 +30,23 @@ absl::StatusOr<Role> ParseRole(absl::string_view field, const std::string& where
       absl::StrCat(where, "role must be vehicle or operator, got \"", field, "\""));
 }
 
+// Calls `row` with the whitespace-separated fields of every line that has any ('#'
+// starts a comment), stopping at the first error.
+absl::Status ForEachRow(
+    const std::string& text,
+    const std::function<absl::Status(int line_number, const std::vector<absl::string_view>&)>& row) {
+  int line_number = 0;
+  for (absl::string_view line : absl::StrSplit(text, '\n')) {
+    ++line_number;
+    if (size_t hash = line.find('#'); hash != absl::string_view::npos) line = line.substr(0, hash);
+    std::vector<absl::string_view> fields =
+        absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
+    if (fields.empty()) continue;
+    if (absl::Status s = row(line_number, fields); !s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::StatusOr<TokenTable> TokenTable::Load(const std::string& path) {
@@ -44,13 +62,8 @@ absl::Status TokenTable::LoadCertificateRoles(const std::string& path) {
 }
 
 absl::Status TokenTable::ParseCertificateRoles(const std::string& text, const std::string& origin) {
-  int line_number = 0;
-  for (absl::string_view line : absl::StrSplit(text, '\n')) {
-    ++line_number;
-    if (size_t hash = line.find('#'); hash != absl::string_view::npos) line = line.substr(0, hash);
-    std::vector<absl::string_view> fields =
-        absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
-    if (fields.empty()) continue;
+  absl::Status parsed = ForEachRow(text, [&](int line_number,
+                                             const std::vector<absl::string_view>& fields) {
     const std::string where =
         absl::StrCat("certificate roles file ", origin, " line ", line_number, ": ");
     if (fields.size() != 2) {
@@ -62,7 +75,9 @@ absl::Status TokenTable::ParseCertificateRoles(const std::string& text, const st
     if (!certificates_.emplace(std::string(fields[0]), Entry{*role, std::string(fields[0])}).second) {
       return absl::InvalidArgumentError(absl::StrCat(where, "duplicate common name"));
     }
-  }
+    return absl::OkStatus();
+  });
+  if (!parsed.ok()) return parsed;
   if (certificates_.empty()) {
     return absl::InvalidArgumentError(absl::StrCat("certificate roles file ", origin, ": no entries"));
   }
@@ -81,29 +96,25 @@ grpc::Status TokenTable::Admit(const Entry& entry, const char* kind, Role needed
 absl::StatusOr<TokenTable> TokenTable::Parse(const std::string& text, const std::string& origin) {
   TokenTable table;
   table.enabled_ = true;
-  int line_number = 0;
-  for (absl::string_view line : absl::StrSplit(text, '\n')) {
-    ++line_number;
-    if (size_t hash = line.find('#'); hash != absl::string_view::npos) line = line.substr(0, hash);
-    std::vector<absl::string_view> fields =
-        absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
-    if (fields.empty()) continue;
-    auto where = [&] { return absl::StrCat("tokens file ", origin, " line ", line_number, ": "); };
+  absl::Status parsed = ForEachRow(text, [&](int line_number,
+                                             const std::vector<absl::string_view>& fields) {
+    const std::string where = absl::StrCat("tokens file ", origin, " line ", line_number, ": ");
     if (fields.size() < 2 || fields.size() > 3) {
       return absl::InvalidArgumentError(
-          absl::StrCat(where(), "expected \"<token> <role> [name]\", got ", fields.size(), " fields"));
+          absl::StrCat(where, "expected \"<token> <role> [name]\", got ", fields.size(), " fields"));
     }
-    auto parsed_role = ParseRole(fields[1], where());
-    if (!parsed_role.ok()) return parsed_role.status();
-    const Role role = *parsed_role;
+    auto role = ParseRole(fields[1], where);
+    if (!role.ok()) return role.status();
     if (fields[0].size() < 8) {
-      return absl::InvalidArgumentError(absl::StrCat(where(), "token shorter than 8 characters"));
+      return absl::InvalidArgumentError(absl::StrCat(where, "token shorter than 8 characters"));
     }
     std::string name = fields.size() == 3 ? std::string(fields[2]) : absl::StrCat("line", line_number);
-    if (!table.tokens_.emplace(std::string(fields[0]), Entry{role, name}).second) {
-      return absl::InvalidArgumentError(absl::StrCat(where(), "duplicate token"));
+    if (!table.tokens_.emplace(std::string(fields[0]), Entry{*role, name}).second) {
+      return absl::InvalidArgumentError(absl::StrCat(where, "duplicate token"));
     }
-  }
+    return absl::OkStatus();
+  });
+  if (!parsed.ok()) return parsed;
   if (table.tokens_.empty()) {
     return absl::InvalidArgumentError(absl::StrCat("tokens file ", origin, ": no tokens"));
   }

@@ -29,17 +29,25 @@ bool HasTemporaryFolders(const std::string& data_dir) {
   return false;
 }
 
+// A store in a fresh folder doing its I/O through `env`, holding run "a" (5 places).
+std::unique_ptr<RouteStore> StoreWithOneRun(FaultInjectingEnv* env, std::string* dir) {
+  *dir = testing::MakeTempDir("fault");
+  RouteStoreOptions options;
+  options.env = env;
+  auto store = RouteStore::Open(*dir, options, nullptr);
+  EXPECT_TRUE(store.ok()) << store.status();
+  if (!store.ok()) return nullptr;
+  EXPECT_TRUE((*store)->Commit(testing::RandomTeachRun("a", 5, 1, 8)).ok());
+  return std::move(*store);
+}
+
 // How many operations of `op` one appending commit performs.
 int OpsPerCommit(Op op) {
-  const std::string dir = testing::MakeTempDir("count");
   FaultInjectingEnv env;
-  RouteStoreOptions options;
-  options.env = &env;
-  auto store = RouteStore::Open(dir, options, nullptr);
-  EXPECT_TRUE(store.ok());
-  EXPECT_TRUE((*store)->Commit(testing::RandomTeachRun("a", 5, 1, 8)).ok());
+  std::string dir;
+  auto store = StoreWithOneRun(&env, &dir);
   env.ResetCounts();
-  EXPECT_TRUE((*store)->Commit(testing::RandomTeachRun("b", 5, 2, 8)).ok());
+  EXPECT_TRUE(store->Commit(testing::RandomTeachRun("b", 5, 2, 8)).ok());
   return env.count(op);
 }
 
@@ -54,18 +62,15 @@ TEST(RouteStoreFaultTest, EveryFailedWriteSyncOrRenameLeavesOneWholeVersion) {
         SCOPED_TRACE(::testing::Message() << "op " << int(op) << " fault " << int(fault)
                                           << " nth " << nth);
         ++cases;
-        const std::string dir = testing::MakeTempDir("fault");
         FaultInjectingEnv env;
-        RouteStoreOptions options;
-        options.env = &env;
-        auto store = RouteStore::Open(dir, options, nullptr);
-        ASSERT_TRUE(store.ok());
-        ASSERT_TRUE((*store)->Commit(testing::RandomTeachRun("a", 5, 1, 8)).ok());
+        std::string dir;
+        std::unique_ptr<RouteStore> store = StoreWithOneRun(&env, &dir);
+        ASSERT_NE(store, nullptr);
 
         env.FailNth(op, nth, fault);
-        auto result = (*store)->Commit(testing::RandomTeachRun("b", 7, 2, 8));
+        auto result = store->Commit(testing::RandomTeachRun("b", 7, 2, 8));
         ASSERT_TRUE(env.fired()) << env.trace();
-        const auto served = (*store)->Get("r");
+        const auto served = store->Get("r");
         ASSERT_NE(served, nullptr);
         if (result.ok()) {
           // Only past the commit point (CURRENT renamed): the new version stands.
@@ -82,11 +87,11 @@ TEST(RouteStoreFaultTest, EveryFailedWriteSyncOrRenameLeavesOneWholeVersion) {
         EXPECT_FALSE(HasTemporaryFolders(dir)) << env.trace();
 
         // The next upload goes through, and a restart serves what was served.
-        auto next = (*store)->Commit(testing::RandomTeachRun("c", 3, 3, 8));
+        auto next = store->Commit(testing::RandomTeachRun("c", 3, 3, 8));
         ASSERT_TRUE(next.ok()) << next.status() << "\n" << env.trace();
         const uint64_t version = (*next)->info.version();
         const uint64_t places = (*next)->info.num_places();
-        store->reset();
+        store.reset();
         auto reopened = RouteStore::Open(dir, {}, nullptr);
         ASSERT_TRUE(reopened.ok()) << reopened.status();
         ASSERT_NE((*reopened)->Get("r"), nullptr) << "route lost";
