@@ -58,7 +58,8 @@ target_include_directories(fuzz_radar PUBLIC ${ROOT})
 target_link_libraries(fuzz_radar PUBLIC fuzz_common absl::status absl::statusor absl::strings
                       opencv_core opencv_imgcodecs opencv_imgproc Threads::Threads)
 
-add_library(fuzz_place STATIC ${ROOT}/lib/place/route_index.cc ${ROOT}/lib/place/family_bounds.cc
+add_library(fuzz_place STATIC ${ROOT}/lib/place/route_index.cc ${ROOT}/lib/place/route_index_image.cc
+                              ${ROOT}/lib/place/family_bounds.cc
                               ${ROOT}/lib/place/family_projection.cc ${ROOT}/lib/place/search_structure.cc
                               ${ROOT}/lib/place/variance_codec.cc
                               ${ROOT}/lib/place/distances.cc)

@@ -128,8 +128,8 @@ absl::Status RouteStore::Persist(const RouteSnapshot& snapshot, const std::strin
   if (absl::Status s = env_->CreateDirs(dir); !s.ok()) return s;
   // A failed write leaves nothing behind: the space goes back at once (after ENOSPC the
   // next upload must not fail for the last one's leftovers), and a version folder that
-  // CURRENT does not name is removed. Never the live version: a version number is
-  // only reused when CURRENT does not name it (the commit that made it failed).
+  // CURRENT does not name is removed. Never the live version: Commit numbers a version
+  // above every folder on disk, so CURRENT cannot already name it.
   bool renamed = false;
   auto names_this_version = [&] {
     std::string current;
@@ -141,10 +141,6 @@ absl::Status RouteStore::Persist(const RouteSnapshot& snapshot, const std::strin
     if (renamed && !names_this_version()) env_->RemoveAll(final_dir).IgnoreError();
     return failure;
   };
-  if (names_this_version()) {
-    return absl::InternalError(absl::StrCat(current_path, " already names ", version_name,
-                                            ", which this server does not serve; restart it"));
-  }
   env_->RemoveAll(temp).IgnoreError();
   if (absl::Status s = env_->CreateDirs(temp); !s.ok()) return clean_up(s);
 

@@ -150,8 +150,8 @@ class RouteIndex {
   std::string Serialize() const;
   static absl::StatusOr<RouteIndex> Deserialize(std::string_view bytes,
                                                 RouteIndexOptions options = {});
-  // Plain file write/read of Serialize()'s bytes (no atomic rename or fsync: the
-  // caller's route store adds those). Errors name the path.
+  // Serialize()'s bytes written atomically (lib/common/env.h) and read back. Errors
+  // name the path.
   absl::Status Save(const std::string& path) const;
   static absl::StatusOr<RouteIndex> Load(const std::string& path,
                                          RouteIndexOptions options = {});
