@@ -94,16 +94,34 @@ absl::StatusOr<v1::ModelInfo> RadarplaceClient::GetModelInfo() const {
   return info;
 }
 
+absl::StatusOr<RadarplaceClient::EmbedLimits> RadarplaceClient::CachedEmbedLimits() const {
+  {
+    std::lock_guard<std::mutex> lock(limits_mu_);
+    if (embed_limits_) return *embed_limits_;
+  }
+  auto info = GetModelInfo();
+  if (!info.ok()) return info.status();
+  EmbedLimits limits{info->max_scans_per_request(), info->max_message_bytes()};
+  std::lock_guard<std::mutex> lock(limits_mu_);
+  embed_limits_ = limits;
+  return limits;
+}
+
+void RadarplaceClient::ForgetEmbedLimits() const {
+  std::lock_guard<std::mutex> lock(limits_mu_);
+  embed_limits_.reset();
+}
+
 absl::StatusOr<std::vector<v1::Embedding>> RadarplaceClient::Embed(
     const std::vector<v1::Scan>& scans, uint32_t samples, int per_request) const {
   auto stub = v1::EmbeddingService::NewStub(embedding_->channel());
   // Within the server's advertised limits: scans per request, and half its message
   // limit in bytes (headroom for framing); older servers advertise neither.
-  auto info = GetModelInfo();
-  if (!info.ok()) return info.status();
+  auto limits = CachedEmbedLimits();
+  if (!limits.ok()) return limits.status();
   size_t step = static_cast<size_t>(std::max(1, per_request));
-  if (info->max_scans_per_request() > 0) step = std::min<size_t>(step, info->max_scans_per_request());
-  const size_t max_bytes = info->max_message_bytes() > 0 ? info->max_message_bytes() / 2 : SIZE_MAX;
+  if (limits->scans_per_request > 0) step = std::min(step, limits->scans_per_request);
+  const size_t max_bytes = limits->message_bytes > 0 ? limits->message_bytes / 2 : SIZE_MAX;
   std::vector<v1::Embedding> out;
   out.reserve(scans.size());
   for (size_t first = 0; first < scans.size();) {
@@ -123,7 +141,13 @@ absl::StatusOr<std::vector<v1::Embedding>> RadarplaceClient::Embed(
       response.Clear();
       return stub->Embed(context, request, &response);
     });
-    if (!status.ok()) return FromGrpc(status, absl::StrCat("Embed at ", embedding_->target()));
+    if (!status.ok()) {
+      if (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED ||
+          status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
+        ForgetEmbedLimits();
+      }
+      return FromGrpc(status, absl::StrCat("Embed at ", embedding_->target()));
+    }
     if (response.embeddings_size() != request.scans_size()) {
       return absl::InternalError(absl::StrCat("Embed at ", embedding_->target(), ": ",
                                               request.scans_size(), " scans gave ",

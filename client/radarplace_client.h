@@ -16,6 +16,8 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -132,10 +134,21 @@ class RadarplaceClient {
                              v1::UploadTeachRunResponse* response,
                              absl::Status* source_error) const;
 
+  // The embedding server's request limits, read once by the first Embed and re-read
+  // after a call the server refuses for its size (a restarted server may differ).
+  struct EmbedLimits {
+    size_t scans_per_request = 0;  // 0: not advertised
+    size_t message_bytes = 0;
+  };
+  absl::StatusOr<EmbedLimits> CachedEmbedLimits() const;
+  void ForgetEmbedLimits() const;
+
   ShardMap shard_map_;
   std::vector<std::unique_ptr<Connection>> shards_;  // parallel to shard_map_.shards()
   std::unique_ptr<Connection> embedding_;
   mutable std::atomic<uint64_t> next_replica_{0};
+  mutable std::mutex limits_mu_;
+  mutable std::optional<EmbedLimits> embed_limits_;  // guarded by limits_mu_
 };
 
 }  // namespace radarplace::client

@@ -4,11 +4,15 @@
 // compact families at each projection size given), and every index answers the same
 // queries through RouteIndex::Search, as the map service does. Side by side per row:
 // Recall@1 at the boundary (all / rpt / rev queries), Recall at 95 % precision
-// (thresholding the best distance), search p50, and bytes per place.
+// (thresholding the best distance), search p50 / p99, build time and bytes per place.
 //
 //   route_recall_bench --model DIR --map FORAY --query FORAY --fit FORAY [--fit ...]
 //                      [--dims 64,32] [--boundary 25] [--rank kl|cosine]
+//                      [--distractors N [--distractor-seed S] [--distractor-cache FILE]]
 // --fit forays (never the map or query) are embedded to fit each projection.
+// --distractors adds N places made by the same model from scans of other simulated
+// cities (bench/eval/distractor_families.h): a fleet-sized route in which only the
+// world's own map places can be right. --dims "" skips the compact rows.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,6 +23,7 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_split.h"
+#include "bench/eval/distractor_families.h"
 #include "lib/common/arg_parser.h"
 #include "lib/eval/embed_foray.h"
 #include "lib/model/default_model.h"
@@ -44,7 +49,7 @@ struct Truth {
 };
 
 struct Result {
-  double all = 0, rpt = 0, rev = 0, at_p95 = 0, p50_us = 0, bytes = 0;
+  double all = 0, rpt = 0, rev = 0, at_p95 = 0, p50_us = 0, p99_us = 0, bytes = 0, build_s = 0;
 };
 
 std::vector<Truth> Label(const radar::Foray& map, const radar::Foray& query, double boundary) {
@@ -87,8 +92,9 @@ Result Evaluate(const place::RouteIndex& index, const eval::ForayEmbeddings& q,
     }
     us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
     const bool has = truth[i].rpt || truth[i].rev;
-    const bool correct =
-        best_id >= 0 && radar::PlanarDistance(query.poses()[i], map.poses()[best_id]) <= boundary;
+    // Distractor places (ids past the map's) are never right.
+    const bool correct = best_id >= 0 && best_id < static_cast<int64_t>(map.size()) &&
+                         radar::PlanarDistance(query.poses()[i], map.poses()[best_id]) <= boundary;
     answers.push_back({best, correct, has});
     if (!has) continue;
     ++n_all, ok_all += correct;
@@ -110,12 +116,14 @@ Result Evaluate(const place::RouteIndex& index, const eval::ForayEmbeddings& q,
   }
   std::sort(us.begin(), us.end());
   r.p50_us = us.empty() ? 0 : us[us.size() / 2];
+  r.p99_us = us.empty() ? 0 : us[std::min(us.size() - 1, us.size() * 99 / 100)];
   r.bytes = double(index.MemoryBytes()) / std::max<size_t>(1, index.size());
   return r;
 }
 
-std::vector<place::Place> MapPlaces(const eval::ForayEmbeddings& m, const radar::Foray& map) {
-  std::vector<place::Place> places(m.rows);
+std::vector<place::Place> MapPlaces(const eval::ForayEmbeddings& m, const radar::Foray& map,
+                                    const bench::DistractorFamilies& distractors) {
+  std::vector<place::Place> places(m.rows + distractors.rows);
   for (int64_t i = 0; i < m.rows; ++i) {
     const int64_t row = i * m.headings;  // the map is stored as driven
     places[i].mean.assign(m.mean.begin() + row * m.dim, m.mean.begin() + (row + 1) * m.dim);
@@ -125,14 +133,25 @@ std::vector<place::Place> MapPlaces(const eval::ForayEmbeddings& m, const radar:
     places[i].pose = map.poses()[i];
     places[i].run = "map";
   }
+  for (int64_t j = 0; j < distractors.rows; ++j) {  // far from every query, other run
+    place::Place& p = places[m.rows + j];
+    p.mean.assign(distractors.mean.begin() + j * distractors.dim,
+                  distractors.mean.begin() + (j + 1) * distractors.dim);
+    p.variance.assign(distractors.variance.begin() + j * distractors.dim,
+                      distractors.variance.begin() + (j + 1) * distractors.dim);
+    p.timestamp_us = j;
+    p.pose.x = 1e7 + static_cast<double>(j);
+    p.run = "distractor";
+  }
   return places;
 }
 
 void Print(const std::string& what, const Result& r, const Result& base) {
   std::printf("%-28s R@1 %5.1f %% (rpt %5.1f, rev %5.1f)  R@P95 %5.1f %%  Δ R@1 %+5.1f  "
-              "p50 %7.1f us  %6.0f B/place\n",
+              "p50 %8.1f us  p99 %8.1f us (%5.1fx)  build %6.1f s  %6.0f B/place\n",
               what.c_str(), 100 * r.all, 100 * r.rpt, 100 * r.rev, 100 * r.at_p95,
-              100 * (r.all - base.all), r.p50_us, r.bytes);
+              100 * (r.all - base.all), r.p50_us, r.p99_us,
+              r.p50_us > 0 ? base.p50_us / r.p50_us : 0.0, r.build_s, r.bytes);
   std::fflush(stdout);
 }
 
@@ -151,7 +170,10 @@ int main(int argc, char** argv) {
       .List("fit", "FORAY", "forays to fit the projections on", true)
       .Option("dims", "K,K", "projection sizes", "64,32")
       .Option("boundary", "M", "correct within this many metres", "25")
-      .Option("rank", "ORDER", "kl or cosine", "kl");
+      .Option("rank", "ORDER", "kl or cosine", "kl")
+      .Option("distractors", "N", "places from other cities added to the route", "0")
+      .Option("distractor-seed", "S", "first city seed of the distractors", "900000")
+      .Option("distractor-cache", "FILE", "read/write the distractor families here");
   if (auto code = parser.ParseOrExitCode(std::vector<std::string>(argv + 1, argv + argc))) {
     return *code;
   }
@@ -186,25 +208,48 @@ int main(int argc, char** argv) {
     fit_means.insert(fit_means.end(), e->mean.begin(), e->mean.end());
     fit_rows += e->rows * e->headings;
   }
+  int64_t n_distractors = 0;
+  uint64_t distractor_seed = 0;
+  if (!absl::SimpleAtoi(parser.Get("distractors"), &n_distractors) || n_distractors < 0) {
+    return Fail("--distractors: expected a count >= 0, got '" + parser.Get("distractors") + "'");
+  }
+  if (!absl::SimpleAtoi(parser.Get("distractor-seed"), &distractor_seed)) {
+    return Fail("--distractor-seed: expected an integer, got '" + parser.Get("distractor-seed") + "'");
+  }
+  bench::DistractorOptions dopt;
+  dopt.count = n_distractors;
+  dopt.first_seed = distractor_seed;
+  if (parser.Has("distractor-cache")) dopt.cache = parser.Get("distractor-cache");
+  auto distractors = bench::MakeDistractorFamilies(**embedder, dopt);
+  if (!distractors.ok()) return Fail(std::string(distractors.status().message()));
   const auto truth = Label(*map, *query, *boundary);
-  const auto places = MapPlaces(*me, *map);
-  std::printf("model %s (d = %d, %d heading(s)), map %zu places, query %zu scans, %s ranking, "
-              "boundary %.0f m, projections fit on %lld embeddings\n",
-              info.model_id.c_str(), info.dim, info.query_headings, map->size(), query->size(),
+  const auto places = MapPlaces(*me, *map, *distractors);
+  std::printf("model %s (d = %d, %d heading(s)), map %zu places + %lld distractors, query %zu "
+              "scans, %s ranking, boundary %.0f m, projections fit on %lld embeddings\n",
+              info.model_id.c_str(), info.dim, info.query_headings, map->size(),
+              static_cast<long long>(distractors->rows), query->size(),
               rank == place::Rerank::kKl ? "KL" : "cosine", *boundary,
               static_cast<long long>(fit_rows));
 
+  double build_s = 0;  // of the last index built
   auto build = [&](place::RouteIndexOptions o) -> absl::StatusOr<place::RouteIndex> {
+    const auto t0 = Clock::now();
     auto index = place::RouteIndex::Create(info.dim, o);
     if (!index.ok()) return index.status();
     if (auto s = index->AddBatch(places); !s.ok()) return s;
     index->Rebuild(o.search);  // IVF cells from the whole route
+    build_s = std::chrono::duration<double>(Clock::now() - t0).count();
     return index;
+  };
+  auto evaluate = [&](const place::RouteIndex& index) {
+    Result r = Evaluate(index, *qe, *map, *query, truth, *boundary, rank);
+    r.build_s = build_s;
+    return r;
   };
   place::RouteIndexOptions exact;
   auto flat = build(exact);
   if (!flat.ok()) return Fail(std::string(flat.status().message()));
-  const Result base = Evaluate(*flat, *qe, *map, *query, truth, *boundary, rank);
+  const Result base = evaluate(*flat);
   Print("exact, flat", base, base);
   for (place::SearchKind kind : {place::SearchKind::kHnsw, place::SearchKind::kIvf}) {
     place::RouteIndexOptions o;
@@ -212,9 +257,9 @@ int main(int argc, char** argv) {
     auto index = build(o);
     if (!index.ok()) return Fail(std::string(index.status().message()));
     Print(std::string("exact, ") + std::string(place::SearchKindName(kind)),
-          Evaluate(*index, *qe, *map, *query, truth, *boundary, rank), base);
+          evaluate(*index), base);
   }
-  for (absl::string_view k : absl::StrSplit(parser.Get("dims"), ',')) {
+  for (absl::string_view k : absl::StrSplit(parser.Get("dims"), ',', absl::SkipEmpty())) {
     int dim = 0;
     if (!absl::SimpleAtoi(k, &dim)) return Fail("--dims: expected integers");
     for (bool whiten : {false, true}) {
@@ -232,7 +277,7 @@ int main(int argc, char** argv) {
         char label[96];
         std::snprintf(label, sizeof(label), "compact k=%d%s (%.0f%%), %s", dim, whiten ? "w" : "",
                       100 * kept, std::string(place::SearchKindName(kind)).c_str());
-        Print(label, Evaluate(*index, *qe, *map, *query, truth, *boundary, rank), base);
+        Print(label, evaluate(*index), base);
       }
     }
   }

@@ -119,6 +119,39 @@ TEST(ClientServerTest, PreparedScansMatchLikeWholeScansWithFewerBytes) {
   EXPECT_LT(bytes[2] * 10, bytes[1]);
 }
 
+TEST(ClientServerTest, EmbedSplitsScansIntoRequestsAndKeepsTheirOrder) {
+  auto server = StartTestServer();
+  auto client = ClientFor({server->target()}, kVehicleToken);
+  auto info = client->GetModelInfo();
+  ASSERT_TRUE(info.ok()) << info.status();
+  ScanPreparer preparer(Preparation::kCartesian, *info);
+  auto query = radar::Foray::Open(World().query);
+  ASSERT_TRUE(query.ok());
+  std::vector<v1::Scan> scans;
+  for (size_t k = 0; k < 11; ++k) {
+    auto scan = query->ReadScan(k);
+    ASSERT_TRUE(scan.ok());
+    scans.push_back(*preparer.Prepare(*scan));
+  }
+  // 11 scans in requests of 4: three requests, answered in the scans' order, each
+  // family the one that scan gets alone (families are a function of their scan).
+  auto batched = client->Embed(scans, /*samples=*/0, /*per_request=*/4);
+  ASSERT_TRUE(batched.ok()) << batched.status();
+  ASSERT_EQ(batched->size(), scans.size());
+  for (size_t k = 0; k < scans.size(); ++k) {
+    auto alone = client->Embed({scans[k]});  // the limits are read once, then reused
+    ASSERT_TRUE(alone.ok()) << alone.status();
+    ASSERT_EQ(alone->size(), 1u);
+    EXPECT_EQ((*batched)[k].timestamp_us(), query->timestamps_us()[k]);
+    EXPECT_EQ((*batched)[k].model_id(), info->model_id());
+    ASSERT_EQ((*batched)[k].mean_size(), (*alone)[0].mean_size());
+    for (int i = 0; i < (*alone)[0].mean_size(); ++i) {
+      ASSERT_EQ((*batched)[k].mean(i), (*alone)[0].mean(i)) << "scan " << k << " dim " << i;
+    }
+  }
+  EXPECT_TRUE(client->Embed({}).ok());  // nothing to send is not an error
+}
+
 TEST(ClientServerTest, TokensAndRolesAreEnforced) {
   auto server = StartTestServer();
   auto anonymous = ClientFor({server->target()}, "");

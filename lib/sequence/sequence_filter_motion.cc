@@ -1,0 +1,126 @@
+// SequenceFilter's motion model (Predict): how far the vehicle went since the previous
+// scan (odometry, the tracked speed, or a bounded speed range), as a kernel over the
+// track's cells, and the rare events — a U-turn, leaving the route, being moved.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "lib/sequence/merge_by_state.h"
+#include "lib/sequence/sequence_filter.h"
+
+namespace radarplace::sequence {
+namespace {
+
+double Phi(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
+double SmallPhi(double z) { return std::exp(-0.5 * z * z) / std::sqrt(2 * M_PI); }
+// ∫ Φ: the antiderivative behind the CDF of a uniform blurred by a Gaussian.
+double IntegratedPhi(double z) { return z * Phi(z) + SmallPhi(z); }
+
+// CDF at x of U[a, b] convolved with N(0, σ²).
+double BlurredUniformCdf(double x, double a, double b, double sigma) {
+  if (b - a < 1e-9 * sigma) return Phi((x - a) / sigma);
+  return sigma / (b - a) * (IntegratedPhi((x - a) / sigma) - IntegratedPhi((x - b) / sigma));
+}
+
+double EventProbability(double rate_hz, double dt) { return 1.0 - std::exp(-rate_hz * dt); }
+}  // namespace
+
+std::optional<double> SequenceFilter::TrackedSpeed() const {
+  if (speed_track_.size() < 2) return std::nullopt;
+  const SpeedSample &last = speed_track_.back(), &first = speed_track_.front();
+  const double span_s = 1e-6 * static_cast<double>(last.timestamp_us - first.timestamp_us);
+  if (span_s < 0.5 * options_.speed_window_s) return std::nullopt;
+  const double ds = track_->cell(last.cell).s - track_->cell(first.cell).s;
+  const double along = (last.direction == 0 ? ds : -ds) / span_s;
+  if (along < -1.0) return std::nullopt;  // the estimates went backwards: no speed to trust
+  return std::clamp(along, options_.min_speed_mps, options_.max_speed_mps);
+}
+
+std::vector<double> SequenceFilter::MotionKernel(const ScanInput& scan, double dt,
+                                                 int64_t* first_shift) const {
+  const double cell = track_->options().cell_m;
+  struct Component {
+    double share, a, b, sigma;
+  };
+  std::vector<Component> parts;
+  const double blur = options_.position_sigma_m;
+  if (scan.odometry_m) {
+    const double d = *scan.odometry_m;
+    const double s = options_.odometry_sigma_m + options_.odometry_sigma_share * d;
+    parts.push_back({1.0, d, d, std::sqrt(s * s + blur * blur)});
+  } else {
+    const Component wide{1.0, options_.min_speed_mps * dt, options_.max_speed_mps * dt, blur};
+    const std::optional<double> v = TrackedSpeed();
+    if (v && options_.tracked_speed_share > 0) {
+      parts.push_back({options_.tracked_speed_share, *v * (1 - options_.speed_margin) * dt,
+                       *v * (1 + options_.speed_margin) * dt, blur});
+      parts.push_back({1 - options_.tracked_speed_share, wide.a, wide.b, wide.sigma});
+    } else {
+      parts.push_back(wide);
+    }
+  }
+  double lo = 1e300, hi = -1e300;
+  for (const Component& c : parts) {
+    lo = std::min(lo, c.a - 5 * c.sigma);
+    hi = std::max(hi, c.b + 5 * c.sigma);
+  }
+  const int64_t k0 = static_cast<int64_t>(std::floor(lo / cell + 0.5));
+  const int64_t k1 = static_cast<int64_t>(std::ceil(hi / cell - 0.5));
+  std::vector<double> w(static_cast<size_t>(k1 - k0 + 1), 0.0);
+  for (int64_t k = k0; k <= k1; ++k) {
+    double p = 0;
+    for (const Component& c : parts) {
+      p += c.share * (BlurredUniformCdf((k + 0.5) * cell, c.a, c.b, c.sigma) -
+                      BlurredUniformCdf((k - 0.5) * cell, c.a, c.b, c.sigma));
+    }
+    w[k - k0] = std::max(0.0, p);
+  }
+  const double total = std::accumulate(w.begin(), w.end(), 0.0);
+  for (double& x : w) x /= total;
+  *first_shift = k0;
+  return w;
+}
+
+void SequenceFilter::Predict(const ScanInput& scan, double dt, Belief* b) const {
+  int64_t k0 = 0;
+  const std::vector<double> kernel = MotionKernel(scan, dt, &k0);
+  double p_flip = EventProbability(options_.flip_rate_hz, dt);
+  if (scan.yaw_change_rad) p_flip += 0.5 * std::min(1.0, std::abs(*scan.yaw_change_rad) / M_PI);
+  p_flip = std::min(p_flip, 0.5);
+  const double p_leave = EventProbability(options_.leave_rate_hz, dt);
+  const double p_return = EventProbability(options_.return_rate_hz, dt);
+  const double p_kidnap = EventProbability(options_.kidnap_rate_hz, dt);
+
+  std::vector<Hypothesis> moved;
+  moved.reserve(b->sparse.size() * kernel.size() * 2);
+  double sparse_total = 0, left_run = 0;
+  for (const Hypothesis& h : b->sparse) {
+    sparse_total += h.mass;
+    const int64_t c = h.state / 2;
+    const int dir = static_cast<int>(h.state % 2);
+    const double m = h.mass * (1 - p_leave - p_kidnap);
+    for (int flip = 0; flip < 2; ++flip) {
+      const int d = flip ? 1 - dir : dir;
+      const double share = m * (flip ? p_flip : 1 - p_flip);
+      if (share <= 0) continue;
+      const int64_t sign = d == 0 ? 1 : -1;
+      for (size_t k = 0; k < kernel.size(); ++k) {
+        if (kernel[k] <= 0) continue;
+        const int64_t step = sign * (k0 + static_cast<int64_t>(k));
+        if (track_->InRun(c, step)) {
+          moved.push_back({(c + step) * 2 + d, share * kernel[k]});
+        } else {
+          left_run += share * kernel[k];  // drove past the end of the taught stretch
+        }
+      }
+    }
+  }
+  internal::MergeByState(&moved);
+  const double off = b->off_route, bg = b->background;
+  b->sparse = std::move(moved);
+  b->off_route = off * (1 - p_return) + (sparse_total + bg) * p_leave + left_run;
+  b->background = bg * (1 - p_leave) + sparse_total * p_kidnap + off * p_return;
+}
+
+}  // namespace radarplace::sequence
+
