@@ -119,11 +119,18 @@ class PosixEnv final : public Env {
   }
 };
 
+std::atomic<Env*> default_override{nullptr};
+
 }  // namespace
 
 Env* Env::Default() {
+  if (Env* e = default_override.load(std::memory_order_acquire)) return e;
   static PosixEnv* env = new PosixEnv();
   return env;
+}
+
+Env* Env::SetDefaultForTesting(Env* env) {
+  return default_override.exchange(env, std::memory_order_acq_rel);
 }
 
 absl::Status Env::WriteFileAtomically(const std::string& path, std::string_view bytes,

@@ -27,8 +27,13 @@ struct DirEntry {
 class Env {
  public:
   virtual ~Env() = default;
-  // The process's POSIX file system (never deleted).
+  // The process's POSIX file system (never deleted), or the Env a test put in its
+  // place with ScopedDefaultEnv (fault_injecting_env.h).
   static Env* Default();
+  // Makes Default() return `env` (nullptr: the POSIX one again); returns the previous
+  // override. For tests of writers that take no Env of their own (projections, route
+  // images, model folders, figures); never called in service.
+  static Env* SetDefaultForTesting(Env* env);
 
   virtual absl::Status ReadFile(const std::string& path, std::string* bytes) = 0;
   // Creates or truncates `path` and writes `bytes`; with `sync`, fsyncs it before close.

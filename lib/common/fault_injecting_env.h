@@ -63,4 +63,17 @@ class FaultInjectingEnv final : public Env {
   std::string trace_;
 };
 
+// While alive, Env::Default() is `env`: writers without an Env parameter go through it.
+// Construct the FaultInjectingEnv first (its base is the POSIX Env), then this.
+class ScopedDefaultEnv {
+ public:
+  explicit ScopedDefaultEnv(Env* env) : previous_(Env::SetDefaultForTesting(env)) {}
+  ~ScopedDefaultEnv() { Env::SetDefaultForTesting(previous_); }
+  ScopedDefaultEnv(const ScopedDefaultEnv&) = delete;
+  ScopedDefaultEnv& operator=(const ScopedDefaultEnv&) = delete;
+
+ private:
+  Env* previous_;
+};
+
 }  // namespace radarplace
