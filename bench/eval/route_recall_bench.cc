@@ -50,6 +50,7 @@ struct Truth {
 
 struct Result {
   double all = 0, rpt = 0, rev = 0, at_p95 = 0, p50_us = 0, p99_us = 0, bytes = 0, build_s = 0;
+  std::vector<int64_t> best;  // per query: the top place, -1 when none
 };
 
 std::vector<Truth> Label(const radar::Foray& map, const radar::Foray& query, double boundary) {
@@ -78,6 +79,7 @@ Result Evaluate(const place::RouteIndex& index, const eval::ForayEmbeddings& q,
   };
   std::vector<Answer> answers;
   std::vector<double> us;
+  std::vector<int64_t> best_ids;
   int n_all = 0, n_rpt = 0, n_rev = 0, ok_all = 0, ok_rpt = 0, ok_rev = 0;
   for (int64_t i = 0; i < q.rows; ++i) {
     float best = INFINITY;
@@ -96,12 +98,14 @@ Result Evaluate(const place::RouteIndex& index, const eval::ForayEmbeddings& q,
     const bool correct = best_id >= 0 && best_id < static_cast<int64_t>(map.size()) &&
                          radar::PlanarDistance(query.poses()[i], map.poses()[best_id]) <= boundary;
     answers.push_back({best, correct, has});
+    best_ids.push_back(best_id);
     if (!has) continue;
     ++n_all, ok_all += correct;
     if (truth[i].rpt) ++n_rpt, ok_rpt += correct;
     if (!truth[i].rpt && truth[i].rev) ++n_rev, ok_rev += correct;
   }
   Result r;
+  r.best = std::move(best_ids);
   r.all = n_all ? double(ok_all) / n_all : 0;
   r.rpt = n_rpt ? double(ok_rpt) / n_rpt : 0;
   r.rev = n_rev ? double(ok_rev) / n_rev : 0;
@@ -147,10 +151,14 @@ std::vector<place::Place> MapPlaces(const eval::ForayEmbeddings& m, const radar:
 }
 
 void Print(const std::string& what, const Result& r, const Result& base) {
+  // Same top place as exact flat search, over every query (right or wrong).
+  size_t same = 0;
+  for (size_t i = 0; i < r.best.size() && i < base.best.size(); ++i) same += r.best[i] == base.best[i];
+  const double agree = base.best.empty() ? 0 : double(same) / base.best.size();
   std::printf("%-28s R@1 %5.1f %% (rpt %5.1f, rev %5.1f)  R@P95 %5.1f %%  Δ R@1 %+5.1f  "
-              "p50 %8.1f us  p99 %8.1f us (%5.1fx)  build %6.1f s  %6.0f B/place\n",
+              "top-1 = exact %5.1f %%  p50 %8.1f us  p99 %8.1f us (%5.1fx)  build %6.1f s  %6.0f B/place\n",
               what.c_str(), 100 * r.all, 100 * r.rpt, 100 * r.rev, 100 * r.at_p95,
-              100 * (r.all - base.all), r.p50_us, r.p99_us,
+              100 * (r.all - base.all), 100 * agree, r.p50_us, r.p99_us,
               r.p50_us > 0 ? base.p50_us / r.p50_us : 0.0, r.build_s, r.bytes);
   std::fflush(stdout);
 }
