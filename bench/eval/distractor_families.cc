@@ -1,15 +1,13 @@
 #include "bench/eval/distractor_families.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cstring>
 #include <memory>
-#include <mutex>
 #include <optional>
-#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "lib/common/env.h"
+#include "lib/common/parallel_for.h"
 #include "lib/common/progress.h"
 #include "lib/radar/cartesian_cache.h"
 #include "lib/sim/random.h"
@@ -103,28 +101,16 @@ absl::StatusOr<DistractorFamilies> MakeDistractorFamilies(model::Embedder& embed
     for (size_t first = 0; first < jobs.size(); first += kBatch) {
       const int n = static_cast<int>(std::min<size_t>(kBatch, jobs.size() - first));
       std::vector<float> images(n * pixels);
-      std::atomic<int> next{0};
-      std::mutex mu;
-      absl::Status failed;
-      auto worker = [&] {
-        sim::RadarModel::Buffers buffers;
-        for (int i = next++; i < n; i = next++) {
-          const sim::ForayPlan& plan = plans[jobs[first + i].first];
-          const int k = jobs[first + i].second;
-          const radar::PolarScan scan = radar.Render(city, plan.scene, plan.drive,
-                                                     plan.SweepStartUs(k, radar),
-                                                     sim::DeriveSeed(plan.seed, k), &buffers);
-          if (auto s = converters.Convert(scan, images.data() + i * pixels); !s.ok()) {
-            std::lock_guard<std::mutex> lock(mu);
-            failed = s;
-          }
-        }
-      };
-      std::vector<std::thread> pool;
-      for (int t = 1; t < std::max(1, options.threads); ++t) pool.emplace_back(worker);
-      worker();
-      for (auto& t : pool) t.join();
-      if (!failed.ok()) return failed;
+      absl::Status rendered = ParallelFor(n, options.threads, [&](int64_t i) -> absl::Status {
+        thread_local sim::RadarModel::Buffers buffers;
+        const sim::ForayPlan& plan = plans[jobs[first + i].first];
+        const int k = jobs[first + i].second;
+        const radar::PolarScan scan = radar.Render(city, plan.scene, plan.drive,
+                                                   plan.SweepStartUs(k, radar),
+                                                   sim::DeriveSeed(plan.seed, k), &buffers);
+        return converters.Convert(scan, images.data() + i * pixels);
+      });
+      if (!rendered.ok()) return rendered;
       auto families = embedder.Embed(images.data(), n, model::EmbedOptions{});
       if (!families.ok()) return families.status();
       for (const model::EmbeddingFamily& f : *families) {

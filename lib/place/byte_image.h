@@ -42,6 +42,8 @@ class ByteWriter {
   }
   void Floats(const std::vector<float>& v) { Bytes(v.data(), v.size() * sizeof(float)); }
   void Reserve(size_t n) { out_.reserve(n); }
+  // The bytes as written, for a section nested in an image whose Finish checksums it.
+  std::string Section() { return std::move(out_); }
   // The image with its checksum appended.
   std::string Finish() {
     Put(Fnv1a64(out_.data(), out_.size()));
@@ -72,6 +74,12 @@ class ByteReader {
     ByteReader r(body, what);
     r.pos_ = sizeof(magic);
     return r;
+  }
+
+  // A section of an image already opened (its bytes vouched for by that image's
+  // checksum): no magic or checksum of its own.
+  static ByteReader Section(std::string_view bytes, const char* what) {
+    return ByteReader(bytes, what);
   }
 
   template <typename T>

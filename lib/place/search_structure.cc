@@ -10,6 +10,7 @@
 #include <cstring>
 
 #include "absl/strings/str_cat.h"
+#include "lib/place/byte_image.h"
 
 namespace radarplace::place {
 
@@ -100,16 +101,13 @@ class HnswStructure final : public SearchStructure {
   // entry point, max level, then levels (n), offsets (n + 1), links (offsets[n]).
   std::string Serialize() const override {
     const faiss::HNSW& h = index_->hnsw;
-    std::string out;
-    auto put = [&out](const void* p, size_t bytes) { out.append(static_cast<const char*>(p), bytes); };
-    const int32_t entry = h.entry_point, max_level = h.max_level;
-    put(&entry, 4);
-    put(&max_level, 4);
-    put(h.levels.data(), h.levels.size() * sizeof(int));
-    std::vector<uint64_t> offsets(h.offsets.begin(), h.offsets.end());
-    put(offsets.data(), offsets.size() * 8);
-    put(h.neighbors.data(), h.neighbors.size() * sizeof(faiss::HNSW::storage_idx_t));
-    return out;
+    ByteWriter w;
+    w.Put(static_cast<int32_t>(h.entry_point));
+    w.Put(static_cast<int32_t>(h.max_level));
+    w.Bytes(h.levels.data(), h.levels.size() * sizeof(int));
+    for (size_t o : h.offsets) w.Put(static_cast<uint64_t>(o));
+    w.Bytes(h.neighbors.data(), h.neighbors.size() * sizeof(faiss::HNSW::storage_idx_t));
+    return w.Section();
   }
   size_t MemoryBytes() const override {
     const auto& h = index_->hnsw;
@@ -150,15 +148,13 @@ class IvfStructure final : public SearchStructure {
   // is stored.
   std::string Serialize() const override {
     if (index_ == nullptr) return {};
-    std::string out;
-    auto put = [&out](const void* p, size_t bytes) { out.append(static_cast<const char*>(p), bytes); };
+    ByteWriter w;
     const uint32_t nlist = static_cast<uint32_t>(index_->nlist);
-    put(&nlist, 4);
+    w.Put(nlist);
     const auto* quantizer = static_cast<const faiss::IndexFlat*>(index_->quantizer);
-    put(quantizer->get_xb(), size_t(nlist) * dim_ * sizeof(float));
-    const uint32_t trained = static_cast<uint32_t>(index_->sq.trained.size());
-    put(&trained, 4);
-    put(index_->sq.trained.data(), trained * sizeof(float));
+    w.Bytes(quantizer->get_xb(), size_t(nlist) * dim_ * sizeof(float));
+    w.Put(static_cast<uint32_t>(index_->sq.trained.size()));
+    w.Floats(index_->sq.trained);
     std::vector<int32_t> cell(size(), -1);
     for (size_t l = 0; l < index_->nlist; ++l) {
       const size_t count = index_->invlists->list_size(l);
@@ -166,8 +162,8 @@ class IvfStructure final : public SearchStructure {
       for (size_t j = 0; j < count; ++j) cell[ids[j]] = static_cast<int32_t>(l);
       index_->invlists->release_ids(l, ids);
     }
-    put(cell.data(), cell.size() * sizeof(int32_t));
-    return out;
+    w.Bytes(cell.data(), cell.size() * sizeof(int32_t));
+    return w.Section();
   }
   static absl::StatusOr<std::unique_ptr<IvfStructure>> Restore(int dim, int64_t n,
                                                                const float* units,
@@ -209,14 +205,15 @@ absl::StatusOr<std::unique_ptr<HnswStructure>> HnswStructure::Restore(
   auto s = std::make_unique<HnswStructure>(dim, o);
   faiss::HNSW& h = s->index_->hnsw;
   const size_t header = 8 + size_t(n) * sizeof(int) + size_t(n + 1) * 8;
-  if (bytes.size() < header) return bad(absl::StrCat(bytes.size(), " bytes for ", n, " nodes"));
+  ByteReader r = ByteReader::Section(bytes, "search structure: HNSW graph");
   int32_t entry = 0, max_level = 0;
-  std::memcpy(&entry, bytes.data(), 4);
-  std::memcpy(&max_level, bytes.data() + 4, 4);
   h.levels.resize(n);
-  std::memcpy(h.levels.data(), bytes.data() + 8, size_t(n) * sizeof(int));
   std::vector<uint64_t> offsets(n + 1);
-  std::memcpy(offsets.data(), bytes.data() + 8 + size_t(n) * sizeof(int), offsets.size() * 8);
+  if (!r.Get(&entry, "entry point").ok() || !r.Get(&max_level, "max level").ok() ||
+      !r.GetBytes(h.levels.data(), size_t(n) * sizeof(int), "levels").ok() ||
+      !r.GetBytes(offsets.data(), offsets.size() * 8, "offsets").ok()) {
+    return bad(absl::StrCat(bytes.size(), " bytes for ", n, " nodes"));
+  }
   // Levels within what M's level probabilities allow; offsets as those levels imply.
   const int top = static_cast<int>(h.cum_nneighbor_per_level.size()) - 1;
   int highest = 0;
@@ -231,14 +228,14 @@ absl::StatusOr<std::unique_ptr<HnswStructure>> HnswStructure::Restore(
     }
   }
   const uint64_t links = offsets[n];
-  if (bytes.size() != header + links * sizeof(faiss::HNSW::storage_idx_t)) {
+  if (r.remaining() != links * sizeof(faiss::HNSW::storage_idx_t)) {
     return bad(absl::StrCat(bytes.size(), " bytes, expected ", header + links * 4));
   }
   if (n > 0 && (entry < 0 || entry >= n || max_level != highest - 1 || h.levels[entry] != highest)) {
     return bad(absl::StrCat("entry point ", entry, " at level ", max_level));
   }
   h.neighbors.resize(links);
-  std::memcpy(h.neighbors.data(), bytes.data() + header, links * 4);
+  if (!r.GetBytes(h.neighbors.data(), links * 4, "links").ok()) return bad("truncated links");
   for (uint64_t j = 0; j < links; ++j) {
     if (h.neighbors[j] < -1 || h.neighbors[j] >= n) {
       return bad(absl::StrCat("link ", j, " names node ", h.neighbors[j], " of ", n));
@@ -258,24 +255,20 @@ absl::StatusOr<std::unique_ptr<IvfStructure>> IvfStructure::Restore(
   auto bad = [](const std::string& what) {
     return absl::DataLossError(absl::StrCat("search structure: IVF cells: ", what));
   };
-  size_t pos = 0;
-  auto take = [&](void* dst, size_t count) {
-    if (bytes.size() - pos < count) return false;
-    std::memcpy(dst, bytes.data() + pos, count);
-    pos += count;
-    return true;
-  };
+  ByteReader r = ByteReader::Section(bytes, "search structure: IVF cells");
   uint32_t nlist = 0, trained = 0;
-  if (!take(&nlist, 4) || nlist == 0 || nlist > std::max<int64_t>(1, n)) {
+  if (!r.Get(&nlist, "nlist").ok() || nlist == 0 || nlist > std::max<int64_t>(1, n)) {
     return bad(absl::StrCat("nlist ", nlist, " for ", n, " places"));
   }
-  std::vector<float> centroids(size_t(nlist) * dim);
-  if (!take(centroids.data(), centroids.size() * sizeof(float))) return bad("truncated centroids");
-  if (!take(&trained, 4) || trained != 2u * dim) return bad(absl::StrCat("trained ranges ", trained));
-  std::vector<float> ranges(trained);
-  if (!take(ranges.data(), trained * sizeof(float))) return bad("truncated ranges");
+  std::vector<float> centroids;
+  if (!r.Floats(&centroids, size_t(nlist) * dim, "centroids").ok()) return bad("truncated centroids");
+  if (!r.Get(&trained, "trained").ok() || trained != 2u * dim) {
+    return bad(absl::StrCat("trained ranges ", trained));
+  }
+  std::vector<float> ranges;
+  if (!r.Floats(&ranges, trained, "ranges").ok()) return bad("truncated ranges");
   std::vector<int32_t> cell(n);
-  if (!take(cell.data(), size_t(n) * sizeof(int32_t)) || pos != bytes.size()) {
+  if (!r.GetBytes(cell.data(), size_t(n) * sizeof(int32_t), "cells").ok() || !r.ExpectEnd().ok()) {
     return bad("cell list does not match the places");
   }
   for (float v : centroids) {
