@@ -188,13 +188,12 @@ absl::StatusOr<std::unique_ptr<Server>> StartServer(ServerOptions options) {
     spdlog::info("auth: {} certificate identities from {}", ctx.tokens.certificate_identities(),
                  options.cert_roles_file);
   }
-  if (ctx.tokens.enabled()) {
-    // Calls are authenticated.
-  } else if (!tls && !loopback) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "--listen ", options.listen_address,
-        ": plaintext without --tokens-file is allowed only on a loopback address"));
-  } else {
+  if (!ctx.tokens.enabled()) {  // no tokens or certificate roles: calls are not authenticated
+    if (!tls && !loopback) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "--listen ", options.listen_address,
+          ": plaintext without --tokens-file is allowed only on a loopback address"));
+    }
     spdlog::warn("auth: no --tokens-file: every caller may embed, localize, upload and delete ({})",
                  loopback ? "loopback only" : "TLS, non-loopback");
   }
