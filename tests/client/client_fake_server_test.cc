@@ -217,7 +217,9 @@ TEST(ClientFakeServerTest, ListRoutesGathersEveryShardAndReportsDeadOnes) {
   const std::string dead = "127.0.0.1:" + std::to_string(PickFreePort());
   auto client = MakeClient({a.target(), b.target(), dead}, "", 2, 2);
   RouteListing listing = client->ListRoutes();
-  ASSERT_EQ(listing.routes.size(), 3u);
+  std::string failures;  // for the failure message: which shards did not answer, and why
+  for (const absl::Status& f : listing.failures) failures += f.ToString() + "; ";
+  ASSERT_EQ(listing.routes.size(), 3u) << failures;
   EXPECT_EQ(listing.routes[0].route.route_id(), "r1");
   EXPECT_EQ(listing.routes[0].shards, std::vector<std::string>{a.target()});
   EXPECT_EQ(listing.routes[1].shards, std::vector<std::string>{b.target()});
