@@ -21,6 +21,7 @@
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
 #include "lib/eval/sequence_eval.h"
+#include "lib/radar/foray_odometry.h"
 #include "lib/model/default_model.h"
 #include "lib/model/embedder.h"
 
@@ -79,7 +80,11 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("device", "NAME", "cpu or cuda", "cpu")
       .Option("seed", "N", "dropout masks: 0 = from each scan's content, as the server; N = seeded per batch", "0")
       .Flag("sequence", "run the sequence filter on the method's distances (OUT/single: without)")
-      .Flag("sequence-odometry", "sequence: feed odometry from the query's ground truth")
+      .Option("sequence-motion", "SOURCE", "sequence: what moves the belief between scans: radar "
+              "(odometry estimated from consecutive query scans, as the map service does for "
+              "streams without odometry), timestamps (a speed range only) or truth (the query's "
+              "ground-truth odometry)", "radar")
+      .Flag("sequence-odometry", "sequence: the same as --sequence-motion truth")
       .Option("sequence-accept", "C", "sequence: accept estimates with confidence >= C", "0.9")
       .Option("seqslam-window", "N", "seqslam: query scans per sequence", "16")
       .Option("seqslam-min-velocity", "V", "seqslam: slowest map scans per query scan", "0.4")
@@ -139,6 +144,11 @@ int RunEval(const std::vector<std::string>& args) {
   if (!accept.ok() || !(*accept >= 0 && *accept <= 1)) {
     return usage("--sequence-accept: expected a confidence in [0, 1]");
   }
+  std::string motion = parser.Get("sequence-motion");
+  if (parser.GetBool("sequence-odometry")) motion = "truth";
+  if (motion != "radar" && motion != "timestamps" && motion != "truth") {
+    return usage("--sequence-motion: expected radar, timestamps or truth, got '" + motion + "'");
+  }
   sequence::SeqSlamOptions seqslam_options;
   {
     auto w = parser.GetInt("seqslam-window");
@@ -168,6 +178,7 @@ int RunEval(const std::vector<std::string>& args) {
   place::Metric metric_used = place::Metric::kKl;
   float floor_used = place::kDefaultVarianceFloor;
   double prior_used = 0;
+  radar::CartesianGeometry model_geometry;  // the model's input images (radar odometry)
   if (method == "scancontext") {
     baseline::ScanContextOptions sc;
     sc.num_candidates = in.sc_candidates;
@@ -182,6 +193,8 @@ int RunEval(const std::vector<std::string>& args) {
     const std::string model_dir = parser.Has("model") ? parser.Get("model") : model::DefaultModelDir();
     auto embedder = model::LoadEmbedder(model_dir, rt);
     if (!embedder.ok()) return Fail(embedder.status());
+    model_geometry.width = (*embedder)->info().width;
+    model_geometry.metres_per_pixel = (*embedder)->info().metres_per_pixel;
     eval::EmbedForayOptions eo;
     eo.samples = static_cast<int>(*samples);
     eo.batch_size = static_cast<int>(*batch);
@@ -234,7 +247,12 @@ int RunEval(const std::vector<std::string>& args) {
       }
     }
     eval::SequenceEvalOptions so;
-    so.odometry_from_ground_truth = parser.GetBool("sequence-odometry");
+    so.odometry_from_ground_truth = motion == "truth";
+    if (motion == "radar") {
+      auto odometry = radar::ForayOdometry(*query, model_geometry, {}, static_cast<int>(*threads));
+      if (!odometry.ok()) return Fail(odometry.status());
+      so.scan_odometry = std::move(*odometry);
+    }
     so.accept_confidence = *accept;
     auto seq = eval::EvaluateSequence(
         *result,

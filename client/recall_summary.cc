@@ -27,8 +27,9 @@ RecallSummary SummarizeRecall(const std::vector<QueryOutcome>& outcomes,
       for (const auto& m : map) {
         if (radar::PlanarDistance(o.query, m) > radius_m) continue;
         near_any = true;
-        (SameHeading(o.query, m) ? near_rpt : near_rev) = true;
+        if (SameHeading(o.query, m)) near_rpt = true;
       }
+      near_rev = near_any && !near_rpt;
     } else {
       near_any = true;
       near_rpt = !o.best || best_rpt;
@@ -38,13 +39,14 @@ RecallSummary SummarizeRecall(const std::vector<QueryOutcome>& outcomes,
       ++s.all.eligible;
       if (correct) ++s.all.correct;
     }
+    // Without the map, the category is the match's heading; with it, the query's own.
     if (near_rpt) {
       ++s.rpt.eligible;
-      if (correct && best_rpt) ++s.rpt.correct;
+      if (correct && (s.exact_denominators || best_rpt)) ++s.rpt.correct;
     }
     if (near_rev) {
       ++s.rev.eligible;
-      if (correct && !best_rpt) ++s.rev.correct;
+      if (correct && (s.exact_denominators || !best_rpt)) ++s.rev.correct;
     }
   }
   return s;

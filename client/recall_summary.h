@@ -3,13 +3,16 @@
 // another heading, e.g. backwards), plus the acceptance rate.
 //
 // A query is correct when its best match's teach pose lies within `radius_m` of the
-// query's ground-truth pose. Category: a map place is `rpt` for a query when their
-// headings differ by less than 90°, `rev` otherwise.
-// With the map's poses (the teach foray), the denominators are exact: a query counts
-// for a category when some map place of that category lies within the radius, and a
-// correct match of the other category does not count for it (the other category's
-// true positives are masked). Without them, every query counts for `all` and a query
-// is put in the category of its best match's heading (an approximation, flagged).
+// query's ground-truth pose, whichever way that place was driven (a vehicle is where
+// it is). With the map's poses (the teach foray) the categories partition the queries
+// that have a map place within the radius: `rpt` when one of those places was driven
+// the query's way (headings within 90°), `rev` when all of them were driven another
+// way (the vehicle is on a road the teach run only drove backwards). So all = rpt +
+// rev, and a vehicle that matches the place driven the other way on a road taught in
+// both directions still counts as right. (Offline evaluation, `radarplace eval`, masks
+// the other category's true places instead, as the paper does; its rpt and rev can
+// overlap.) Without the map's poses, every query counts for `all` and a query is put
+// in the category of its best match's heading (an approximation, flagged).
 #pragma once
 
 #include <cstdint>

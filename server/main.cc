@@ -54,6 +54,8 @@ ArgParser MakeParser() {
       .Flag("allow-plaintext", "serve without TLS on a non-loopback address (an encrypting "
                                "network in front; tokens otherwise travel in clear)")
       .Flag("no-stream-sequence", "streams answer scan by scan (no sequence filter)")
+      .Flag("no-radar-odometry", "streams without odometry move the belief by timestamps only "
+            "(no odometry estimated from consecutive scans)")
       .Option("route-index", "KIND",
               "route search structure: auto (flat, then hnsw from --approximate-above places), "
               "flat, hnsw or ivf", "auto")
@@ -195,6 +197,7 @@ int main(int argc, char** argv) {
   }
   o.stream_accept_confidence = *accept_confidence;
   o.stream_sequence = !parser.GetBool("no-stream-sequence");
+  o.stream_radar_odometry = !parser.GetBool("no-radar-odometry");
   o.allow_plaintext = parser.GetBool("allow-plaintext");
   o.default_thresholds.max_kl = *max_kl;
   o.default_thresholds.max_uncertainty = *max_uncertainty;

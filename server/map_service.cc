@@ -70,7 +70,9 @@ grpc::Status MapServiceImpl::Admit(const grpc::ServerContext& context, Role role
 }
 
 MapServiceImpl::MapServiceImpl(const ServiceContext* context)
-    : ctx_(context), sequences_(std::make_unique<RouteSequences>(context->options.rank_by)) {}
+    : ctx_(context),
+      sequences_(std::make_unique<RouteSequences>(context->options.rank_by)),
+      odometry_decoders_(std::make_unique<ScanDecoders>()) {}
 
 absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(
     const v1::LocalizeRequest& request, absl::Time deadline, const std::string& field,
@@ -165,6 +167,7 @@ grpc::Status MapServiceImpl::LocalizeStream(
   StreamTrackerOptions tracking;
   tracking.rank_by = ctx_->options.rank_by;
   tracking.accept_confidence = ctx_->options.stream_accept_confidence;
+  if (ctx_->options.stream_radar_odometry) tracking.decoders = odometry_decoders_.get();
   StreamTracker tracker(sequences_.get(), tracking);
   while (stream->Read(&request)) {
     CallRecorder message(ctx_->metrics, "MapService/LocalizeStream.message");
@@ -175,6 +178,11 @@ grpc::Status MapServiceImpl::LocalizeStream(
     std::vector<v1::Embedding> headings;
     auto result = Localize(request, CallDeadline(*context), field, &route, &headings);
     if (result.ok() && ctx_->options.stream_sequence) {
+      if (request.has_scan() && ctx_->embedding_source != nullptr) {
+        if (auto info = ctx_->embedding_source->Info(); info.ok()) {
+          tracker.SetScanGeometry(static_cast<int>(info->width()), info->metres_per_pixel());
+        }
+      }
       if (absl::Status s = tracker.Track(request, *route, headings, field, &*result); !s.ok()) {
         result = s;
       }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "server/route_sequence.h"
+#include "server/stream_odometry.h"
 #include "server/service_context.h"
 
 namespace radarplace::server {
@@ -48,6 +49,7 @@ class MapServiceImpl final : public v1::MapService::Service {
   const ServiceContext* ctx_;
   // Per route version, what streams' sequence filters share (built on first use).
   std::unique_ptr<RouteSequences> sequences_;
+  std::unique_ptr<ScanDecoders> odometry_decoders_;  // radar odometry of streams
 };
 
 }  // namespace radarplace::server

@@ -72,6 +72,8 @@ struct ServerOptions {
   // estimate, and `accepted` means tracking with at least this confidence. false:
   // streams answer scan by scan, as LocalizeScan does.
   bool stream_sequence = true;
+  // Streams whose messages carry no odometry get radar odometry from consecutive scans.
+  bool stream_radar_odometry = true;
   double stream_accept_confidence = 0.9;
   // Which structure each route searches with and whether new routes store compact
   // families (docs/scaling.md). The projection for compact families is read from

@@ -79,10 +79,18 @@ absl::Status StreamTracker::Track(const v1::LocalizeRequest& request, const Rout
   sequence::ScanInput scan;
   scan.route_id = route_id_;
   scan.timestamp_us = headings.front().timestamp_us();
+  std::optional<radar::ScanMotion> radar_motion;
   if (request.has_odometry()) {
     scan.odometry_m = request.odometry().distance_m();
     if (request.odometry().has_yaw_change()) {
       scan.yaw_change_rad = request.odometry().yaw_change_rad();
+    }
+  } else if (options_.decoders != nullptr && request.has_scan() && width_ > 0) {
+    radar_motion = odometry_.Next(request.scan(), width_, metres_per_pixel_);
+    if (radar_motion) {
+      scan.odometry_m = radar_motion->distance_m;
+      scan.yaw_change_rad = radar_motion->yaw_change_rad;
+      scan.odometry_estimated = true;
     }
   }
   auto sequence = sequences_->For(route);
@@ -97,6 +105,14 @@ absl::Status StreamTracker::Track(const v1::LocalizeRequest& request, const Rout
   }
   HeadingsScorer scorer(*route.index, headings, options_.rank_by);
   auto estimate = filter_->Step(scan, scorer);
+  if (!estimate.ok() && scan.odometry_estimated) {
+    // An estimate the filter refuses (e.g. faster than it allows): step without it.
+    scan.odometry_m.reset();
+    scan.yaw_change_rad.reset();
+    scan.odometry_estimated = false;
+    radar_motion.reset();
+    estimate = filter_->Step(scan, scorer);
+  }
   if (!estimate.ok()) {
     // The filter names the field ("odometry_m", "timestamp_us"); say which message.
     return absl::Status(estimate.status().code(),
@@ -118,6 +134,12 @@ absl::Status StreamTracker::Track(const v1::LocalizeRequest& request, const Rout
   out->set_state(ToProto(estimate->state));
   out->set_global_search(estimate->global_search);
   out->set_scored_places(static_cast<uint32_t>(estimate->scored_places));
+  if (radar_motion) {
+    v1::Odometry* o = out->mutable_radar_odometry();
+    o->set_distance_m(radar_motion->distance_m);
+    o->set_yaw_change_rad(radar_motion->yaw_change_rad);
+    o->set_has_yaw_change(true);
+  }
 
   std::string reason;
   if (estimate->state != sequence::TrackState::kTracking) {

@@ -20,6 +20,7 @@
 #include "radarplace/v1/map.pb.h"
 #include "server/route_sequence.h"
 #include "server/route_store.h"
+#include "server/stream_odometry.h"
 
 namespace radarplace::server {
 
@@ -27,12 +28,20 @@ struct StreamTrackerOptions {
   place::Rerank rank_by = place::Rerank::kKl;
   // accepted ⇔ tracking with at least this confidence (docs/services.md).
   double accept_confidence = 0.9;
+  // Radar odometry for scan requests without odometry (null: none, timestamps only).
+  ScanDecoders* decoders = nullptr;
 };
 
 class StreamTracker {
  public:
   StreamTracker(RouteSequences* sequences, StreamTrackerOptions options)
-      : sequences_(sequences), options_(options) {}
+      : sequences_(sequences), options_(options), odometry_(options.decoders) {}
+
+  // The model's image geometry, for radar odometry of scan requests (0: unknown).
+  void SetScanGeometry(int width, double metres_per_pixel) {
+    width_ = width;
+    metres_per_pixel_ = metres_per_pixel;
+  }
 
   // Steps the filter with one message's families (as driven first) and sets
   // response->estimate and accepted/reason. A route the filter cannot be calibrated for
@@ -42,7 +51,9 @@ class StreamTracker {
                      v1::LocalizeResponse* response);
 
   // Bytes of per-stream state (the belief), beyond the shared route sequence.
-  size_t MemoryBytes() const { return filter_ ? filter_->MemoryBytes() : 0; }
+  size_t MemoryBytes() const {
+    return (filter_ ? filter_->MemoryBytes() : 0) + odometry_.MemoryBytes();
+  }
 
  private:
   RouteSequences* sequences_;
@@ -50,6 +61,9 @@ class StreamTracker {
   std::string route_id_;  // the stream's route, fixed by its first message
   std::shared_ptr<const RouteSequence> sequence_;
   std::optional<sequence::SequenceFilter> filter_;
+  StreamOdometry odometry_;
+  int width_ = 0;
+  double metres_per_pixel_ = 0;
 };
 
 }  // namespace radarplace::server

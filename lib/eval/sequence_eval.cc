@@ -131,6 +131,11 @@ absl::StatusOr<SequenceResult> EvaluateSequence(const MethodResult& single,
     if (options.odometry_from_ground_truth && i > 0) {
       in.odometry_m = radar::PlanarDistance(single.query_poses[i], single.query_poses[i - 1]);
       in.yaw_change_rad = Wrap(single.query_poses[i].yaw - single.query_poses[i - 1].yaw);
+    } else if (static_cast<size_t>(i) < options.scan_odometry.size() &&
+               options.scan_odometry[i].has_value()) {
+      in.odometry_m = options.scan_odometry[i]->distance_m;
+      in.yaw_change_rad = options.scan_odometry[i]->yaw_change_rad;
+      in.odometry_estimated = true;
     }
     auto e = filter->Step(in, scorer);
     if (!e.ok()) {
@@ -183,7 +188,9 @@ absl::StatusOr<SequenceResult> EvaluateSequence(const MethodResult& single,
       "%d near / %d far teach pairs; %s",
       static_cast<long long>(shared->num_cells()), options.track.cell_m, model->alpha,
       model->beta, model->positives, model->negatives,
-      options.odometry_from_ground_truth ? "odometry from ground truth" : "no odometry (timestamps only)"));
+      options.odometry_from_ground_truth ? "odometry from ground truth"
+      : options.scan_odometry.empty()    ? "no odometry (timestamps only)"
+                                         : "radar odometry from the query's scans"));
   r.notes.push_back(absl::StrFormat(
       "sequence acceptance at confidence >= %.2f: %.1f%% of scans accepted, precision %.2f%% "
       "(within %.0f m); states tracking %lld / lost %lld / off-route %lld; global searches %lld; "

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@
 #include "lib/eval/metrics.h"
 #include "lib/eval/report.h"
 #include "lib/place/distances.h"
+#include "lib/radar/scan_odometry.h"
 #include "lib/sequence/observation_model.h"
 #include "lib/sequence/seqslam.h"
 #include "lib/sequence/sequence_filter.h"
@@ -38,6 +40,10 @@ struct SequenceEvalOptions {
   // Feed the filter odometry from the query's ground truth (distance and yaw change
   // between consecutive scans); otherwise timestamps only.
   bool odometry_from_ground_truth = false;
+  // Otherwise, radar odometry per query scan (element i: the motion from scan i−1 to i,
+  // lib/radar/foray_odometry.h), fed as estimated odometry; empty or nullopt elements:
+  // timestamps only.
+  std::vector<std::optional<radar::ScanMotion>> scan_odometry;
   double accept_confidence = 0.9;  // an estimate is accepted at this confidence or more
 };
 

@@ -3,5 +3,6 @@
 radarplace_library(radarplace_radar
   SOURCES polar_scan.cc png_file.cc oxford_png.cc mulran_png.cc ground_truth.cc foray.cc
           cartesian.cc cartesian_cache.cc azimuth_roll.cc quarter_turn.cc scan_cache.cc preview.cc
+          scan_odometry.cc foray_odometry.cc
   DEPS PUBLIC radarplace_common absl::status absl::statusor absl::strings opencv_core
        PRIVATE opencv_imgcodecs opencv_imgproc)

@@ -129,6 +129,34 @@ absl::StatusOr<RouteTrack> RouteTrack::Build(const std::vector<TrackPlace>& plac
     t.runs_.push_back(run);
   }
 
+  // Chord headings and the route's curvature histogram.
+  t.chord_heading_.assign(t.cells_.size(), 0.0);
+  t.curvature_histogram_.assign(kCurvatureBins, 0.0);
+  double counted = 0;
+  for (const Run& run : t.runs_) {
+    const int64_t first = run.first_cell, last = run.first_cell + run.num_cells - 1;
+    for (int64_t c = first; c <= last; ++c) {
+      const int64_t a = std::max(first, c - 1), b = std::min(last, c + 1);
+      const Cell &p = t.cells_[a], &q = t.cells_[b];
+      t.chord_heading_[c] = run.has_poses && a != b && (p.x != q.x || p.y != q.y)
+                                ? Wrap(std::atan2(q.y - p.y, q.x - p.x))
+                                : t.cells_[c].heading;
+    }
+    for (int64_t c = first; c < last; ++c) {
+      const double kappa = Wrap(t.chord_heading_[c + 1] - t.chord_heading_[c]) / cell;
+      const int bin = std::clamp(
+          static_cast<int>(std::lround(kappa / kCurvatureBinWidth)) + kCurvatureBins / 2, 0,
+          kCurvatureBins - 1);
+      t.curvature_histogram_[bin] += 1;
+      counted += 1;
+    }
+  }
+  if (counted > 0) {
+    for (double& h : t.curvature_histogram_) h /= counted;
+  } else {
+    t.curvature_histogram_[kCurvatureBins / 2] = 1;  // one-cell runs: straight
+  }
+
   // Spatial hash over cell positions, then twins: near in space, but another run or far
   // along the same run (its own neighbours are the motion model's business).
   const double bucket = options.twin_radius_m;
@@ -161,6 +189,10 @@ bool RouteTrack::InRun(int64_t c, int64_t step) const {
   const Run& r = runs_[cells_[c].run];
   const int64_t to = c + step;
   return to >= r.first_cell && to < r.first_cell + r.num_cells;
+}
+
+double RouteTrack::HeadingChange(int64_t a, int64_t b) const {
+  return Wrap(chord_heading_[b] - chord_heading_[a]);
 }
 
 double RouteTrack::CellDistance(int64_t a, int64_t b) const {

@@ -71,6 +71,19 @@ class RouteTrack {
   const std::vector<int64_t>& twins(int64_t c) const { return twins_[c]; }
   // Whether c + step stays inside c's run.
   bool InRun(int64_t c, int64_t step) const;
+  // Heading of the chord from cell c−1 to cell c+1 of c's run (from c to its one
+  // neighbour at a run's ends): a smoother direction of travel than `heading`, for
+  // heading changes between cells.
+  double chord_heading(int64_t c) const { return chord_heading_[c]; }
+  // Heading change from cell a to cell b of the same run along the chords, wrapped.
+  double HeadingChange(int64_t a, int64_t b) const;
+  // The route's curvature (radians per metre between consecutive cells of a run) as
+  // shares of kCurvatureBins bins of kCurvatureBinWidth centred on 0 (the ends take
+  // whatever lies beyond): what heading changes a vehicle anywhere on the route would
+  // see, the reference a measured yaw change is weighed against.
+  static constexpr int kCurvatureBins = 41;
+  static constexpr double kCurvatureBinWidth = 0.01;
+  const std::vector<double>& curvature_histogram() const { return curvature_histogram_; }
   // Planar distance between two cells' positions.
   double CellDistance(int64_t a, int64_t b) const;
   // Every cell within `radius_m` of (x, y), ascending id (a spatial-hash query whose
@@ -85,6 +98,8 @@ class RouteTrack {
   std::vector<radar::Pose2D> place_poses_;
   std::vector<std::vector<int64_t>> cell_places_;
   std::vector<std::vector<int64_t>> twins_;
+  std::vector<double> chord_heading_;
+  std::vector<double> curvature_histogram_;
   // Spatial hash: bucket key → cells, buckets of twin_radius_m.
   std::vector<std::pair<int64_t, int64_t>> grid_;  // (key, cell), sorted
   int64_t BucketKey(int64_t bx, int64_t by) const;

@@ -58,7 +58,21 @@ struct FilterOptions {
   double odometry_sigma_m = 0.3;
   double odometry_sigma_share = 0.1;
   double max_odometry_speed_mps = 70.0;  // larger odometry is refused as bad input
+  // Odometry the server estimated from the scans themselves (radar odometry): its own
+  // noise, and only this share of the motion follows it; the rest is the motion model
+  // without odometry, so a scan pair that fooled the estimator cannot strand the belief.
+  double estimated_odometry_sigma_m = 0.3;
+  double estimated_odometry_sigma_share = 0.1;
+  double estimated_odometry_share = 0.9;
   double position_sigma_m = 1.0;         // blur per scan (teach/query lateral offsets)
+  // A yaw change (measured or from radar odometry) weighs each move by how well the
+  // track's own heading change along it agrees: N(yaw − track change; yaw_sigma_rad),
+  // with yaw_outlier_share spread over ±yaw_outlier_range_rad, against the same for a
+  // move anywhere on the route (its curvature histogram). A vehicle that turns at a
+  // junction leaves the hypotheses that drive straight on.
+  double yaw_sigma_rad = 0.04;
+  double yaw_outlier_share = 0.1;
+  double yaw_outlier_range_rad = 0.5;
   // Event rates per second of stream time.
   double flip_rate_hz = 0.02;    // U-turns
   double leave_rate_hz = 0.02;   // route → off the route
@@ -72,7 +86,9 @@ struct FilterOptions {
   int max_scored_cells = 192;  // local scoring budget per scan
   int max_hypotheses = 4096;
   double prune_mass = 1e-7;    // hypotheses lighter than this return to the background
-  double confidence_radius_m = 10.0;  // confidence = belief within this of the estimate
+  // confidence = belief within this of the estimate: the Recall@1 boundary, so that
+  // confidence is the chance the estimate counts as right.
+  double confidence_radius_m = 25.0;
   double tracking_confidence = 0.5;   // state kTracking at or above this confidence
   double reset_after_s = 30.0;        // a longer gap between scans restarts the belief
 };
@@ -83,12 +99,15 @@ const char* DirectionName(Direction d);    // "with", "against"
 const char* TrackStateName(TrackState s);  // "tracking", "lost", "off_route"
 
 // One scan of a stream. `odometry_m` is the distance driven since the previous scan,
-// `yaw_change_rad` the heading change since then; both optional.
+// `yaw_change_rad` the heading change since then; both optional. `odometry_estimated`
+// marks them as estimated from the scans (radar odometry) rather than measured by the
+// vehicle.
 struct ScanInput {
   std::string route_id;
   int64_t timestamp_us = 0;
   std::optional<double> odometry_m;
   std::optional<double> yaw_change_rad;
+  bool odometry_estimated = false;
 };
 
 struct ScoredPlace {
@@ -171,6 +190,11 @@ class SequenceFilter {
   void Predict(const ScanInput& scan, double dt, Belief* belief) const;
   std::vector<double> MotionKernel(const ScanInput& scan, double dt, int64_t* first_shift) const;
   std::optional<double> TrackedSpeed() const;
+  // The evidence ratio of a move whose track heading change is `track_change` given the
+  // scan's yaw change, against a move anywhere (`reference`, YawReference's value).
+  double YawRatio(double yaw, double track_change, double reference) const;
+  double YawLikelihood(double yaw, double track_change) const;
+  double YawReference(double yaw, double distance_m) const;
 
   std::shared_ptr<const RouteTrack> track_;
   ObservationModel model_;

@@ -44,20 +44,29 @@ std::vector<double> SequenceFilter::MotionKernel(const ScanInput& scan, double d
   };
   std::vector<Component> parts;
   const double blur = options_.position_sigma_m;
-  if (scan.odometry_m) {
-    const double d = *scan.odometry_m;
-    const double s = options_.odometry_sigma_m + options_.odometry_sigma_share * d;
-    parts.push_back({1.0, d, d, std::sqrt(s * s + blur * blur)});
-  } else {
-    const Component wide{1.0, options_.min_speed_mps * dt, options_.max_speed_mps * dt, blur};
+  // Without (trusted) odometry: a speed range, mostly narrowed to the tracked speed.
+  auto add_speed_model = [&](double share) {
+    const Component wide{share, options_.min_speed_mps * dt, options_.max_speed_mps * dt, blur};
     const std::optional<double> v = TrackedSpeed();
     if (v && options_.tracked_speed_share > 0) {
-      parts.push_back({options_.tracked_speed_share, *v * (1 - options_.speed_margin) * dt,
+      parts.push_back({share * options_.tracked_speed_share, *v * (1 - options_.speed_margin) * dt,
                        *v * (1 + options_.speed_margin) * dt, blur});
-      parts.push_back({1 - options_.tracked_speed_share, wide.a, wide.b, wide.sigma});
+      parts.push_back({share * (1 - options_.tracked_speed_share), wide.a, wide.b, wide.sigma});
     } else {
       parts.push_back(wide);
     }
+  };
+  if (scan.odometry_m) {
+    const double d = *scan.odometry_m;
+    const bool estimated = scan.odometry_estimated;
+    const double s = estimated ? options_.estimated_odometry_sigma_m +
+                                     options_.estimated_odometry_sigma_share * d
+                               : options_.odometry_sigma_m + options_.odometry_sigma_share * d;
+    const double share = estimated ? options_.estimated_odometry_share : 1.0;
+    parts.push_back({share, d, d, std::sqrt(s * s + blur * blur)});
+    if (share < 1) add_speed_model(1 - share);
+  } else {
+    add_speed_model(1.0);
   }
   double lo = 1e300, hi = -1e300;
   for (const Component& c : parts) {
@@ -81,11 +90,41 @@ std::vector<double> SequenceFilter::MotionKernel(const ScanInput& scan, double d
   return w;
 }
 
+double SequenceFilter::YawLikelihood(double yaw, double track_change) const {
+  const double sigma = options_.yaw_sigma_rad, o = options_.yaw_outlier_share;
+  const double z = (yaw - track_change) / sigma;
+  return (1 - o) * SmallPhi(z) / sigma + o / (2 * options_.yaw_outlier_range_rad);
+}
+
+double SequenceFilter::YawReference(double yaw, double distance_m) const {
+  const std::vector<double>& h = track_->curvature_histogram();
+  const int half = RouteTrack::kCurvatureBins / 2;
+  double p = 0;
+  for (int b = 0; b < RouteTrack::kCurvatureBins; ++b) {
+    if (h[b] > 0) p += h[b] * YawLikelihood(yaw, (b - half) * RouteTrack::kCurvatureBinWidth * distance_m);
+  }
+  return p;
+}
+
+double SequenceFilter::YawRatio(double yaw, double track_change, double reference) const {
+  const double ratio = std::clamp(YawLikelihood(yaw, track_change) / reference, 0.02, 50.0);
+  return std::pow(ratio, options_.evidence_weight);
+}
+
 void SequenceFilter::Predict(const ScanInput& scan, double dt, Belief* b) const {
   int64_t k0 = 0;
   const std::vector<double> kernel = MotionKernel(scan, dt, &k0);
+  // Heading evidence: the route's reference at the distance this scan most likely drove.
+  const bool weigh_yaw = scan.yaw_change_rad.has_value();
+  double yaw_reference = 1;
+  if (weigh_yaw) {
+    double mean_cells = 0;
+    for (size_t k = 0; k < kernel.size(); ++k) mean_cells += kernel[k] * static_cast<double>(k0 + static_cast<int64_t>(k));
+    const double distance = scan.odometry_m ? *scan.odometry_m : std::abs(mean_cells) * track_->options().cell_m;
+    yaw_reference = YawReference(*scan.yaw_change_rad, distance);
+  }
   double p_flip = EventProbability(options_.flip_rate_hz, dt);
-  if (scan.yaw_change_rad) p_flip += 0.5 * std::min(1.0, std::abs(*scan.yaw_change_rad) / M_PI);
+  if (scan.yaw_change_rad) p_flip += std::min(1.0, std::abs(*scan.yaw_change_rad) / M_PI);
   p_flip = std::min(p_flip, 0.5);
   const double p_leave = EventProbability(options_.leave_rate_hz, dt);
   const double p_return = EventProbability(options_.return_rate_hz, dt);
@@ -108,7 +147,13 @@ void SequenceFilter::Predict(const ScanInput& scan, double dt, Belief* b) const 
         if (kernel[k] <= 0) continue;
         const int64_t step = sign * (k0 + static_cast<int64_t>(k));
         if (track_->InRun(c, step)) {
-          moved.push_back({(c + step) * 2 + d, share * kernel[k]});
+          // A U-turn's own heading change is not the track's: only straight-on moves
+          // are weighed.
+          const double w = weigh_yaw && !flip ? YawRatio(*scan.yaw_change_rad,
+                                                         track_->HeadingChange(c, c + step),
+                                                         yaw_reference)
+                                              : 1.0;
+          moved.push_back({(c + step) * 2 + d, share * kernel[k] * w});
         } else {
           left_run += share * kernel[k];  // drove past the end of the taught stretch
         }

@@ -48,17 +48,22 @@ TEST(RecallSummaryTest, ExactDenominatorsSplitByHeading) {
   EXPECT_NE(FormatRecall(s).find("all 0.500 (2/4)"), std::string::npos) << FormatRecall(s);
 }
 
-TEST(RecallSummaryTest, CorrectMatchOfOtherCategoryIsMasked) {
-  // Both directions mapped at the same spot; a query driving east matched to the
-  // westbound place is correct for `all` and `rev` is not counted for it.
-  std::vector<radar::Pose2D> map = {P(0, 0, 0), P(0, 3, M_PI)};
-  std::vector<QueryOutcome> q = {{P(0, 1, 0), P(0, 3, M_PI), true}};
+TEST(RecallSummaryTest, ARoadTaughtBothWaysCountsAsRptAndAnyNearMatchIsRight) {
+  // Both directions mapped at the same spot; a query driving east is `rpt` (one of its
+  // true places was driven its way), not `rev`, and its match to the westbound place,
+  // 2 m away, is right.
+  std::vector<radar::Pose2D> map = {P(0, 0, 0), P(0, 3, M_PI), P(300, 0, M_PI)};
+  std::vector<QueryOutcome> q = {{P(0, 1, 0), P(0, 3, M_PI), true},
+                                 {P(300, 1, 0), P(0, 0, 0), false},   // rev only, wrong
+                                 {P(301, 1, 0), P(300, 0, M_PI), false}};  // rev only, right
   const RecallSummary s = SummarizeRecall(q, map);
-  EXPECT_EQ(s.all.correct, 1u);
+  EXPECT_EQ(s.all.eligible, 3u);
+  EXPECT_EQ(s.all.correct, 2u);
   EXPECT_EQ(s.rpt.eligible, 1u);
-  EXPECT_EQ(s.rpt.correct, 0u);
-  EXPECT_EQ(s.rev.eligible, 1u);
+  EXPECT_EQ(s.rpt.correct, 1u);
+  EXPECT_EQ(s.rev.eligible, 2u);
   EXPECT_EQ(s.rev.correct, 1u);
+  EXPECT_EQ(s.rpt.eligible + s.rev.eligible, s.all.eligible);
 }
 
 TEST(RecallSummaryTest, WithoutMapUsesMatchHeading) {

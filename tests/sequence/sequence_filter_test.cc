@@ -339,6 +339,54 @@ TEST(SequenceFilter, MultiRunRouteCountsTwinsAsOneLocation) {
   EXPECT_GE(confident, 0.9 * (est.size() - 20));
 }
 
+TEST(SequenceFilter, EstimatedOdometryKeepsTrackWhenObservationsAreWeak) {
+  const Fixture f = MakeFixture(MakeRoute(400));
+  auto stream = Drive(60, 11.0, 160, kT0, /*odometry=*/true);
+  for (StreamScan& s : stream) s.input.odometry_estimated = s.input.odometry_m.has_value();
+  SequenceFilter filter = NewFilter(f);
+  const auto est = RunStream(filter, f, stream, /*noise=*/0.3);
+  int right = 0;
+  for (size_t k = 20; k < est.size(); ++k) right += ErrorM(f, est[k], stream[k].truth) <= 10;
+  EXPECT_GE(right, 0.95 * (est.size() - 20));
+}
+
+// Two teach runs crossing at right angles; the vehicle drives along one and turns onto
+// the other at the crossing, reporting its yaw change (as radar odometry does).
+TEST(SequenceFilter, ATurnAtAJunctionMovesTheBeliefOntoTheOtherRoad) {
+  std::vector<TrackPlace> places;
+  for (int i = 0; i < 134; ++i) places.push_back({"east", kT0 + int64_t{250000} * i, {2.25 * i, 0, 0}});
+  for (int i = 0; i < 134; ++i) {
+    places.push_back({"north", kT0 + int64_t{250000} * i, {150, -150 + 2.25 * i, M_PI / 2}});
+  }
+  const Fixture f = MakeFixture(places);
+  std::vector<StreamScan> stream;
+  auto scan = [&](double x, double y, double yaw, int k, double yaw_change) {
+    StreamScan s;
+    s.truth = {x, y, yaw};
+    s.input.route_id = "r";
+    s.input.timestamp_us = kT0 + int64_t{250000} * k;
+    if (k > 0) {
+      s.input.odometry_m = 2.25;
+      s.input.yaw_change_rad = yaw_change;
+      s.input.odometry_estimated = true;
+    }
+    stream.push_back(s);
+  };
+  int k = 0;
+  for (double x = 60; x < 150; x += 2.25) scan(x, 0, 0, k++, 0.0);
+  const int turn = k;
+  for (int j = 1; j <= 4; ++j) scan(150, 0, j * M_PI / 8, k++, M_PI / 8);  // turning on the spot
+  for (double y = 2.25; y < 100; y += 2.25) scan(150, y, M_PI / 2, k++, 0.0);
+  SequenceFilter filter = NewFilter(f);
+  const auto est = RunStream(filter, f, stream, /*noise=*/0.15);
+  ASSERT_EQ(est.size(), stream.size());
+  int wrong = 0;
+  for (size_t i = turn + 8; i < est.size(); ++i) {
+    wrong += ErrorM(f, est[i], stream[i].truth) > 10 || f.places[est[i].place].run != "north";
+  }
+  EXPECT_LE(wrong, 2) << "of " << est.size() - turn - 8 << " scans after the turn";
+}
+
 TEST(SequenceFilter, CreateRejectsBadOptions) {
   const Fixture f = MakeFixture(MakeRoute(100));
   FilterOptions o;
@@ -351,6 +399,16 @@ TEST(SequenceFilter, CreateRejectsBadOptions) {
   r = SequenceFilter::Create(f.track, f.model, "r", o);
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(std::string(r.status().message()), HasSubstr("tracking_confidence"));
+  o = {};
+  o.estimated_odometry_share = 2;
+  r = SequenceFilter::Create(f.track, f.model, "r", o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(std::string(r.status().message()), HasSubstr("estimated_odometry_share"));
+  o = {};
+  o.yaw_sigma_rad = 0;
+  r = SequenceFilter::Create(f.track, f.model, "r", o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(std::string(r.status().message()), HasSubstr("yaw_sigma_rad"));
   EXPECT_FALSE(SequenceFilter::Create(f.track, f.model, "").ok());
   EXPECT_FALSE(SequenceFilter::Create(nullptr, f.model, "r").ok());
 }

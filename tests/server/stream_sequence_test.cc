@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 
+#include "tests/radar/scene_images.h"
 #include "tests/server/test_support.h"
 
 namespace radarplace::server::testing {
@@ -133,6 +134,42 @@ TEST_F(StreamSequenceTest, AReplayedStreamGetsIdenticalEstimates) {
     EXPECT_EQ(third[k].estimate().place_index(), first[k].estimate().place_index()) << k;
     EXPECT_EQ(third[k].estimate().confidence(), first[k].estimate().confidence()) << k;
   }
+}
+
+// A stream that sends no odometry gets radar odometry: the server registers each
+// Cartesian scan against the stream's previous one and reports what it estimated.
+TEST_F(StreamSequenceTest, StreamsWithoutOdometryGetRadarOdometry) {
+  const int width = static_cast<int>(server_->embedder().info().width);
+  const double mpp = server_->embedder().info().metres_per_pixel;
+  const auto scene = testing_util::RandomScene(300, 400, 5);
+  std::vector<v1::LocalizeRequest> drive;
+  for (int k = 0; k < 6; ++k) {
+    const std::vector<float> image = testing_util::RenderScene(scene, 4.0 * k, 0, 0, width, mpp);
+    v1::LocalizeRequest r;
+    r.set_route_id("line");
+    v1::CartesianImage* c = r.mutable_scan()->mutable_cartesian();
+    c->set_timestamp_us(2'000'000'000'000'000 + k * 250'000LL);
+    c->set_width(static_cast<uint32_t>(width));
+    c->set_metres_per_pixel(mpp);
+    c->set_encoding(v1::PIXEL_ENCODING_FLOAT32);
+    c->set_pixels(std::string(reinterpret_cast<const char*>(image.data()), image.size() * sizeof(float)));
+    drive.push_back(r);
+  }
+  std::vector<v1::LocalizeResponse> responses;
+  ASSERT_TRUE(Stream(*server_, drive, &responses).ok());
+  ASSERT_EQ(responses.size(), drive.size());
+  EXPECT_FALSE(responses[0].estimate().has_radar_odometry()) << "nothing to register against";
+  for (size_t k = 1; k < responses.size(); ++k) {
+    ASSERT_TRUE(responses[k].estimate().has_radar_odometry()) << k;
+    EXPECT_NEAR(responses[k].estimate().radar_odometry().distance_m(), 4.0, 0.5) << k;
+    EXPECT_NEAR(responses[k].estimate().radar_odometry().yaw_change_rad(), 0.0, 0.02) << k;
+  }
+  // Odometry the vehicle sends is used as it is: the server estimates none.
+  for (auto& r : drive) r.mutable_odometry()->set_distance_m(4.0);
+  drive[0].mutable_odometry()->set_distance_m(0.0);
+  responses.clear();
+  ASSERT_TRUE(Stream(*server_, drive, &responses).ok());
+  for (const auto& r : responses) EXPECT_FALSE(r.estimate().has_radar_odometry());
 }
 
 // A stream spliced from two distant parts of the route (the vehicle is "kidnapped"
