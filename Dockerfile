@@ -27,7 +27,8 @@ FROM debian:12-slim AS runtime
 ENV DEBIAN_FRONTEND=noninteractive
 # One package per shared library the two binaries load (libc6, libstdc++6 and
 # libgcc-s1 are in the base image). libopenblas0-pthread provides libblas.so.3 and
-# liblapack.so.3 (without it libtorch falls back to a BLAS ~20x slower).
+# liblapack.so.3 (without it libtorch falls back to a BLAS ~20x slower). OpenCV's core
+# and imgproc serve the map service's radar odometry (phase correlation of scans).
 RUN apt-get update -q \
  && apt-get install -y -q --no-install-recommends \
       libtorch1.13 \
@@ -40,6 +41,8 @@ RUN apt-get update -q \
       libspdlog1.10 \
       libfmt9 \
       libprometheus-cpp-core1.0 \
+      libopencv-core406 \
+      libopencv-imgproc406 \
  && rm -rf /var/lib/apt/lists/*
 RUN groupadd --system --gid 10001 radarplace \
  && useradd --system --uid 10001 --gid radarplace --home-dir /var/lib/radarplace \
