@@ -105,14 +105,6 @@ absl::Status StreamTracker::Track(const v1::LocalizeRequest& request, const Rout
   }
   HeadingsScorer scorer(*route.index, headings, options_.rank_by);
   auto estimate = filter_->Step(scan, scorer);
-  if (!estimate.ok() && scan.odometry_estimated) {
-    // An estimate the filter refuses (e.g. faster than it allows): step without it.
-    scan.odometry_m.reset();
-    scan.yaw_change_rad.reset();
-    scan.odometry_estimated = false;
-    radar_motion.reset();
-    estimate = filter_->Step(scan, scorer);
-  }
   if (!estimate.ok()) {
     // The filter names the field ("odometry_m", "timestamp_us"); say which message.
     return absl::Status(estimate.status().code(),

@@ -31,8 +31,8 @@ struct ScanMotion {
 };
 
 struct ScanOdometryOptions {
-  double max_yaw_change_rad = 0.26;   // the fan of yaw changes tried: ±15°
-  double yaw_step_rad = 0.044;        // ≈ 2.5° between tried yaws (then refined)
+  double max_yaw_change_rad = 0.44;   // the fan of yaw changes tried: ±25°
+  double yaw_step_rad = 0.0585;       // ≈ 3.4° between tried yaws (then refined)
   double min_response = 0.04;         // a flatter correlation peak gives no estimate
   double max_shift_share = 0.25;      // translations beyond this share of the width are refused
 };

@@ -156,7 +156,24 @@ absl::Status SequenceFilter::Validate(const ScanInput& scan) const {
   return absl::OkStatus();
 }
 
-absl::StatusOr<Estimate> SequenceFilter::Step(const ScanInput& scan, PlaceScorer& scorer) {
+absl::StatusOr<Estimate> SequenceFilter::Step(const ScanInput& input, PlaceScorer& scorer) {
+  // Estimated odometry is the server's own guess, not the vehicle's input: one beyond
+  // the speed range (a registration that locked onto the wrong structure) or with a
+  // yaw change beyond a turn per scan is dropped, and the scan moves by its timestamp.
+  ScanInput scan = input;
+  if (scan.odometry_estimated && scan.odometry_m && started_) {
+    const double dt = 1e-6 * static_cast<double>(scan.timestamp_us - last_timestamp_us_);
+    const bool plausible =
+        std::isfinite(*scan.odometry_m) && *scan.odometry_m >= 0 &&
+        *scan.odometry_m <= options_.max_speed_mps * std::max(dt, 0.0) &&
+        (!scan.yaw_change_rad || (std::isfinite(*scan.yaw_change_rad) &&
+                                  std::abs(*scan.yaw_change_rad) <= M_PI));
+    if (!plausible) {
+      scan.odometry_m.reset();
+      scan.yaw_change_rad.reset();
+      scan.odometry_estimated = false;
+    }
+  }
   if (absl::Status s = Validate(scan); !s.ok()) return s;
   const RouteTrack& track = *track_;
   Belief next = belief_;

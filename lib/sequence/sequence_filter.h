@@ -148,7 +148,9 @@ class SequenceFilter {
   // Advances the belief by one scan. Bad input (INVALID_ARGUMENT naming the field:
   // timestamps not increasing, odometry not finite / negative / faster than
   // max_odometry_speed_mps, yaw change not finite or beyond ±2π; FAILED_PRECONDITION for
-  // another route_id) and scorer errors leave the belief exactly as it was.
+  // another route_id) and scorer errors leave the belief exactly as it was. Estimated
+  // odometry (odometry_estimated) faster than max_speed_mps is not an error: the scan
+  // moves by its timestamp instead.
   absl::StatusOr<Estimate> Step(const ScanInput& scan, PlaceScorer& scorer);
 
   // Back to the state before the first scan.

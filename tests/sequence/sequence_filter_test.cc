@@ -343,6 +343,9 @@ TEST(SequenceFilter, EstimatedOdometryKeepsTrackWhenObservationsAreWeak) {
   const Fixture f = MakeFixture(MakeRoute(400));
   auto stream = Drive(60, 11.0, 160, kT0, /*odometry=*/true);
   for (StreamScan& s : stream) s.input.odometry_estimated = s.input.odometry_m.has_value();
+  // A registration that locked onto the wrong structure: 30 m in 0.25 s is dropped (the
+  // scan moves by its timestamp), not refused as the vehicle's bad input would be.
+  stream[90].input.odometry_m = 30.0;
   SequenceFilter filter = NewFilter(f);
   const auto est = RunStream(filter, f, stream, /*noise=*/0.3);
   int right = 0;
