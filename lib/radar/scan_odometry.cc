@@ -71,54 +71,89 @@ void Correlate(const cv::Mat& a, const cv::Mat& b, cv::Mat* scratch, Trial* t) {
 ScanOdometry::ScanOdometry(int width, double metres_per_pixel, const ScanOdometryOptions& options)
     : width_(width), metres_per_pixel_(metres_per_pixel), options_(options) {}
 
+// One resolution of the pair: the previous image's spectrum, the current image, and
+// what a trial at a yaw needs.
+class Level {
+ public:
+  Level(const cv::Mat& prev, const cv::Mat& cur) : cur_(cur) {
+    cv::createHanningWindow(window_, cur.size(), CV_32F);
+    prev_spectrum_ = Spectrum(prev, window_);
+    // The sensor sits between the two centre pixels for even widths (cartesian.h).
+    centre_ = cv::Point2f(0.5f * static_cast<float>(cur.cols - 1),
+                          0.5f * static_cast<float>(cur.rows - 1));
+  }
+
+  Trial At(double yaw) {
+    Trial t;
+    t.yaw = yaw;
+    const cv::Mat* turned = &cur_;
+    if (yaw != 0) {
+      // Undo the turn: after a right turn (yaw > 0) the world appears rotated to the
+      // left, so the current image is rotated back (OpenCV's positive angle turns the
+      // image counter-clockwise on screen, where row 0 is ahead and columns grow to the right).
+      const cv::Mat m = cv::getRotationMatrix2D(centre_, -yaw * 180.0 / M_PI, 1.0);
+      cv::warpAffine(cur_, rotated_, m, cur_.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+      turned = &rotated_;
+    }
+    Correlate(prev_spectrum_, Spectrum(*turned, window_), scratch_, &t);
+    return t;
+  }
+
+ private:
+  cv::Mat cur_, window_, prev_spectrum_, rotated_, scratch_[2];
+  cv::Point2f centre_;
+};
+
 std::optional<ScanMotion> ScanOdometry::Estimate(const float* previous, const float* current) const {
   const int w = width_;
   if (w < 8 || previous == nullptr || current == nullptr) return std::nullopt;
   const cv::Mat prev(w, w, CV_32F, const_cast<float*>(previous));
   const cv::Mat cur(w, w, CV_32F, const_cast<float*>(current));
-  cv::Mat window;
-  cv::createHanningWindow(window, cv::Size(w, w), CV_32F);
-  const cv::Mat prev_spectrum = Spectrum(prev, window);
-  // The sensor sits between the two centre pixels for even widths (cartesian.h).
-  const cv::Point2f centre(0.5f * static_cast<float>(w - 1), 0.5f * static_cast<float>(w - 1));
-  cv::Mat scratch[2], rotated;
-
-  auto trial = [&](double yaw) {
-    Trial t;
-    t.yaw = yaw;
-    const cv::Mat* turned = &cur;
-    if (yaw != 0) {
-      // Undo the turn: after a right turn (yaw > 0) the world appears rotated to the
-      // left, so the current image is rotated back (OpenCV's positive angle turns the
-      // image counter-clockwise on screen, where row 0 is ahead and columns grow to the right).
-      const cv::Mat m = cv::getRotationMatrix2D(centre, -yaw * 180.0 / M_PI, 1.0);
-      cv::warpAffine(cur, rotated, m, cur.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
-      turned = &rotated;
-    }
-    Correlate(prev_spectrum, Spectrum(*turned, window), scratch, &t);
-    return t;
-  };
+  Level full(prev, cur);
+  // The yaw fan runs at half resolution when the image is large enough (a quarter of
+  // the pixels; rotation shows as well there), then the translation is read at full
+  // resolution at the chosen yaw.
+  std::optional<Level> half;
+  if (w >= 64) {
+    cv::Mat prev_half, cur_half;
+    cv::pyrDown(prev, prev_half);
+    cv::pyrDown(cur, cur_half);
+    half.emplace(prev_half, cur_half);
+  }
+  Level& coarse = half ? *half : full;
 
   const double step = std::max(1e-3, options_.yaw_step_rad);
   const int n = static_cast<int>(std::floor(options_.max_yaw_change_rad / step));
   std::vector<Trial> fan;
   fan.reserve(2 * n + 1);
-  for (int k = -n; k <= n; ++k) fan.push_back(trial(k * step));
+  for (int k = -n; k <= n; ++k) fan.push_back(coarse.At(k * step));
   size_t best = 0;
   for (size_t i = 1; i < fan.size(); ++i) {
     if (fan[i].response > fan[best].response) best = i;
   }
-  Trial chosen = fan[best];
+  double yaw = fan[best].yaw;
   if (best > 0 && best + 1 < fan.size()) {
     // Parabola through the three peak heights around the best yaw.
     const double a = fan[best - 1].response, b = fan[best].response, c = fan[best + 1].response;
     const double denom = a - 2 * b + c;
+    if (denom < 0) yaw += std::clamp(0.5 * (a - c) / denom, -0.5, 0.5) * step;
+  }
+  // Full resolution: a finer parabola around the coarse yaw (the coarse one is biased
+  // by a fraction of a step), then the translation at the refined yaw.
+  Trial chosen = full.At(yaw);
+  if (half) {
+    const double h = step / 3;
+    const Trial before = full.At(yaw - h), after = full.At(yaw + h);
+    const double denom = before.response - 2 * chosen.response + after.response;
     if (denom < 0) {
-      const double offset = std::clamp(0.5 * (a - c) / denom, -0.5, 0.5);
+      const double offset = std::clamp(0.5 * (before.response - after.response) / denom, -1.0, 1.0);
       if (std::abs(offset) > 0.05) {
-        Trial refined = trial(fan[best].yaw + offset * step);
-        // Keep the refined yaw's translation unless its peak is clearly worse.
-        if (refined.response >= 0.9 * chosen.response) chosen = refined;
+        const Trial refined = full.At(yaw + offset * h);
+        if (refined.response >= chosen.response) chosen = refined;
+      }
+    } else {
+      for (const Trial& t : {before, after}) {
+        if (t.response > chosen.response) chosen = t;
       }
     }
   }

@@ -80,7 +80,9 @@ struct FilterOptions {
   double kidnap_rate_hz = 0.01;  // route → anywhere on it
   double off_route_prior = 0.1;  // belief off the route at the first scan
   // Exponent on the likelihood ratios: consecutive scans are not independent evidence.
-  double evidence_weight = 0.5;
+  // Lower resists aliased stretches longer; higher re-finds a kidnapped vehicle sooner
+  // (0.3 missed the 10-scan re-find of the stream tests, docs/sequence.md).
+  double evidence_weight = 0.4;
   int global_candidates = 25;  // k of the global search
   int global_every = 8;        // scans between global searches while tracking
   int max_scored_cells = 192;  // local scoring budget per scan
