@@ -114,7 +114,7 @@ std::optional<ScanMotion> ScanOdometry::Estimate(const float* previous, const fl
   // the pixels; rotation shows as well there), then the translation is read at full
   // resolution at the chosen yaw.
   std::optional<Level> half;
-  if (w >= 64) {
+  if (w >= 128) {  // a half-resolution image under 64 px blurs the fan's peaks together
     cv::Mat prev_half, cur_half;
     cv::pyrDown(prev, prev_half);
     cv::pyrDown(cur, cur_half);
