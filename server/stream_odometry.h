@@ -41,12 +41,14 @@ class StreamOdometry {
  public:
   explicit StreamOdometry(ScanDecoders* decoders) : decoders_(decoders) {}
 
-  // The motion from the previous scan given to Next to `scan`; nullopt for the first
-  // scan, after a geometry change or when the estimate is not trusted.
-  std::optional<radar::ScanMotion> Next(const v1::Scan& scan, int width, double metres_per_pixel);
+  // The model's image geometry scans are decoded at (0: unknown, no estimates). A
+  // change forgets the previous scan.
+  void SetGeometry(int width, double metres_per_pixel);
+  bool has_geometry() const { return width_ >= 8 && metres_per_pixel_ > 0; }
 
-  // Forgets the previous scan (the next one starts afresh).
-  void Reset() { previous_.clear(); }
+  // The motion from the previous scan given to Next to `scan`; nullopt for the first
+  // scan, without a geometry, or when the estimate is not trusted.
+  std::optional<radar::ScanMotion> Next(const v1::Scan& scan);
 
   size_t MemoryBytes() const { return previous_.capacity(); }
 

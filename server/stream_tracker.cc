@@ -85,8 +85,8 @@ absl::Status StreamTracker::Track(const v1::LocalizeRequest& request, const Rout
     if (request.odometry().has_yaw_change()) {
       scan.yaw_change_rad = request.odometry().yaw_change_rad();
     }
-  } else if (options_.decoders != nullptr && request.has_scan() && width_ > 0) {
-    radar_motion = odometry_.Next(request.scan(), width_, metres_per_pixel_);
+  } else if (options_.decoders != nullptr && request.has_scan()) {
+    radar_motion = odometry_.Next(request.scan());
     if (radar_motion) {
       scan.odometry_m = radar_motion->distance_m;
       scan.yaw_change_rad = radar_motion->yaw_change_rad;

@@ -39,8 +39,7 @@ class StreamTracker {
 
   // The model's image geometry, for radar odometry of scan requests (0: unknown).
   void SetScanGeometry(int width, double metres_per_pixel) {
-    width_ = width;
-    metres_per_pixel_ = metres_per_pixel;
+    odometry_.SetGeometry(width, metres_per_pixel);
   }
 
   // Steps the filter with one message's families (as driven first) and sets
@@ -62,8 +61,6 @@ class StreamTracker {
   std::shared_ptr<const RouteSequence> sequence_;
   std::optional<sequence::SequenceFilter> filter_;
   StreamOdometry odometry_;
-  int width_ = 0;
-  double metres_per_pixel_ = 0;
 };
 
 }  // namespace radarplace::server

@@ -16,6 +16,14 @@ struct Trial {
   double response = 0;
 };
 
+// Where a parabola through three equally spaced samples peaks, in steps from the middle
+// one, clamped to ±limit; 0 when the samples do not bulge upwards (no peak in between).
+double ParabolaPeak(double before, double centre, double after, double limit) {
+  const double denom = before - 2 * centre + after;
+  if (!(denom < 0)) return 0.0;
+  return std::clamp(0.5 * (before - after) / denom, -limit, limit);
+}
+
 // The windowed image's spectrum.
 cv::Mat Spectrum(const cv::Mat& image, const cv::Mat& window) {
   cv::Mat windowed, spectrum;
@@ -52,13 +60,9 @@ void Correlate(const cv::Mat& a, const cv::Mat& b, cv::Mat* scratch, Trial* t) {
   }
   // Sub-pixel: a parabola through the peak and its two neighbours, per axis (the
   // correlation of blurred radar returns is a smooth peak, not a sampled impulse).
-  auto offset = [](double before, double centre, double after) {
-    const double denom = before - 2 * centre + after;
-    if (!(denom < 0)) return 0.0;
-    return std::clamp(0.5 * (before - after) / denom, -0.5, 0.5);
-  };
-  double px = peak.x + offset(at(peak.y, peak.x - 1), at(peak.y, peak.x), at(peak.y, peak.x + 1));
-  double py = peak.y + offset(at(peak.y - 1, peak.x), at(peak.y, peak.x), at(peak.y + 1, peak.x));
+  const double centre = at(peak.y, peak.x);
+  double px = peak.x + ParabolaPeak(at(peak.y, peak.x - 1), centre, at(peak.y, peak.x + 1), 0.5);
+  double py = peak.y + ParabolaPeak(at(peak.y - 1, peak.x), centre, at(peak.y + 1, peak.x), 0.5);
   // Shifts beyond half the image are negative shifts (the surface wraps around).
   if (px > cols / 2.0) px -= cols;
   if (py > rows / 2.0) py -= rows;
@@ -132,11 +136,9 @@ std::optional<ScanMotion> ScanOdometry::Estimate(const float* previous, const fl
     if (fan[i].response > fan[best].response) best = i;
   }
   double yaw = fan[best].yaw;
-  if (best > 0 && best + 1 < fan.size()) {
-    // Parabola through the three peak heights around the best yaw.
-    const double a = fan[best - 1].response, b = fan[best].response, c = fan[best + 1].response;
-    const double denom = a - 2 * b + c;
-    if (denom < 0) yaw += std::clamp(0.5 * (a - c) / denom, -0.5, 0.5) * step;
+  if (best > 0 && best + 1 < fan.size()) {  // parabola through the peak heights around it
+    yaw += ParabolaPeak(fan[best - 1].response, fan[best].response, fan[best + 1].response, 0.5) *
+           step;
   }
   // Full resolution: a finer parabola around the coarse yaw (the coarse one is biased
   // by a fraction of a step), then the translation at the refined yaw.
@@ -144,9 +146,8 @@ std::optional<ScanMotion> ScanOdometry::Estimate(const float* previous, const fl
   if (half) {
     const double h = step / 3;
     const Trial before = full.At(yaw - h), after = full.At(yaw + h);
-    const double denom = before.response - 2 * chosen.response + after.response;
-    if (denom < 0) {
-      const double offset = std::clamp(0.5 * (before.response - after.response) / denom, -1.0, 1.0);
+    if (before.response - 2 * chosen.response + after.response < 0) {
+      const double offset = ParabolaPeak(before.response, chosen.response, after.response, 1.0);
       if (std::abs(offset) > 0.05) {
         const Trial refined = full.At(yaw + offset * h);
         if (refined.response >= chosen.response) chosen = refined;
