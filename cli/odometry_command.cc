@@ -9,18 +9,12 @@
 
 #include "cli/command.h"
 #include "lib/common/arg_parser.h"
+#include "lib/common/quantile.h"
 #include "lib/radar/foray.h"
 #include "lib/radar/foray_odometry.h"
 
 namespace radarplace::cli {
 namespace {
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
 
 int RunOdometry(const std::vector<std::string>& args) {
   ArgParser parser("radarplace odometry",
@@ -99,11 +93,11 @@ int RunOdometry(const std::vector<std::string>& args) {
               pairs ? 100.0 * estimated / pairs : 0.0);
   if (!d_err.empty()) {
     std::printf("distance:    |error| median %.3f m, p90 %.3f m, p99 %.3f m; relative median %.1f %%\n",
-                Percentile(d_err, 0.5), Percentile(d_err, 0.9), Percentile(d_err, 0.99),
-                100 * Percentile(rel_err, 0.5));
+                NearestRankQuantileOf(d_err, 0.5), NearestRankQuantileOf(d_err, 0.9), NearestRankQuantileOf(d_err, 0.99),
+                100 * NearestRankQuantileOf(rel_err, 0.5));
     std::printf("yaw change:  |error| median %.2f deg, p90 %.2f deg, p99 %.2f deg\n",
-                Percentile(yaw_err, 0.5) * 180 / M_PI, Percentile(yaw_err, 0.9) * 180 / M_PI,
-                Percentile(yaw_err, 0.99) * 180 / M_PI);
+                NearestRankQuantileOf(yaw_err, 0.5) * 180 / M_PI, NearestRankQuantileOf(yaw_err, 0.9) * 180 / M_PI,
+                NearestRankQuantileOf(yaw_err, 0.99) * 180 / M_PI);
   } else if (!foray->has_ground_truth()) {
     std::printf("no ground truth: errors not computed\n");
   }

@@ -44,6 +44,12 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("d-max", "SECONDS", "farthest vTR2 partner", "6")
       .Option("offset", "METRES", "positives also shifted by up to this much in x and y (lateral "
                                   "tolerance; 0: the paper's strategies)", "0")
+      .Option("cross-drive-radius", "METRES",
+              "positives also drawn from other forays of the same folder whose ground-truth "
+              "pose lies within this of the anchor's, turned to its heading (0: the paper's "
+              "temporal positives only)",
+              "0")
+      .Option("cross-drive-share", "P", "share of positives drawn from other drives", "0.5")
       .Option("device", "NAME", "cpu or cuda", "cpu")
       .Option("threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("loader-threads", "N", "threads preparing batches in the background", "2")
@@ -59,6 +65,9 @@ int RunTrain(const std::vector<std::string>& args) {
               "headings a query is searched at, recorded in model.json and used by validation: "
               "1 (as driven), 2 (also turned 180 degrees) or 4 (every quarter turn)",
               "1")
+      .Flag("augment", "condition augmentation of every training image: gain within +-3 dB, "
+                       "contrast within +-25 %, up to 6 occluders of 2-10 m (what differs "
+                       "between two drives past one place)")
       .Flag("one-foray-batches", "draw every batch from one foray (no place of two forays is "
                                  "its own negative)")
       .Flag("resume", "continue from DIR/checkpoint if it exists")
@@ -75,6 +84,7 @@ int RunTrain(const std::vector<std::string>& args) {
   o.val_query = parser.Get("val-query");
   o.resume = parser.GetBool("resume");
   o.one_foray_per_batch = parser.GetBool("one-foray-batches");
+  if (parser.GetBool("augment")) o.augment = train::ConditionAugmentOptions::Standard();
   o.show_progress = !parser.GetBool("quiet");
   o.device = parser.Get("device");
   // Numeric options: each parse error names its option.
@@ -95,6 +105,8 @@ int RunTrain(const std::vector<std::string>& args) {
   for (RealOpt opt : {RealOpt{"lr", &o.learning_rate}, RealOpt{"temperature", &o.temperature},
                       RealOpt{"d-min", &o.d_min_s}, RealOpt{"d-max", &o.d_max_s},
                       RealOpt{"offset", &o.offset_m},
+                      RealOpt{"cross-drive-radius", &o.cross_drive_radius_m},
+                      RealOpt{"cross-drive-share", &o.cross_drive_share},
                       RealOpt{"dropout", &o.dropout}, RealOpt{"resolution", &o.metres_per_pixel}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetDouble(opt.name);
@@ -130,6 +142,11 @@ int RunTrain(const std::vector<std::string>& args) {
                 "validations; the model folder holds those weights\n",
                 result->best_recall1_all, result->best_recall1_rpt, result->best_recall1_rev,
                 static_cast<long long>(result->best_step + 1), result->validations);
+    if (result->initial_recall1_all > 0) {
+      std::printf("              initial weights Recall@1 %.4f (rpt %.4f, rev %.4f)\n",
+                  result->initial_recall1_all, result->initial_recall1_rpt,
+                  result->initial_recall1_rev);
+    }
   }
   if (result->cache_hits + result->cache_misses > 0) {
     std::printf("scan cache:   %.0f MiB budget, %.1f%% of %lld scan reads served from memory\n",

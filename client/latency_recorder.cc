@@ -11,13 +11,6 @@ void LatencyRecorder::Add(double seconds) {
   samples_.push_back(seconds);
 }
 
-double NearestRankQuantile(const std::vector<double>& sorted, double q) {
-  if (sorted.empty()) return 0.0;
-  const double rank = std::ceil(q * static_cast<double>(sorted.size()));
-  const size_t index = rank < 1 ? 0 : static_cast<size_t>(rank) - 1;
-  return sorted[std::min(index, sorted.size() - 1)];
-}
-
 LatencySummary LatencyRecorder::Summarize() const {
   std::vector<double> sorted;
   {

@@ -9,6 +9,8 @@
 #include <mutex>
 #include <vector>
 
+#include "lib/common/quantile.h"
+
 namespace radarplace::client {
 
 struct LatencySummary {
@@ -26,8 +28,6 @@ class LatencyRecorder {
   std::vector<double> samples_;
 };
 
-// The q-quantile (0..1) of `sorted` by nearest rank (the smallest sample with at
-// least q of all samples at or below it); 0 for an empty vector.
-double NearestRankQuantile(const std::vector<double>& sorted, double q);
+using ::radarplace::NearestRankQuantile;  // lib/common/quantile.h
 
 }  // namespace radarplace::client

@@ -5,22 +5,9 @@
 #include <cstdlib>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/quantile.h"
 
 namespace radarplace::server {
-
-namespace {
-
-// Linear-interpolated quantile of unsorted values (q in [0, 1]).
-double Quantile(std::vector<double> values, double q) {
-  std::sort(values.begin(), values.end());
-  double at = std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1);
-  size_t lo = static_cast<size_t>(std::floor(at));
-  size_t hi = std::min(values.size() - 1, lo + 1);
-  double frac = at - static_cast<double>(lo);
-  return values[lo] * (1.0 - frac) + values[hi] * frac;
-}
-
-}  // namespace
 
 double MeanVariance(const std::vector<float>& variance) {
   if (variance.empty()) return 0.0;
@@ -64,9 +51,9 @@ absl::StatusOr<Calibration> CalibrateFromRun(const std::vector<place::Place>& pl
   for (const place::Place& p : places) uncertainty.push_back(MeanVariance(p.variance));
 
   Calibration out;
-  out.max_kl = Quantile(nearest_other, options.kl_quantile);
+  out.max_kl = InterpolatedQuantile(nearest_other, options.kl_quantile);
   out.max_uncertainty =
-      Quantile(uncertainty, options.uncertainty_quantile) * options.uncertainty_margin;
+      InterpolatedQuantile(uncertainty, options.uncertainty_quantile) * options.uncertainty_margin;
   out.held_out = static_cast<int>(nearest_other.size());
   return out;
 }

@@ -131,6 +131,7 @@ absl::Status StreamTracker::Track(const v1::LocalizeRequest& request, const Rout
     o->set_distance_m(radar_motion->distance_m);
     o->set_yaw_change_rad(radar_motion->yaw_change_rad);
     o->set_has_yaw_change(true);
+    out->set_radar_odometry_dropped(estimate->odometry_dropped);
   }
 
   std::string reason;

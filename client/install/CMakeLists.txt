@@ -40,6 +40,9 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/client/ DESTINATION ${installed_include}
         PATTERN "install" EXCLUDE)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/lib/radar/ DESTINATION ${installed_include}/lib/radar
         COMPONENT client FILES_MATCHING PATTERN "*.h")
+# The one lib/common header a client header includes (latency percentiles).
+install(FILES ${PROJECT_SOURCE_DIR}/lib/common/quantile.h
+        DESTINATION ${installed_include}/lib/common COMPONENT client)
 install(DIRECTORY ${PROJECT_BINARY_DIR}/proto/radarplace/v1/
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/radarplace/v1
         COMPONENT client FILES_MATCHING PATTERN "*.pb.h")

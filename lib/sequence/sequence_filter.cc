@@ -161,6 +161,7 @@ absl::StatusOr<Estimate> SequenceFilter::Step(const ScanInput& input, PlaceScore
   // the speed range (a registration that locked onto the wrong structure) or with a
   // yaw change beyond a turn per scan is dropped, and the scan moves by its timestamp.
   ScanInput scan = input;
+  bool dropped = false;
   if (scan.odometry_estimated && scan.odometry_m && started_) {
     const double dt = 1e-6 * static_cast<double>(scan.timestamp_us - last_timestamp_us_);
     const bool plausible =
@@ -169,6 +170,7 @@ absl::StatusOr<Estimate> SequenceFilter::Step(const ScanInput& input, PlaceScore
         (!scan.yaw_change_rad || (std::isfinite(*scan.yaw_change_rad) &&
                                   std::abs(*scan.yaw_change_rad) <= M_PI));
     if (!plausible) {
+      dropped = true;
       scan.odometry_m.reset();
       scan.yaw_change_rad.reset();
       scan.odometry_estimated = false;
@@ -327,6 +329,7 @@ absl::StatusOr<Estimate> SequenceFilter::Step(const ScanInput& input, PlaceScore
   e.sequence = sequence_;
   e.global_search = global;
   e.scored_places = static_cast<int>(places.size() + nearest.size());
+  e.odometry_dropped = dropped;
   e.off_route = next.off_route;
   int64_t best_cell = -1;
   double best_mass = -1, best_with = 0, best_against = 0;

@@ -138,6 +138,9 @@ struct Estimate {
   TrackState state = TrackState::kLost;
   bool global_search = false;  // whether this scan ran the global search
   int scored_places = 0;       // places whose distance this scan asked for
+  // The scan's estimated odometry was implausible (see Step) and the belief moved by
+  // the scan's timestamp instead.
+  bool odometry_dropped = false;
 };
 
 class SequenceFilter {

@@ -47,8 +47,10 @@ absl::Status ImageRenderer::Render(const radar::PolarScan& scan, int roll, float
 
 BatchLoader::BatchLoader(const std::vector<radar::Foray>& forays, const BatchSampler& sampler,
                          radar::CartesianGeometry geometry, uint64_t seed, int64_t first_step,
-                         int64_t end_step, int threads, int capacity, size_t cache_bytes)
+                         int64_t end_step, int threads, int capacity, size_t cache_bytes,
+                         ConditionAugmentOptions augment)
     : sampler_(sampler),
+      augment_(augment),
       renderer_(geometry),
       seed_(seed),
       end_step_(end_step),
@@ -139,11 +141,14 @@ absl::StatusOr<PreparedBatch> BatchLoader::Prepare(int64_t step) {
     }
     float* image = batch.images.data() + static_cast<size_t>(i) * w * w;
     auto s = renderer_.Render(*it->second, specs[i].roll, image);
-    if (s.ok()) ShiftImage(image, w, specs[i].dx, specs[i].dy);
     if (!s.ok()) {
       return absl::InvalidArgumentError(
           absl::StrCat(caches_[key.first]->foray().scan_path(key.second), ": ", s.message()));
     }
+    ShiftImage(image, w, specs[i].dx, specs[i].dy);
+    // Each image of each step gets its own draw, a function of (seed, step, image).
+    AugmentConditions(image, w, renderer_.geometry().metres_per_pixel, augment_,
+                      StepSeed(seed_ ^ 0xa0c0d1710a5ull, step * 4096 + i));
   }
   return batch;
 }

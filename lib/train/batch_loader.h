@@ -24,6 +24,7 @@
 #include "lib/radar/foray.h"
 #include "lib/radar/scan_cache.h"
 #include "lib/train/batch_sampler.h"
+#include "lib/train/condition_augment.h"
 
 namespace radarplace::train {
 
@@ -64,7 +65,8 @@ class BatchLoader {
   // dominates otherwise).
   BatchLoader(const std::vector<radar::Foray>& forays, const BatchSampler& sampler,
               radar::CartesianGeometry geometry, uint64_t seed, int64_t first_step,
-              int64_t end_step, int threads, int capacity, size_t cache_bytes = 0);
+              int64_t end_step, int threads, int capacity, size_t cache_bytes = 0,
+              ConditionAugmentOptions augment = {});
   ~BatchLoader();
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
@@ -83,6 +85,7 @@ class BatchLoader {
 
   std::vector<std::unique_ptr<radar::CroppedScanCache>> caches_;
   const BatchSampler& sampler_;
+  const ConditionAugmentOptions augment_;
   ImageRenderer renderer_;
   const uint64_t seed_;
   const int64_t end_step_;

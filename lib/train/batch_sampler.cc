@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <random>
 #include <tuple>
 
@@ -34,7 +35,8 @@ const char* StrategyName(Strategy strategy) {
 absl::StatusOr<BatchSampler> BatchSampler::Create(Strategy strategy, SamplingWindows windows,
                                                   std::vector<std::vector<int64_t>> timestamps_us,
                                                   int num_azimuths, int batch, int max_offset_px,
-                                                  bool one_foray_per_batch) {
+                                                  bool one_foray_per_batch,
+                                                  CrossDrivePositives cross) {
   if (max_offset_px < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("offset: expected >= 0 pixels, got ", max_offset_px));
@@ -60,7 +62,36 @@ absl::StatusOr<BatchSampler> BatchSampler::Create(Strategy strategy, SamplingWin
       }
     }
   }
+  if (cross.enabled()) {
+    if (!(cross.radius_m <= 100)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "cross-drive radius: expected 0 to 100 metres, got ", cross.radius_m));
+    }
+    if (!(cross.share > 0 && cross.share <= 1)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("cross-drive share: expected (0, 1], got ", cross.share));
+    }
+    if (!(cross.negative_separation_m >= 0)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "cross-drive negative separation: expected >= 0 metres, got ",
+          cross.negative_separation_m));
+    }
+    if (cross.poses.size() != timestamps_us.size() || cross.area.size() != timestamps_us.size()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "cross-drive positives: expected poses and an area for each of the ",
+          timestamps_us.size(), " forays, got ", cross.poses.size(), " and ", cross.area.size()));
+    }
+    for (size_t f = 0; f < timestamps_us.size(); ++f) {
+      if (cross.poses[f].size() != timestamps_us[f].size()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "cross-drive positives need a pose per scan: foray ", f, " has ",
+            cross.poses[f].size(), " poses for ", timestamps_us[f].size(),
+            " scans (no ground truth?)"));
+      }
+    }
+  }
   BatchSampler s;
+  s.cross_ = std::move(cross);
   s.strategy_ = strategy;
   s.windows_ = windows;
   s.timestamps_us_ = std::move(timestamps_us);
@@ -81,6 +112,7 @@ absl::StatusOr<BatchSampler> BatchSampler::Create(Strategy strategy, SamplingWin
     const int end = static_cast<int>(s.anchors_.size());
     s.foray_anchors_.emplace_back(s.foray_anchors_.empty() ? 0 : s.foray_anchors_.back().second, end);
   }
+  s.IndexCrossDrive();
   if (s.anchors_.empty()) {
     std::vector<std::string> durations;
     for (const auto& t : s.timestamps_us_) {
@@ -132,10 +164,67 @@ std::vector<int> BatchSampler::PartnerCandidates(int foray, int scan) const {
   return out;
 }
 
+void BatchSampler::IndexCrossDrive() {
+  if (!cross_.enabled()) return;
+  const double r = cross_.radius_m;
+  // Scans binned in r × r cells per area: a scan's candidates lie in its 3 × 3 cells.
+  std::map<std::tuple<int, int64_t, int64_t>, std::vector<std::pair<int, int>>> cells;
+  auto cell_of = [r](double v) { return static_cast<int64_t>(std::floor(v / r)); };
+  for (int f = 0; f < static_cast<int>(cross_.poses.size()); ++f) {
+    for (int i = 0; i < static_cast<int>(cross_.poses[f].size()); ++i) {
+      const auto& p = cross_.poses[f][i];
+      cells[{cross_.area[f], cell_of(p.x), cell_of(p.y)}].emplace_back(f, i);
+    }
+  }
+  cross_candidates_.resize(cross_.poses.size());
+  std::vector<bool> has_candidates;
+  for (int f = 0; f < static_cast<int>(cross_.poses.size()); ++f) {
+    cross_candidates_[f].resize(cross_.poses[f].size());
+    for (int i = 0; i < static_cast<int>(cross_.poses[f].size()); ++i) {
+      const auto& a = cross_.poses[f][i];
+      auto& out = cross_candidates_[f][i];
+      for (int64_t cx = cell_of(a.x) - 1; cx <= cell_of(a.x) + 1; ++cx) {
+        for (int64_t cy = cell_of(a.y) - 1; cy <= cell_of(a.y) + 1; ++cy) {
+          auto it = cells.find({cross_.area[f], cx, cy});
+          if (it == cells.end()) continue;
+          for (const auto& [g, j] : it->second) {
+            if (g == f) continue;
+            const auto& b = cross_.poses[g][j];
+            if (std::hypot(b.x - a.x, b.y - a.y) > r) continue;
+            // Content at world bearing β sits at azimuth β − yaw: rolling scan j by
+            // (yaw_j − yaw_i) rows' worth puts it where scan i has it.
+            const double turn = std::remainder(b.yaw - a.yaw, 2 * M_PI);
+            const int roll = static_cast<int>(std::lround(turn / (2 * M_PI) * num_azimuths_));
+            out.push_back(ImageSpec{g, j, roll, 0, 0});
+          }
+        }
+      }
+    }
+  }
+  for (const auto& [f, i] : anchors_) cross_anchor_count_ += !cross_candidates_[f][i].empty();
+}
+
+const std::vector<ImageSpec>& BatchSampler::CrossDriveCandidates(int foray, int scan) const {
+  static const std::vector<ImageSpec> kNone;
+  if (!cross_.enabled()) return kNone;
+  return cross_candidates_[foray][scan];
+}
+
+bool BatchSampler::TooClose(const ImageSpec& a, const ImageSpec& b) const {
+  if (a.foray == b.foray &&
+      std::llabs(timestamps_us_[a.foray][a.scan] - timestamps_us_[b.foray][b.scan]) <
+          std::llround(windows_.d_min_s * 1e6)) {
+    return true;
+  }
+  if (!cross_.enabled() || cross_.area[a.foray] != cross_.area[b.foray]) return false;
+  const auto& p = cross_.poses[a.foray][a.scan];
+  const auto& q = cross_.poses[b.foray][b.scan];
+  return std::hypot(p.x - q.x, p.y - q.y) < cross_.negative_separation_m;
+}
+
 BatchPlan BatchSampler::Sample(uint64_t seed) const {
   std::mt19937_64 rng(seed);
   auto uniform = [&rng](int n) { return static_cast<int>(rng() % static_cast<uint64_t>(n)); };
-  const int64_t spacing = std::llround(windows_.d_min_s * 1e6);
   BatchPlan plan;
   std::vector<ImageSpec> chosen;
 
@@ -144,15 +233,15 @@ BatchPlan BatchSampler::Sample(uint64_t seed) const {
   if (one_foray_per_batch_) {
     std::tie(lo, hi) = foray_anchors_[anchors_[uniform(hi)].first];
   }
-  // A random instance, kept ≥ d_min from those already chosen in its foray (32 tries).
+  // A random instance, kept ≥ d_min from those already chosen in its foray and, with
+  // cross-drive positives, apart in space from every chosen one (32 tries).
   auto draw_instance = [&]() {
     std::pair<int, int> pick = anchors_[lo + uniform(hi - lo)];
     for (int attempt = 0; attempt < 32; ++attempt) {
+      const ImageSpec candidate{pick.first, pick.second, 0};
       bool clash = false;
       for (const auto& c : chosen) {
-        if (c.foray == pick.first &&
-            std::llabs(timestamps_us_[c.foray][c.scan] - timestamps_us_[pick.first][pick.second]) <
-                spacing) {
+        if (TooClose(c, candidate)) {
           clash = true;
           break;
         }
@@ -165,7 +254,11 @@ BatchPlan BatchSampler::Sample(uint64_t seed) const {
   // The positive of an instance under the strategy (vTR2 uses vTR's).
   auto positive_of = [&](const ImageSpec& x) {
     ImageSpec p = x;
-    if (UsesVideo()) {
+    const auto& other_drives = CrossDriveCandidates(x.foray, x.scan);
+    if (!other_drives.empty() &&
+        static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0) < cross_.share) {
+      p = other_drives[uniform(static_cast<int>(other_drives.size()))];
+    } else if (UsesVideo()) {
       const auto w = PositiveWindow(x.foray, x.scan);
       p.scan = w.first + uniform(w.second - w.first);
     }

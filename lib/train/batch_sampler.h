@@ -14,6 +14,15 @@
 // Random instances of one batch are kept at least d_min apart in time within a foray
 // where possible, so two instances are rarely views of the same moment.
 //
+// Cross-drive positives (an addition to the paper, off by default) use the forays'
+// poses: a share of the positives is a scan of *another* foray of the same area whose
+// pose lies within a radius of the anchor's, rolled by the heading difference so that
+// both views face the same way (a Cartesian trunk keeps its layout). Temporal
+// positives share everything one drive fixes (gain, vegetation, parked cars, passing
+// traffic, the lane); these differ in all of it, as a map and a query do. Instances of
+// a batch are then also kept apart in space, so a place two drives pass is not its
+// own negative.
+//
 // Thread-safe: Sample() is const and deterministic in its seed.
 #pragma once
 
@@ -23,6 +32,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "lib/radar/ground_truth.h"
 
 namespace radarplace::train {
 
@@ -48,6 +58,16 @@ struct ImageSpec {
   }
 };
 
+// Positives from other drives (see above). Forays of one area share a pose frame.
+struct CrossDrivePositives {
+  double radius_m = 0;   // 0: off (the paper's sampling); else a positive's pose within this
+  double share = 0.5;    // the share of positives drawn from other drives, where one exists
+  double negative_separation_m = 25;  // instances of a batch at least this far apart
+  std::vector<std::vector<radar::Pose2D>> poses;  // per foray, one per scan
+  std::vector<int> area;                          // per foray
+  bool enabled() const { return radius_m > 0; }
+};
+
 // Images anchors[i] and positives[i] form instance i's pair; the network sees
 // [anchors; positives] (2m rows). For vTR2, instances 2q and 2q+1 are a partner pair.
 struct BatchPlan {
@@ -65,10 +85,13 @@ class BatchSampler {
   // `one_foray_per_batch`: every instance of a batch comes from one foray (drawn in
   // proportion to its anchors), so a place that two forays of a city both pass is never
   // a negative of itself (fewer false negatives; the paper draws from all forays).
+  // `cross`: errors when enabled with poses or areas missing for a foray (naming it),
+  // radius or share out of range.
   static absl::StatusOr<BatchSampler> Create(Strategy strategy, SamplingWindows windows,
                                              std::vector<std::vector<int64_t>> timestamps_us,
                                              int num_azimuths, int batch, int max_offset_px = 0,
-                                             bool one_foray_per_batch = false);
+                                             bool one_foray_per_batch = false,
+                                             CrossDrivePositives cross = {});
 
   Strategy strategy() const { return strategy_; }
   int batch() const { return batch_; }
@@ -81,6 +104,11 @@ class BatchSampler {
   std::vector<int> PartnerCandidates(int foray, int scan) const;
   // Number of (foray, scan) pairs that may start an instance.
   size_t anchor_count() const { return anchors_.size(); }
+  // Cross-drive positives of scan `scan` of foray `foray`: other forays' scans of its
+  // area within the radius, each with the roll that turns it to the anchor's heading.
+  const std::vector<ImageSpec>& CrossDriveCandidates(int foray, int scan) const;
+  // Anchors with at least one cross-drive candidate.
+  size_t cross_drive_anchor_count() const { return cross_anchor_count_; }
 
  private:
   BatchSampler() = default;
@@ -96,6 +124,11 @@ class BatchSampler {
   bool one_foray_per_batch_ = false;
   std::vector<std::pair<int, int>> anchors_;  // (foray, scan), foray-major
   std::vector<std::pair<int, int>> foray_anchors_;  // per foray: [first, last) in anchors_
+  CrossDrivePositives cross_;
+  std::vector<std::vector<std::vector<ImageSpec>>> cross_candidates_;  // [foray][scan]
+  size_t cross_anchor_count_ = 0;
+  void IndexCrossDrive();
+  bool TooClose(const ImageSpec& a, const ImageSpec& b) const;
 };
 
 }  // namespace radarplace::train

@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -150,12 +153,36 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
     timestamps.push_back(foray->timestamps_us());
     setup.forays.push_back(*std::move(foray));
   }
+  if (auto s = o.augment.Validate(); !s.ok()) return s;
   if (!(o.offset_m >= 0)) {
     return absl::InvalidArgumentError(absl::StrCat("offset: expected >= 0 metres, got ", o.offset_m));
   }
   const int offset_px = static_cast<int>(std::lround(o.offset_m / setup.config.metres_per_pixel));
+  if (!(o.cross_drive_radius_m >= 0)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "cross-drive radius: expected >= 0 metres (0: off), got ", o.cross_drive_radius_m));
+  }
+  CrossDrivePositives cross;
+  cross.radius_m = o.cross_drive_radius_m;
+  cross.share = o.cross_drive_share;
+  if (cross.enabled()) {
+    std::map<std::string, int> areas;
+    for (size_t f = 0; f < setup.forays.size(); ++f) {
+      if (!setup.forays[f].has_ground_truth()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "cross-drive positives need ground-truth poses: ", o.train_forays[f], " has none"));
+      }
+      cross.poses.push_back(setup.forays[f].poses());
+      std::error_code ec;
+      auto dir = std::filesystem::weakly_canonical(o.train_forays[f], ec);
+      if (ec) dir = o.train_forays[f];
+      const std::string parent = dir.parent_path().string();
+      cross.area.push_back(areas.emplace(parent, static_cast<int>(areas.size())).first->second);
+    }
+  }
   auto sampler = BatchSampler::Create(setup.strategy, {o.d_min_s, o.d_max_s}, std::move(timestamps),
-                                      num_azimuths, o.batch, offset_px, o.one_foray_per_batch);
+                                      num_azimuths, o.batch, offset_px, o.one_foray_per_batch,
+                                      std::move(cross));
   if (!sampler.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(
         sampler.status().message(), " (forays: ", absl::StrJoin(o.train_forays, ", "), ")"));
@@ -168,7 +195,7 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
 }
 
 json ConfigJson(const TrainOptions& o, const Setup& s) {
-  return {{"backbone", s.config.backbone},   {"head", s.config.head},
+  json j = {{"backbone", s.config.backbone},   {"head", s.config.head},
           {"width", s.config.width},
           {"metres_per_pixel", s.config.metres_per_pixel}, {"dim", s.config.dim},
           {"dropout", s.config.dropout},     {"strategy", StrategyName(s.strategy)},
@@ -177,6 +204,17 @@ json ConfigJson(const TrainOptions& o, const Setup& s) {
           {"d_min_s", o.d_min_s},            {"d_max_s", o.d_max_s},
           {"offset_m", o.offset_m},          {"one_foray_per_batch", o.one_foray_per_batch},
           {"seed", o.seed},                  {"forays", o.train_forays}};
+  // Additions to the paper appear only when used, so older checkpoints still resume.
+  if (o.cross_drive_radius_m > 0) {
+    j["cross_drive"] = {{"radius_m", o.cross_drive_radius_m}, {"share", o.cross_drive_share}};
+  }
+  if (o.augment.enabled()) {
+    j["augment"] = {{"gain_db", o.augment.gain_db},
+                    {"contrast", o.augment.contrast},
+                    {"occluders", o.augment.occluders},
+                    {"occluder_m", {o.augment.occluder_min_m, o.augment.occluder_max_m}}};
+  }
+  return j;
 }
 
 absl::Status WriteText(const std::string& path, const std::string& text) {
@@ -309,11 +347,9 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   TrainResult result;
   result.model_dir = o.out_dir;
   const std::string best_weights = o.out_dir + "/best_weights.pt";
-  // Scores the current weights on the held-out pair into `row`; keeps them in
-  // best_weights.pt when they beat every earlier validation of this run.
-  auto validate = [&](StepRow* row) -> absl::Status {
-    const StepRow* previous_best = BestRow(rows);
-    const double to_beat = previous_best ? previous_best->validation.recall1_all : -1;
+  // Scores the current weights on the held-out pair (through a model folder, exactly as
+  // `radarplace eval` would read it).
+  auto score_now = [&]() -> absl::StatusOr<ValidationScore> {
     const std::string dir = o.out_dir + "/validation";
     net->eval();
     net->to(torch::kCPU);
@@ -323,17 +359,40 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     auto saved = model::SaveModelFolder(dir, *net, manifest);
     absl::StatusOr<ValidationScore> score =
         saved.ok() ? setup.validator->Score(dir, threads) : saved.status();
-    if (score.ok() && score->recall1_all > to_beat) {
-      if (auto s = model::SaveWeights(*net, best_weights); !s.ok()) score = s;
-    }
     net->to(device);
     net->train();
+    return score;
+  };
+  // Scores into `row`; keeps the weights in best_weights.pt when they beat every earlier
+  // validation of this run.
+  auto validate = [&](StepRow* row) -> absl::Status {
+    const StepRow* previous_best = BestRow(rows);
+    const double to_beat = previous_best ? previous_best->validation.recall1_all : -1;
+    auto score = score_now();
     if (!score.ok()) return score.status();
+    if (score->recall1_all > to_beat) {
+      if (auto s = model::SaveWeights(*net, best_weights); !s.ok()) return s;
+    }
     row->validated = true;
     row->validation = *score;
     ++result.validations;
     return absl::OkStatus();
   };
+  // The initial weights' score: the baseline every validation of a fresh run is read
+  // against (recorded in model.json, not a candidate for the kept weights).
+  std::optional<ValidationScore> initial_score;
+  if (setup.validator && first_step == 0 && first_step < end_step) {
+    auto score = score_now();
+    if (!score.ok()) return score.status();
+    initial_score = *score;
+    result.initial_recall1_all = score->recall1_all;
+    result.initial_recall1_rpt = score->recall1_rpt;
+    result.initial_recall1_rev = score->recall1_rev;
+    if (o.show_progress) {
+      std::fprintf(stderr, "initial weights: held-out Recall@1 %.3f (rpt %.3f, rev %.3f)\n",
+                   score->recall1_all, score->recall1_rpt, score->recall1_rev);
+    }
+  }
   std::string last_validation;
   const int images_per_step = 2 * o.batch;
   const int w = setup.config.width;
@@ -343,7 +402,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     result.cache_budget_bytes = ScanCacheBudget(o, setup);
     BatchLoader loader(setup.forays, *setup.sampler, {w, setup.config.metres_per_pixel}, o.seed,
                        first_step, end_step, o.loader_threads, o.prefetch_batches,
-                       result.cache_budget_bytes);
+                       result.cache_budget_bytes, o.augment);
     std::unique_ptr<Progress> progress;
     if (o.show_progress) {
       progress = std::make_unique<Progress>(absl::StrCat("train ", StrategyName(setup.strategy)),
@@ -442,6 +501,11 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
                               {"recall1_all", best->validation.recall1_all},
                               {"recall1_rpt", best->validation.recall1_rpt},
                               {"recall1_rev", best->validation.recall1_rev}};
+    if (initial_score) {
+      training["validation"]["initial"] = {{"recall1_all", initial_score->recall1_all},
+                                           {"recall1_rpt", initial_score->recall1_rpt},
+                                           {"recall1_rev", initial_score->recall1_rev}};
+    }
   }
   manifest.training_json = training.dump();
   auto saved = model::SaveModelFolder(o.out_dir, *net, manifest);

@@ -16,6 +16,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "lib/train/condition_augment.h"
 
 namespace radarplace::train {
 
@@ -52,6 +53,16 @@ struct TrainOptions {
   double offset_m = 0;
   // Every batch from one foray (see BatchSampler::Create); false = the paper's sampling.
   bool one_foray_per_batch = false;
+  // Cross-drive positives (batch_sampler.h; an addition to the paper that uses the
+  // forays' ground-truth poses): a share of the positives is another foray's scan within
+  // this radius of the anchor, turned to its heading. Forays in one parent folder are
+  // one area (one pose frame); forays of different folders are never each other's
+  // positives. 0 = the paper's temporal positives only.
+  double cross_drive_radius_m = 0;
+  double cross_drive_share = 0.5;
+  // Drive-to-drive variation (gain, contrast, occluders) added to every training image on
+  // its own (condition_augment.h; an addition to the paper); all zero = the paper's.
+  ConditionAugmentOptions augment;
   // ModelInfo::query_headings of the model (1, 2 or 4): the headings its queries are
   // searched at, by validation here and by the map service and eval afterwards.
   int query_headings = 1;
@@ -98,6 +109,8 @@ struct TrainResult {
   // held-out Recall@1 (all / rpt / rev); best_step is -1 without validation.
   int64_t best_step = -1;
   double best_recall1_all = 0, best_recall1_rpt = 0, best_recall1_rev = 0;
+  // With validation on a fresh run: the initial weights' held-out Recall@1 (else 0).
+  double initial_recall1_all = 0, initial_recall1_rpt = 0, initial_recall1_rev = 0;
   int validations = 0;             // validations run by this call
 };
 

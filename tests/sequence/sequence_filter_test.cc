@@ -351,6 +351,8 @@ TEST(SequenceFilter, EstimatedOdometryKeepsTrackWhenObservationsAreWeak) {
   int right = 0;
   for (size_t k = 20; k < est.size(); ++k) right += ErrorM(f, est[k], stream[k].truth) <= 10;
   EXPECT_GE(right, 0.95 * (est.size() - 20));
+  // The estimate says which scan's odometry was not used, and only that one.
+  for (size_t k = 0; k < est.size(); ++k) EXPECT_EQ(est[k].odometry_dropped, k == 90) << k;
 }
 
 // Two teach runs crossing at right angles; the vehicle drives along one and turns onto

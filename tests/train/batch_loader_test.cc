@@ -2,6 +2,7 @@
 // in step order, independent of thread count and cache.
 #include "lib/train/batch_loader.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -66,6 +67,35 @@ TEST(BatchLoaderTest, ShiftImageMovesContentAndFillsWithZero) {
   std::vector<float> gone = {1, 2, 3, 4};
   ShiftImage(gone.data(), 2, 2, 0);
   EXPECT_EQ(gone, (std::vector<float>{0, 0, 0, 0}));
+}
+
+TEST(BatchLoaderTest, ConditionAugmentationIsPerImageAndAFunctionOfTheStep) {
+  const std::string dir = radarplace::testing_util::ScratchPath("augmented_foray");
+  testing_util::WriteTinyForay(dir, testing_util::EvenTimes(40));
+  auto foray = radar::Foray::Open(dir);
+  ASSERT_TRUE(foray.ok()) << foray.status();
+  std::vector<radar::Foray> forays = {*foray};
+  auto sampler = BatchSampler::Create(Strategy::kVT, {2, 6}, {foray->timestamps_us()}, 64, 4);
+  ASSERT_TRUE(sampler.ok());
+  const radar::CartesianGeometry geometry{32, 1.0};
+  ConditionAugmentOptions gain;
+  gain.gain_db = 6;
+  BatchLoader plain(forays, *sampler, geometry, 7, 0, 2, 1, 1, 0);
+  BatchLoader augmented(forays, *sampler, geometry, 7, 0, 2, 2, 2, 0, gain);
+  BatchLoader again(forays, *sampler, geometry, 7, 0, 2, 1, 1, 0, gain);
+  for (int step = 0; step < 2; ++step) {
+    auto p = plain.Next(), a = augmented.Next(), b = again.Next();
+    ASSERT_TRUE(p.ok() && a.ok() && b.ok());
+    EXPECT_EQ(a->images, b->images) << "thread count changed the augmentation";
+    const size_t n = 32 * 32;
+    std::vector<float> offsets;
+    for (int i = 0; i < a->count; ++i) {
+      // Pixel 0 is a corner outside the radar's reach: it moves by exactly the gain.
+      offsets.push_back(a->images[i * n] - p->images[i * n]);
+    }
+    std::sort(offsets.begin(), offsets.end());
+    EXPECT_GT(offsets.back() - offsets.front(), 1e-3) << "every image got the same gain";
+  }
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // Batch strategies vR / vT / vTR / vTR2 on forays with known timestamps.
 #include "lib/train/batch_sampler.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <set>
 
@@ -191,6 +192,101 @@ TEST(BatchSamplerTest, OneForayPerBatchDrawsEveryInstanceFromOneForay) {
     }
   }
   EXPECT_EQ(forays_seen.size(), 3u);  // every foray gets batches
+}
+
+// Three drives along one straight road at 4 Hz: foray 0 east at 2 m per scan, foray 1
+// east 0.5 m to the side with a 10° heading wobble, foray 2 in another area (same
+// coordinates, another city).
+struct ThreeDrives {
+  std::vector<std::vector<int64_t>> times;
+  CrossDrivePositives cross;
+};
+
+ThreeDrives MakeThreeDrives() {
+  ThreeDrives d;
+  for (int f = 0; f < 3; ++f) {
+    std::vector<int64_t> t;
+    std::vector<radar::Pose2D> poses;
+    for (int i = 0; i < 200; ++i) {
+      t.push_back(i * kSecond / 4);
+      const double yaw = f == 1 ? 10 * M_PI / 180 : 0.0;
+      poses.push_back({2.0 * i, f == 1 ? 0.5 : 0.0, yaw});
+    }
+    d.times.push_back(t);
+    d.cross.poses.push_back(poses);
+  }
+  d.cross.area = {0, 0, 1};
+  d.cross.radius_m = 3;
+  d.cross.share = 1.0;
+  return d;
+}
+
+TEST(BatchSamplerTest, CrossDriveCandidatesAreOtherDrivesOfTheAreaTurnedToTheAnchor) {
+  auto d = MakeThreeDrives();
+  auto s = BatchSampler::Create(Strategy::kVT, {2.0, 6.0}, d.times, 400, 8, 0, false, d.cross);
+  ASSERT_TRUE(s.ok()) << s.status();
+  // Scan 50 of foray 0 is at x = 100: foray 1's scans 49, 50 and 51 lie within 3 m
+  // (0.5 m to the side); foray 2 is another area, foray 0 itself is not another drive.
+  const auto& c = s->CrossDriveCandidates(0, 50);
+  ASSERT_EQ(c.size(), 3u);
+  for (const auto& spec : c) {
+    EXPECT_EQ(spec.foray, 1);
+    EXPECT_GE(spec.scan, 49);
+    EXPECT_LE(spec.scan, 51);
+    // Foray 1 heads 10° further round: rolled by +10° of the 400 rows, so content at a
+    // world bearing lands on foray 0's row for it.
+    EXPECT_EQ(spec.roll, 11);
+  }
+  EXPECT_EQ(s->CrossDriveCandidates(1, 50).front().roll, -11);
+  EXPECT_TRUE(s->CrossDriveCandidates(2, 50).empty());
+  // Every positive comes from the other drive (share 1), unrolled vT otherwise.
+  for (uint64_t seed = 0; seed < 20; ++seed) {
+    const auto plan = s->Sample(seed);
+    for (size_t i = 0; i < plan.anchors.size(); ++i) {
+      const auto& a = plan.anchors[i];
+      const auto& p = plan.positives[i];
+      if (a.foray == 2) {
+        EXPECT_EQ(p.foray, 2);
+        EXPECT_GT(p.scan, a.scan);
+      } else {
+        EXPECT_EQ(p.foray, 1 - a.foray);
+        EXPECT_LE(std::abs(p.scan - a.scan), 1);
+      }
+    }
+  }
+}
+
+TEST(BatchSamplerTest, CrossDriveInstancesOfABatchAreApartInSpace) {
+  auto d = MakeThreeDrives();
+  d.cross.negative_separation_m = 25;
+  auto s = BatchSampler::Create(Strategy::kVT, {2.0, 6.0}, d.times, 400, 8, 0, false, d.cross);
+  ASSERT_TRUE(s.ok()) << s.status();
+  int close = 0;
+  for (uint64_t seed = 0; seed < 50; ++seed) {
+    const auto plan = s->Sample(seed);
+    for (size_t i = 0; i < plan.anchors.size(); ++i) {
+      for (size_t j = i + 1; j < plan.anchors.size(); ++j) {
+        const auto& a = plan.anchors[i];
+        const auto& b = plan.anchors[j];
+        if (d.cross.area[a.foray] != d.cross.area[b.foray]) continue;
+        close += std::abs(d.cross.poses[a.foray][a.scan].x - d.cross.poses[b.foray][b.scan].x) < 25;
+      }
+    }
+  }
+  // The road is 400 m long, so 8 instances fit 25 m apart; 32 tries rarely fail.
+  EXPECT_LE(close, 2);
+}
+
+TEST(BatchSamplerTest, CrossDriveNeedsAPosePerScan) {
+  auto d = MakeThreeDrives();
+  d.cross.poses[1].pop_back();
+  auto s = BatchSampler::Create(Strategy::kVT, {2.0, 6.0}, d.times, 400, 8, 0, false, d.cross);
+  EXPECT_THAT(std::string(s.status().message()),
+              testing::AllOf(testing::HasSubstr("foray 1"), testing::HasSubstr("199 poses")));
+  d = MakeThreeDrives();
+  d.cross.share = 1.5;
+  s = BatchSampler::Create(Strategy::kVT, {2.0, 6.0}, d.times, 400, 8, 0, false, d.cross);
+  EXPECT_THAT(std::string(s.status().message()), testing::HasSubstr("share"));
 }
 
 }  // namespace

@@ -176,6 +176,19 @@ TEST(TrainerTest, BadOptionsFailBeforeTraining) {
   bad_cache.cache_mb = -2;
   EXPECT_THAT(std::string(ValidateTrainOptions(bad_cache).message()),
               testing::HasSubstr("cache_mb"));
+
+  auto bad_radius = Tiny(Fresh("bad9"));
+  bad_radius.cross_drive_radius_m = -1;
+  EXPECT_THAT(std::string(ValidateTrainOptions(bad_radius).message()),
+              testing::HasSubstr("cross-drive radius"));
+  auto no_poses = Tiny(Fresh("bad11"));  // tiny forays carry no ground truth
+  no_poses.cross_drive_radius_m = 5;
+  EXPECT_THAT(std::string(ValidateTrainOptions(no_poses).message()),
+              testing::HasSubstr("need ground-truth poses"));
+  auto bad_augment = Tiny(Fresh("bad10"));
+  bad_augment.augment.contrast = 2;
+  EXPECT_THAT(std::string(ValidateTrainOptions(bad_augment).message()),
+              testing::HasSubstr("contrast"));
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "absl/strings/str_split.h"
 
@@ -124,6 +125,15 @@ TEST(ValidationTest, ScoresExactlyWhatTheDefinitionGivesAndKeepsTheBestWeights) 
   EXPECT_DOUBLE_EQ(score->recall1_rpt, hand.recall1_rpt);
   EXPECT_DOUBLE_EQ(score->recall1_rev, hand.recall1_rev);
   EXPECT_TRUE(fs::exists(out + "/best_weights.pt"));
+
+  // The initial weights were scored before the first step and recorded beside the best.
+  EXPECT_GT(result->initial_recall1_all, 0);
+  EXPECT_LE(result->initial_recall1_all, 1);
+  std::ifstream manifest_file(out + "/model.json");
+  const auto manifest = nlohmann::json::parse(manifest_file);
+  const auto& initial = manifest.at("training").at("validation").at("initial");
+  EXPECT_DOUBLE_EQ(initial.at("recall1_all").get<double>(), result->initial_recall1_all);
+  EXPECT_DOUBLE_EQ(initial.at("recall1_rev").get<double>(), result->initial_recall1_rev);
 }
 
 TEST(ValidationTest, ResumedRunKeepsTheSameBestWeights) {
