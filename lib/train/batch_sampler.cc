@@ -164,50 +164,45 @@ std::vector<int> BatchSampler::PartnerCandidates(int foray, int scan) const {
   return out;
 }
 
+int64_t BatchSampler::CrossDriveCell(double v) const {
+  return static_cast<int64_t>(std::floor(v / cross_.radius_m));
+}
+
 void BatchSampler::IndexCrossDrive() {
   if (!cross_.enabled()) return;
-  const double r = cross_.radius_m;
   // Scans binned in r × r cells per area: a scan's candidates lie in its 3 × 3 cells.
-  std::map<std::tuple<int, int64_t, int64_t>, std::vector<std::pair<int, int>>> cells;
-  auto cell_of = [r](double v) { return static_cast<int64_t>(std::floor(v / r)); };
+  // Candidates are found when sampled, not stored: with dozens of forays over one city
+  // (the Oxford set) a stored list per scan would take hundreds of MB.
   for (int f = 0; f < static_cast<int>(cross_.poses.size()); ++f) {
     for (int i = 0; i < static_cast<int>(cross_.poses[f].size()); ++i) {
       const auto& p = cross_.poses[f][i];
-      cells[{cross_.area[f], cell_of(p.x), cell_of(p.y)}].emplace_back(f, i);
+      cells_[{cross_.area[f], CrossDriveCell(p.x), CrossDriveCell(p.y)}].emplace_back(f, i);
     }
   }
-  cross_candidates_.resize(cross_.poses.size());
-  std::vector<bool> has_candidates;
-  for (int f = 0; f < static_cast<int>(cross_.poses.size()); ++f) {
-    cross_candidates_[f].resize(cross_.poses[f].size());
-    for (int i = 0; i < static_cast<int>(cross_.poses[f].size()); ++i) {
-      const auto& a = cross_.poses[f][i];
-      auto& out = cross_candidates_[f][i];
-      for (int64_t cx = cell_of(a.x) - 1; cx <= cell_of(a.x) + 1; ++cx) {
-        for (int64_t cy = cell_of(a.y) - 1; cy <= cell_of(a.y) + 1; ++cy) {
-          auto it = cells.find({cross_.area[f], cx, cy});
-          if (it == cells.end()) continue;
-          for (const auto& [g, j] : it->second) {
-            if (g == f) continue;
-            const auto& b = cross_.poses[g][j];
-            if (std::hypot(b.x - a.x, b.y - a.y) > r) continue;
-            // Content at world bearing β sits at azimuth β − yaw: rolling scan j by
-            // (yaw_j − yaw_i) rows' worth puts it where scan i has it.
-            const double turn = std::remainder(b.yaw - a.yaw, 2 * M_PI);
-            const int roll = static_cast<int>(std::lround(turn / (2 * M_PI) * num_azimuths_));
-            out.push_back(ImageSpec{g, j, roll, 0, 0});
-          }
-        }
+  for (const auto& [f, i] : anchors_) cross_anchor_count_ += !CrossDriveCandidates(f, i).empty();
+}
+
+std::vector<ImageSpec> BatchSampler::CrossDriveCandidates(int foray, int scan) const {
+  std::vector<ImageSpec> out;
+  if (!cross_.enabled()) return out;
+  const auto& a = cross_.poses[foray][scan];
+  for (int64_t cx = CrossDriveCell(a.x) - 1; cx <= CrossDriveCell(a.x) + 1; ++cx) {
+    for (int64_t cy = CrossDriveCell(a.y) - 1; cy <= CrossDriveCell(a.y) + 1; ++cy) {
+      auto it = cells_.find({cross_.area[foray], cx, cy});
+      if (it == cells_.end()) continue;
+      for (const auto& [g, j] : it->second) {
+        if (g == foray) continue;
+        const auto& b = cross_.poses[g][j];
+        if (std::hypot(b.x - a.x, b.y - a.y) > cross_.radius_m) continue;
+        // Content at world bearing β sits at azimuth β − yaw: rolling scan j by
+        // (yaw_j − yaw_i) rows' worth puts it where scan i has it.
+        const double turn = std::remainder(b.yaw - a.yaw, 2 * M_PI);
+        const int roll = static_cast<int>(std::lround(turn / (2 * M_PI) * num_azimuths_));
+        out.push_back(ImageSpec{g, j, roll, 0, 0});
       }
     }
   }
-  for (const auto& [f, i] : anchors_) cross_anchor_count_ += !cross_candidates_[f][i].empty();
-}
-
-const std::vector<ImageSpec>& BatchSampler::CrossDriveCandidates(int foray, int scan) const {
-  static const std::vector<ImageSpec> kNone;
-  if (!cross_.enabled()) return kNone;
-  return cross_candidates_[foray][scan];
+  return out;
 }
 
 bool BatchSampler::TooClose(const ImageSpec& a, const ImageSpec& b) const {
@@ -254,7 +249,7 @@ BatchPlan BatchSampler::Sample(uint64_t seed) const {
   // The positive of an instance under the strategy (vTR2 uses vTR's).
   auto positive_of = [&](const ImageSpec& x) {
     ImageSpec p = x;
-    const auto& other_drives = CrossDriveCandidates(x.foray, x.scan);
+    const auto other_drives = CrossDriveCandidates(x.foray, x.scan);
     if (!other_drives.empty() &&
         static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0) < cross_.share) {
       p = other_drives[uniform(static_cast<int>(other_drives.size()))];

@@ -27,7 +27,9 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -106,7 +108,7 @@ class BatchSampler {
   size_t anchor_count() const { return anchors_.size(); }
   // Cross-drive positives of scan `scan` of foray `foray`: other forays' scans of its
   // area within the radius, each with the roll that turns it to the anchor's heading.
-  const std::vector<ImageSpec>& CrossDriveCandidates(int foray, int scan) const;
+  std::vector<ImageSpec> CrossDriveCandidates(int foray, int scan) const;
   // Anchors with at least one cross-drive candidate.
   size_t cross_drive_anchor_count() const { return cross_anchor_count_; }
 
@@ -125,8 +127,10 @@ class BatchSampler {
   std::vector<std::pair<int, int>> anchors_;  // (foray, scan), foray-major
   std::vector<std::pair<int, int>> foray_anchors_;  // per foray: [first, last) in anchors_
   CrossDrivePositives cross_;
-  std::vector<std::vector<std::vector<ImageSpec>>> cross_candidates_;  // [foray][scan]
+  // Cross-drive grid: (area, cell x, cell y) → (foray, scan), cells of the radius' side.
+  std::map<std::tuple<int, int64_t, int64_t>, std::vector<std::pair<int, int>>> cells_;
   size_t cross_anchor_count_ = 0;
+  int64_t CrossDriveCell(double v) const;
   void IndexCrossDrive();
   bool TooClose(const ImageSpec& a, const ImageSpec& b) const;
 };
