@@ -47,7 +47,13 @@ cv::Mat Framed(const cv::Mat& area, const MatrixFrame& f, const std::string& tit
   cv::Mat img(kTop + f.h + kBottom, kLeft + f.w + kRight, CV_8UC3, cv::Scalar(255, 255, 255));
   area.copyTo(img(cv::Rect(kLeft, kTop, f.w, f.h)));
   cv::rectangle(img, cv::Rect(kLeft - 1, kTop - 1, f.w + 2, f.h + 2), cv::Scalar(0, 0, 0), 1);
-  Label(img, title, {10, 24}, 0.6, 2);
+  // A long title (large TP / FP counts on a narrow matrix) is drawn smaller, not cut off.
+  double title_scale = 0.6;
+  while (title_scale > 0.3 &&
+         cv::getTextSize(title, kFont, title_scale, 2, nullptr).width > img.cols - 20) {
+    title_scale -= 0.05;
+  }
+  Label(img, title, {10, 24}, title_scale, 2);
   auto ticks = [](int64_t n) {
     std::vector<int64_t> t;
     const double raw = n / 5.0;
