@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <random>
 #include <tuple>
@@ -30,6 +31,29 @@ const char* StrategyName(Strategy strategy) {
     case Strategy::kVTR2: return "vTR2";
   }
   return "?";
+}
+
+absl::StatusOr<CrossDrivePositives> CrossDriveFromForays(const std::vector<radar::Foray>& forays,
+                                                         const std::vector<std::string>& dirs,
+                                                         double radius_m, double share) {
+  CrossDrivePositives cross;
+  cross.radius_m = radius_m;
+  cross.share = share;
+  if (!cross.enabled()) return cross;
+  std::map<std::string, int> areas;
+  for (size_t f = 0; f < forays.size(); ++f) {
+    if (!forays[f].has_ground_truth()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "cross-drive positives need ground-truth poses: ", dirs[f], " has none"));
+    }
+    cross.poses.push_back(forays[f].poses());
+    std::error_code ec;
+    auto dir = std::filesystem::weakly_canonical(dirs[f], ec);
+    if (ec) dir = dirs[f];
+    const std::string parent = dir.parent_path().string();
+    cross.area.push_back(areas.emplace(parent, static_cast<int>(areas.size())).first->second);
+  }
+  return cross;
 }
 
 absl::StatusOr<BatchSampler> BatchSampler::Create(Strategy strategy, SamplingWindows windows,

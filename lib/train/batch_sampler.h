@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "lib/radar/foray.h"
 #include "lib/radar/ground_truth.h"
 
 namespace radarplace::train {
@@ -69,6 +70,13 @@ struct CrossDrivePositives {
   std::vector<int> area;                          // per foray
   bool enabled() const { return radius_m > 0; }
 };
+
+// The cross-drive settings for training forays opened from `dirs`: their ground-truth
+// poses, and one area per parent folder (forays of different cities belong in different
+// folders). radius 0: off, nothing read. Errors: a foray without ground truth (naming it).
+absl::StatusOr<CrossDrivePositives> CrossDriveFromForays(const std::vector<radar::Foray>& forays,
+                                                         const std::vector<std::string>& dirs,
+                                                         double radius_m, double share);
 
 // Images anchors[i] and positives[i] form instance i's pair; the network sees
 // [anchors; positives] (2m rows). For vTR2, instances 2q and 2q+1 are a partner pair.

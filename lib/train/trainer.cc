@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -27,6 +26,7 @@
 #include "lib/radar/foray.h"
 #include "lib/train/batch_loader.h"
 #include "lib/train/batch_sampler.h"
+#include "lib/train/checkpoint.h"
 #include "lib/train/instance_loss.h"
 #include "lib/train/loss_curve.h"
 #include "lib/train/training_log.h"
@@ -162,27 +162,12 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
     return absl::InvalidArgumentError(absl::StrCat(
         "cross-drive radius: expected >= 0 metres (0: off), got ", o.cross_drive_radius_m));
   }
-  CrossDrivePositives cross;
-  cross.radius_m = o.cross_drive_radius_m;
-  cross.share = o.cross_drive_share;
-  if (cross.enabled()) {
-    std::map<std::string, int> areas;
-    for (size_t f = 0; f < setup.forays.size(); ++f) {
-      if (!setup.forays[f].has_ground_truth()) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "cross-drive positives need ground-truth poses: ", o.train_forays[f], " has none"));
-      }
-      cross.poses.push_back(setup.forays[f].poses());
-      std::error_code ec;
-      auto dir = std::filesystem::weakly_canonical(o.train_forays[f], ec);
-      if (ec) dir = o.train_forays[f];
-      const std::string parent = dir.parent_path().string();
-      cross.area.push_back(areas.emplace(parent, static_cast<int>(areas.size())).first->second);
-    }
-  }
+  auto cross = CrossDriveFromForays(setup.forays, o.train_forays, o.cross_drive_radius_m,
+                                    o.cross_drive_share);
+  if (!cross.ok()) return cross.status();
   auto sampler = BatchSampler::Create(setup.strategy, {o.d_min_s, o.d_max_s}, std::move(timestamps),
                                       num_azimuths, o.batch, offset_px, o.one_foray_per_batch,
-                                      std::move(cross));
+                                      *std::move(cross));
   if (!sampler.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(
         sampler.status().message(), " (forays: ", absl::StrJoin(o.train_forays, ", "), ")"));
@@ -220,78 +205,6 @@ json ConfigJson(const TrainOptions& o, const Setup& s) {
 absl::Status WriteText(const std::string& path, const std::string& text) {
   return Env::Default()->WriteFileAtomically(path, text);
 }
-
-// The checkpoint keeps its own copy of best_weights.pt, so that after a resume the best
-// weights always belong to a validation the checkpoint's rows record.
-class Checkpoint {
- public:
-  explicit Checkpoint(const std::string& out_dir)
-      : dir_(out_dir + "/checkpoint"), best_(out_dir + "/best_weights.pt") {}
-  bool exists() const { return fs::exists(dir_ + "/state.json"); }
-
-  absl::Status Save(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer, const json& config,
-                    int epochs_done, const std::vector<double>& epoch_losses,
-                    const std::vector<StepRow>& rows) {
-    std::error_code ec;
-    fs::create_directories(dir_, ec);
-    if (ec) return absl::InternalError(absl::StrCat(dir_, ": ", ec.message()));
-    if (auto s = model::SaveWeights(net, dir_ + "/weights.pt"); !s.ok()) return s;
-    if (fs::exists(best_)) {
-      fs::copy_file(best_, dir_ + "/best_weights.pt", fs::copy_options::overwrite_existing, ec);
-      if (ec) return absl::InternalError(absl::StrCat(dir_, "/best_weights.pt: ", ec.message()));
-    }
-    try {
-      torch::save(optimizer, dir_ + "/optimizer.pt");
-    } catch (const c10::Error& e) {
-      return absl::InternalError(absl::StrCat(dir_, "/optimizer.pt: ", e.what_without_backtrace()));
-    }
-    json j = {{"config", config}, {"epochs_done", epochs_done}, {"epoch_losses", epoch_losses}};
-    json r = json::array();
-    for (const auto& row : rows) r.push_back(RowJson(row));
-    j["steps"] = r;
-    return WriteText(dir_ + "/state.json", j.dump() + "\n");  // written last: marks completeness
-  }
-
-  absl::Status Load(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer, const json& config,
-                    int* epochs_done, std::vector<double>* epoch_losses, std::vector<StepRow>* rows) {
-    const std::string path = dir_ + "/state.json";
-    std::ifstream in(path);
-    json j;
-    try {
-      j = json::parse(in);
-      if (j.at("config") != config) {
-        return absl::FailedPreconditionError(absl::StrCat(
-            path, ": checkpoint was made with different settings; expected ", config.dump(),
-            ", found ", j.at("config").dump()));
-      }
-      *epochs_done = j.at("epochs_done").get<int>();
-      *epoch_losses = j.at("epoch_losses").get<std::vector<double>>();
-      rows->clear();
-      for (const auto& r : j.at("steps")) rows->push_back(RowFromJson(r));
-    } catch (const json::exception& e) {
-      return absl::InvalidArgumentError(absl::StrCat(path, ": unreadable checkpoint state: ", e.what()));
-    }
-    if (auto s = model::LoadWeights(net, dir_ + "/weights.pt"); !s.ok()) return s;
-    std::error_code ec;
-    if (fs::exists(dir_ + "/best_weights.pt")) {
-      fs::copy_file(dir_ + "/best_weights.pt", best_, fs::copy_options::overwrite_existing, ec);
-    } else {
-      fs::remove(best_, ec);
-    }
-    if (ec) return absl::InternalError(absl::StrCat(best_, ": ", ec.message()));
-    try {
-      torch::load(optimizer, dir_ + "/optimizer.pt");
-    } catch (const c10::Error& e) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(dir_, "/optimizer.pt: ", e.what_without_backtrace()));
-    }
-    return absl::OkStatus();
-  }
-
- private:
-  std::string dir_;
-  std::string best_;
-};
 
 }  // namespace
 
