@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli/command.h"
+#include "lib/common/openmp_wait.h"
 
 namespace radarplace::cli {
 std::vector<Command>& Commands() {
@@ -27,6 +28,9 @@ void PrintUsage() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Every command is CPU-bound libtorch work beside threads of its own (loaders, search);
+  // see openmp_wait.h for what spinning OpenMP workers cost on a small machine.
+  radarplace::RestartWithPassiveOpenMpWait("/proc/self/exe", argv);
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h" ||
       std::string(argv[1]) == "help") {
     PrintUsage();

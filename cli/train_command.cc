@@ -54,7 +54,7 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("loader-threads", "N", "threads preparing batches in the background", "2")
       .Option("cache-mb", "MB",
-              "decoded scans kept in memory (-1: every training scan, at most a quarter of "
+              "decoded scans kept in memory (-1: every training scan, at most half of "
               "this machine's memory; 0: decode every use)",
               "-1")
       .Option("seed", "N", "random seed (weights, batches, dropout)", "1")

@@ -50,7 +50,10 @@ struct Setup {
 };
 
 // The scan cache's budget: the option, or with -1 room for every scan (plus the
-// cache's per-entry bookkeeping) up to a quarter of the memory this process may use.
+// cache's per-entry bookkeeping) up to half the memory this process may use. Misses
+// cost a PNG decode each, which takes a core from the network on a small machine: two
+// benchmark cities (10,600 scans of 0.84 MB cropped for the lite geometry) need 8.9 GB,
+// and a quarter of 24 GiB held two thirds of them (66 % hits over a 2,500-step run).
 size_t ScanCacheBudget(const TrainOptions& o, const Setup& setup) {
   if (o.cache_mb >= 0) return static_cast<size_t>(o.cache_mb) << 20;
   constexpr size_t kEntryOverhead = 256;
@@ -59,7 +62,7 @@ size_t ScanCacheBudget(const TrainOptions& o, const Setup& setup) {
   const size_t everything = setup.total_scans * (setup.cropped_scan_bytes + kEntryOverhead);
   const size_t usable = UsableMemoryBytes();
   constexpr size_t kUnknownMachineBudget = size_t{1} << 30;  // memory size unreadable
-  return std::min(everything, usable > 0 ? usable / 4 : kUnknownMachineBudget);
+  return std::min(everything, usable > 0 ? usable / 2 : kUnknownMachineBudget);
 }
 
 absl::StatusOr<model::NetworkConfig> ResolveConfig(const TrainOptions& o) {

@@ -74,7 +74,7 @@ struct TrainOptions {
   int prefetch_batches = 4;        // bounded queue of prepared batches
   // Decoded scans kept in memory (cropped to the image's range), shared by the forays
   // in proportion to their scans; 0 = decode every use; -1 = enough for every training
-  // scan, at most a quarter of the memory this process may use (UsableMemoryBytes).
+  // scan, at most half the memory this process may use (UsableMemoryBytes).
   // A miss costs a PNG decode on a loader thread, which on a small machine takes CPU
   // from the network (on 2 cores, decoding every use halves the training rate).
   int cache_mb = -1;
