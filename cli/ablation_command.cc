@@ -2,7 +2,10 @@
 // with the same seed and budget, evaluates each (cosine on deterministic embeddings),
 // plus KL-vTR2 (MC-dropout families of the vTR2 model) and Scan Context, and writes
 // OUT/ablation.md (the table), the bar charts, and every method's full evaluation in
-// OUT/<method>/. Models go to OUT/models/<strategy>.
+// OUT/<method>/. Models go to OUT/models/<strategy>. The recipe options of `radarplace
+// train` that the shipped model uses (head, offset, augmentation, cross-drive positives,
+// one-foray batches, heading search, validation) apply to every strategy alike, so the
+// strategies can be compared under the final recipe as well as the paper's.
 //
 //   radarplace ablation --train FORAY... --map FORAY --query FORAY --out DIR [--steps N]
 //   radarplace ablation --recipe recipes/oxford.recipe --data-root DIR --out DIR
@@ -43,8 +46,18 @@ int RunAblation(const std::vector<std::string>& args) {
       .Option("data-root", "DIR", "folder holding the recipe's forays")
       .List("strategies", "NAME", "strategies to train (default vR vT vTR vTR2)")
       .Option("preset", "NAME", "model preset: ring, lite or paper", "lite")
+      .Option("head", "NAME", "classifier (the paper's) or projection (default: the preset's)")
       .Option("offset", "METRES", "positives also shifted by up to this much (lateral tolerance; "
                                   "0: the paper's strategies)", "0")
+      .Option("cross-drive-radius", "METRES",
+              "positives also drawn from other forays of the same folder within this of the "
+              "anchor's pose (0: temporal positives only)", "0")
+      .Flag("augment", "condition augmentation of every training image (as radarplace train)")
+      .Flag("one-foray-batches", "draw every batch from one foray")
+      .Option("query-headings", "H", "headings each model searches a query at: 1, 2 or 4", "1")
+      .Option("val-map", "FORAY", "validation map foray of a city not trained on (with --val-query)")
+      .Option("val-query", "FORAY", "validation query foray: each model keeps its best weights")
+      .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
       .Option("epochs", "N", "epochs per strategy", "10")
       .Option("steps", "N", "steps per epoch (0: scans / batch)", "0")
       .Option("batch", "M", "instances per batch", "12")
@@ -77,12 +90,15 @@ int RunAblation(const std::vector<std::string>& args) {
   auto epochs = parser.GetInt("epochs"), steps = parser.GetInt("steps"),
        batch = parser.GetInt("batch"), seed = parser.GetInt("seed"),
        samples = parser.GetInt("samples"), threads = parser.GetInt("threads"),
-       loader = parser.GetInt("loader-threads");
-  auto lr = parser.GetDouble("lr"), offset = parser.GetDouble("offset");
-  for (const auto* v : {&epochs, &steps, &batch, &seed, &samples, &threads, &loader}) {
+       loader = parser.GetInt("loader-threads"), headings = parser.GetInt("query-headings"),
+       validate_every = parser.GetInt("validate-every");
+  auto lr = parser.GetDouble("lr"), offset = parser.GetDouble("offset"),
+       cross_radius = parser.GetDouble("cross-drive-radius");
+  for (const auto* v : {&epochs, &steps, &batch, &seed, &samples, &threads, &loader, &headings,
+                        &validate_every}) {
     if (!v->ok()) return usage(std::string(v->status().message()));
   }
-  for (const auto* v : {&lr, &offset}) {
+  for (const auto* v : {&lr, &offset, &cross_radius}) {
     if (!v->ok()) return usage(std::string(v->status().message()));
   }
   const bool quiet = parser.GetBool("quiet");
@@ -108,6 +124,14 @@ int RunAblation(const std::vector<std::string>& args) {
     o.batch = static_cast<int>(*batch);
     o.learning_rate = *lr;
     o.offset_m = *offset;
+    o.head = parser.Get("head");
+    o.cross_drive_radius_m = *cross_radius;
+    if (parser.GetBool("augment")) o.augment = train::ConditionAugmentOptions::Standard();
+    o.one_foray_per_batch = parser.GetBool("one-foray-batches");
+    o.query_headings = static_cast<int>(*headings);
+    o.val_map = parser.Get("val-map");
+    o.val_query = parser.Get("val-query");
+    o.validate_every = static_cast<int>(*validate_every);
     o.seed = static_cast<uint64_t>(*seed);
     o.device = parser.Get("device");
     o.threads = static_cast<int>(*threads);
@@ -148,6 +172,7 @@ int RunAblation(const std::vector<std::string>& args) {
     if (strategy == "vTR2") metrics.push_back({place::Metric::kKl, "KL-vTR2"});
     eval::EmbedForayOptions eo;
     eo.samples = static_cast<int>(*samples);
+    eo.headings = (*embedder)->info().query_headings;  // as the model is served
     eo.threads = static_cast<int>(*loader);
     eo.show_progress = !quiet;  // dropout masks from each scan's content, as the server
     std::fprintf(stderr, "== evaluating %s\n", strategy.c_str());
@@ -177,6 +202,11 @@ int RunAblation(const std::vector<std::string>& args) {
       absl::StrJoin(train, ", "), ")\n- budget per strategy: preset ", parser.Get("preset"),
       ", ", *epochs, " epochs × ", *steps == 0 ? std::string("a full pass") : absl::StrCat(*steps, " steps"),
       ", batch ", *batch, ", lr ", *lr, ", seed ", *seed, "\n",
+      "- recipe: head ", parser.Get("head").empty() ? "of the preset" : parser.Get("head"),
+      ", offset ", *offset, " m, cross-drive radius ", *cross_radius, " m",
+      parser.GetBool("augment") ? ", condition augmentation" : "",
+      parser.GetBool("one-foray-batches") ? ", one-foray batches" : "", ", queries searched at ",
+      *headings, " heading(s)\n",
       "- strategies use cosine distance on deterministic embeddings; KL-vTR2 uses KL(query‖map) "
       "on MC-dropout families of the vTR2 model; SC is Scan Context with ", in.sc_candidates,
       " ring-key candidates (others never retrieved)\n",

@@ -1,5 +1,5 @@
-// Cost of an MC-dropout family (T=24) over one deterministic pass through the Embedder,
-// same model, same run; and the paper preset's embedding time on this CPU.
+// Cost of an MC-dropout family (T = the models' default, 48) over one deterministic pass
+// through the Embedder, same model, same run; and the paper preset's embedding time on this CPU.
 //
 //   family_bench [--threads N] [--reps R] [--paper]
 #include <algorithm>
@@ -46,7 +46,7 @@ void Compare(const std::string& label, const NetworkConfig& config, int n, int r
   std::vector<double> dets, fams;
   for (int r = 0; r < reps; ++r) {
     dets.push_back(Median(1, [&] { (void)e.Embed(images.data(), n, {.deterministic_only = true}); }));
-    fams.push_back(Median(1, [&] { (void)e.Embed(images.data(), n, {.samples = 24}); }));
+    fams.push_back(Median(1, [&] { (void)e.Embed(images.data(), n, {.samples = ModelInfo{}.default_samples}); }));
   }
   std::sort(dets.begin(), dets.end());
   std::sort(fams.begin(), fams.end());
@@ -54,7 +54,8 @@ void Compare(const std::string& label, const NetworkConfig& config, int n, int r
 
   std::printf("%s, %d images, %d threads, median of %d\n", label.c_str(), n, threads, reps);
   std::printf("  deterministic pass   %9.2f ms  (%.2f ms/image)\n", det * 1e3, det * 1e3 / n);
-  std::printf("  T=24 family          %9.2f ms  (%.2f ms/image)\n", fam * 1e3, fam * 1e3 / n);
+  std::printf("  T=%-2d family          %9.2f ms  (%.2f ms/image)\n", ModelInfo{}.default_samples, fam * 1e3,
+              fam * 1e3 / n);
   std::printf("  ratio family/deterministic  %.3fx  (target < 1.2x)\n", fam / det);
   std::printf("  (fastest: deterministic %.2f ms, family %.2f ms, ratio %.3fx)\n", dets[0] * 1e3,
               fams[0] * 1e3, fams[0] / dets[0]);
@@ -65,7 +66,7 @@ void Compare(const std::string& label, const NetworkConfig& config, int n, int r
 
 int main(int argc, char** argv) {
   radarplace::ArgParser parser(
-      "family_bench", "Cost of a T=24 MC-dropout family over one deterministic pass, same run.");
+      "family_bench", "Cost of an MC-dropout family (the default T) over one deterministic pass, same run.");
   parser.Option("threads", "N", "libtorch intra-op threads", "2")
       .Option("reps", "N", "timed repetitions per side", "9")
       .Flag("paper", "also time the paper preset (VGG-19, W=256, d=4096)");

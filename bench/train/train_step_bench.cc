@@ -1,9 +1,10 @@
 // One training step (forward of 2m images, instance loss, backward, Adam) of the lite
 // model in C++, side by side with the same model and step in PyTorch
 // (python/bench_train_step.py) at the same thread count; optionally the paper preset.
-// C++ runs twice: with the tensor memory pool the trainer installs, and with libtorch's
-// default allocator, to show what the pool is worth; PyTorch runs as a researcher would
-// run it, and once with glibc tuned to keep freed memory (the pool's effect, by other means).
+// C++ runs twice: as `radarplace train` runs (the tensor memory pool it installs, and
+// OpenMP workers that sleep when idle, lib/common/openmp_wait.h), and with libtorch's
+// defaults, to show what the two are worth; PyTorch runs as a researcher would run it, and
+// once given both treatments by hand (glibc told to keep freed memory, OMP_WAIT_POLICY).
 //
 //   train_step_bench [--threads N] [--steps S] [--paper]
 #include <algorithm>
@@ -104,12 +105,14 @@ int main(int argc, char** argv) {
   const std::string python =
       std::string("/usr/bin/python3 ") + RADARPLACE_SOURCE_DIR + "/python/bench_train_step.py";
   std::vector<Contender> contenders = {
-      {"C++ libtorch, tensor memory pool (as radarplace trains)",
-       "RADARPLACE_TENSOR_POOL_MB= " + self + " --child pool" + flags},
-      {"C++ libtorch, libtorch's default allocator", self + " --child default" + flags},
-      {"PyTorch from Python (as a researcher runs it)", python + flags},
-      {"PyTorch, glibc told to keep freed memory", "MALLOC_MMAP_THRESHOLD_=33554432 "
-       "MALLOC_TRIM_THRESHOLD_=17179869184 " + python + flags},
+      {"C++, memory pool, passive OpenMP (as radarplace trains)",
+       "RADARPLACE_TENSOR_POOL_MB= OMP_WAIT_POLICY=PASSIVE " + self + " --child pool" + flags},
+      {"C++, libtorch's allocator and OpenMP defaults",
+       "env -u OMP_WAIT_POLICY " + self + " --child default" + flags},
+      {"PyTorch from Python (as a researcher runs it)", "env -u OMP_WAIT_POLICY " + python + flags},
+      {"PyTorch, glibc keeping freed memory, passive OpenMP",
+       "MALLOC_MMAP_THRESHOLD_=33554432 MALLOC_TRIM_THRESHOLD_=17179869184 "
+       "OMP_WAIT_POLICY=PASSIVE " + python + flags},
   };
   // Alternate the contenders round by round and keep each one's best, so that load from
   // other processes on a shared machine does not favour whichever ran in a quiet moment.
@@ -121,7 +124,7 @@ int main(int argc, char** argv) {
               batch, 2 * batch, threads, steps);
   const double pytorch = contenders[2].best_rate;
   for (const auto& c : contenders) {
-    std::printf("  %-56s %8.1f images/s", c.label, c.best_rate);
+    std::printf("  %-54s %8.1f images/s", c.label, c.best_rate);
     if (pytorch > 0) std::printf("  %.2fx PyTorch", c.best_rate / pytorch);
     std::printf("\n");
   }

@@ -20,7 +20,11 @@ struct ModelInfo {
   int width = 128;               // W: Cartesian input is W×W
   double metres_per_pixel = 1.0;
   int dim = 0;                   // d: embedding length
-  int default_samples = 24;      // T for families when the caller passes 0
+  // T for families when the caller passes 0. Dropout sits in the head only, so T costs
+  // next to nothing beside the trunk (an evaluation took the same time at 24 and 48), and
+  // more samples make the variances KL divides by less noisy: on a validation city KL's
+  // R@P95 went 0.121 → 0.140 → 0.144 at T = 24, 48, 96 (cosine 0.138).
+  int default_samples = 48;
   double dropout = 0.5;          // p of the head's dropout layers
   std::string head = "classifier";  // "classifier" or "projection" (NetworkConfig::head)
   std::string strategy;          // batch strategy it was trained with

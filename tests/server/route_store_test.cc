@@ -259,7 +259,9 @@ TEST(CalibrationTest, FollowsTheLocalizationOrder) {
     auto by_cosine = CalibrateFromRun(places, 8, options);
     ASSERT_TRUE(by_kl.ok() && by_cosine.ok());
     EXPECT_GE(by_cosine->max_kl, by_kl->max_kl) << quantile;
-    if (quantile == 0.5) EXPECT_GT(by_cosine->max_kl, by_kl->max_kl);  // the orders differ
+    if (quantile == 0.5) {
+      EXPECT_GT(by_cosine->max_kl, by_kl->max_kl);  // the orders differ
+    }
     EXPECT_DOUBLE_EQ(by_cosine->max_uncertainty, by_kl->max_uncertainty);
   }
 }
