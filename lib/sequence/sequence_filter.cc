@@ -69,6 +69,7 @@ absl::StatusOr<SequenceFilter> SequenceFilter::Create(std::shared_ptr<const Rout
         CheckPositive(o.yaw_sigma_rad, "yaw_sigma_rad"),
         CheckShare(o.yaw_outlier_share, "yaw_outlier_share"),
         CheckPositive(o.yaw_outlier_range_rad, "yaw_outlier_range_rad"),
+        CheckShare(o.junction_share, "junction_share"),
         CheckPositive(o.flip_rate_hz, "flip_rate_hz", true),
         CheckPositive(o.leave_rate_hz, "leave_rate_hz", true),
         CheckPositive(o.return_rate_hz, "return_rate_hz", true),

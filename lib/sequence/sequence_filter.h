@@ -10,7 +10,8 @@
 //   predict  hypotheses move by the distance driven since the previous scan (odometry
 //            when given, else a speed range mixed with the speed the filter itself has
 //            tracked), blurred by position noise; mass may flip direction (U-turns;
-//            more when the yaw change is large), leave the route, or jump anywhere;
+//            more when the yaw change is large), turn onto a twin's run at a junction
+//            (weighed by the yaw change), leave the route, or jump anywhere;
 //   score    the scorer gives distances to the places under the hypotheses, to the
 //            observation model's reference places and, when the filter is not tracking
 //            or every `global_every` scans or when the hypotheses stop explaining the
@@ -73,6 +74,13 @@ struct FilterOptions {
   double yaw_sigma_rad = 0.04;
   double yaw_outlier_share = 0.1;
   double yaw_outlier_range_rad = 0.5;
+  // Junctions: with a yaw change, this share of a hypothesis at a cell with twins (a
+  // crossing of two teach runs, or of a run with itself) moves on along each twin's
+  // run instead, in either direction, weighed by the same yaw evidence as a move along
+  // its own run. A vehicle that turns onto the crossing road takes its belief along;
+  // one that drives straight on leaves that share behind. Without a yaw change nothing
+  // tells a turn from going straight on, and the mass stays on its run.
+  double junction_share = 0.2;
   // Event rates per second of stream time.
   double flip_rate_hz = 0.02;    // U-turns
   double leave_rate_hz = 0.02;   // route → off the route

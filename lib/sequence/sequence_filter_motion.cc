@@ -137,7 +137,33 @@ void SequenceFilter::Predict(const ScanInput& scan, double dt, Belief* b) const 
     sparse_total += h.mass;
     const int64_t c = h.state / 2;
     const int dir = static_cast<int>(h.state % 2);
-    const double m = h.mass * (1 - p_leave - p_kidnap);
+    double m = h.mass * (1 - p_leave - p_kidnap);
+    const std::vector<int64_t>& twins = track_->twins(c);
+    if (weigh_yaw && !twins.empty() && options_.junction_share > 0) {
+      const double junction = m * options_.junction_share;
+      m -= junction;
+      const double per_branch = junction / (2.0 * static_cast<double>(twins.size()));
+      for (int64_t t : twins) {
+        for (int d = 0; d < 2; ++d) {
+          const int64_t sign = d == 0 ? 1 : -1;
+          for (size_t k = 0; k < kernel.size(); ++k) {
+            if (kernel[k] <= 0) continue;
+            const int64_t step = sign * (k0 + static_cast<int64_t>(k));
+            if (!track_->InRun(t, step)) {
+              left_run += per_branch * kernel[k];
+              continue;
+            }
+            // The vehicle's heading change: the chords' change from here to where it
+            // ends up, turned by π when the direction along the teach runs changes.
+            const double change = std::remainder(
+                track_->HeadingChange(c, t + step) + (d != dir ? M_PI : 0.0), 2 * M_PI);
+            moved.push_back({(t + step) * 2 + d, per_branch * kernel[k] *
+                                                     YawRatio(*scan.yaw_change_rad, change,
+                                                              yaw_reference)});
+          }
+        }
+      }
+    }
     for (int flip = 0; flip < 2; ++flip) {
       const int d = flip ? 1 - dir : dir;
       const double share = m * (flip ? p_flip : 1 - p_flip);

@@ -356,8 +356,13 @@ TEST(SequenceFilter, EstimatedOdometryKeepsTrackWhenObservationsAreWeak) {
 }
 
 // Two teach runs crossing at right angles; the vehicle drives along one and turns onto
-// the other at the crossing, reporting its yaw change (as radar odometry does).
-TEST(SequenceFilter, ATurnAtAJunctionMovesTheBeliefOntoTheOtherRoad) {
+// the other at the crossing, reporting its yaw change (as radar odometry does) when
+// `with_yaw`. Counts the estimates more than 10 m off or on the wrong road: over the
+// first `window` scans from the turn on, and over the rest.
+struct TurnErrors {
+  int window = 0, rest = 0, rest_scans = 0;
+};
+TurnErrors TurnOntoTheCrossingRoad(bool with_yaw, int window, double junction_share = 0.2) {
   std::vector<TrackPlace> places;
   for (int i = 0; i < 134; ++i) places.push_back({"east", kT0 + int64_t{250000} * i, {2.25 * i, 0, 0}});
   for (int i = 0; i < 134; ++i) {
@@ -372,7 +377,7 @@ TEST(SequenceFilter, ATurnAtAJunctionMovesTheBeliefOntoTheOtherRoad) {
     s.input.timestamp_us = kT0 + int64_t{250000} * k;
     if (k > 0) {
       s.input.odometry_m = 2.25;
-      s.input.yaw_change_rad = yaw_change;
+      if (with_yaw) s.input.yaw_change_rad = yaw_change;
       s.input.odometry_estimated = true;
     }
     stream.push_back(s);
@@ -382,14 +387,41 @@ TEST(SequenceFilter, ATurnAtAJunctionMovesTheBeliefOntoTheOtherRoad) {
   const int turn = k;
   for (int j = 1; j <= 4; ++j) scan(150, 0, j * M_PI / 8, k++, M_PI / 8);  // turning on the spot
   for (double y = 2.25; y < 100; y += 2.25) scan(150, y, M_PI / 2, k++, 0.0);
-  SequenceFilter filter = NewFilter(f);
+  FilterOptions options;
+  options.junction_share = junction_share;
+  SequenceFilter filter = NewFilter(f, options);
   const auto est = RunStream(filter, f, stream, /*noise=*/0.15);
-  ASSERT_EQ(est.size(), stream.size());
-  int wrong = 0;
-  for (size_t i = turn + 8; i < est.size(); ++i) {
-    wrong += ErrorM(f, est[i], stream[i].truth) > 10 || f.places[est[i].place].run != "north";
+  EXPECT_EQ(est.size(), stream.size());
+  TurnErrors e;
+  for (size_t i = turn; i < est.size(); ++i) {
+    const bool wrong = ErrorM(f, est[i], stream[i].truth) > 10 || f.places[est[i].place].run != "north";
+    if (static_cast<int>(i) < turn + window) {
+      e.window += wrong;
+    } else {
+      e.rest += wrong;
+      ++e.rest_scans;
+    }
   }
-  EXPECT_LE(wrong, 2) << "of " << est.size() - turn - 8 << " scans after the turn";
+  return e;
+}
+
+TEST(SequenceFilter, ATurnAtAJunctionMovesTheBeliefOntoTheOtherRoad) {
+  const TurnErrors e = TurnOntoTheCrossingRoad(/*with_yaw=*/true, 8);
+  EXPECT_LE(e.rest, 2) << "of " << e.rest_scans << " scans after the turn";
+}
+
+// The yaw change is what takes the belief round the corner: without it (or without
+// junction moves) the filter has only the scans to find the other road, later.
+TEST(SequenceFilter, TheTurnsYawTakesTheBeliefOntoTheCrossingRoadAtOnce) {
+  const int window = 16;
+  const TurnErrors with_yaw = TurnOntoTheCrossingRoad(/*with_yaw=*/true, window);
+  const TurnErrors without_yaw = TurnOntoTheCrossingRoad(/*with_yaw=*/false, window);
+  const TurnErrors no_junctions = TurnOntoTheCrossingRoad(/*with_yaw=*/true, window, 0.0);
+  // Measured: 5 of the 16 (the 4 scans turning on the spot at the crossing, where
+  // either road's place is right, and one more) against 9 without the yaw and 10
+  // without junction moves.
+  EXPECT_LT(with_yaw.window, without_yaw.window);
+  EXPECT_LT(with_yaw.window, no_junctions.window);
 }
 
 TEST(SequenceFilter, CreateRejectsBadOptions) {
@@ -414,6 +446,11 @@ TEST(SequenceFilter, CreateRejectsBadOptions) {
   r = SequenceFilter::Create(f.track, f.model, "r", o);
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(std::string(r.status().message()), HasSubstr("yaw_sigma_rad"));
+  o = {};
+  o.junction_share = -0.1;
+  r = SequenceFilter::Create(f.track, f.model, "r", o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(std::string(r.status().message()), HasSubstr("junction_share"));
   EXPECT_FALSE(SequenceFilter::Create(f.track, f.model, "").ok());
   EXPECT_FALSE(SequenceFilter::Create(nullptr, f.model, "r").ok());
 }
