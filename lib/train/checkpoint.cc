@@ -17,7 +17,8 @@ bool Checkpoint::exists() const { return fs::exists(dir_ + "/state.json"); }
 absl::Status Checkpoint::Save(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer,
                               const json& config, int epochs_done,
                               const std::vector<double>& epoch_losses,
-                              const std::vector<StepRow>& rows) {
+                              const std::vector<StepRow>& rows,
+                              const std::optional<ValidationScore>& initial) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec) return absl::InternalError(absl::StrCat(dir_, ": ", ec.message()));
@@ -35,13 +36,19 @@ absl::Status Checkpoint::Save(model::EmbeddingNetImpl& net, torch::optim::Adam& 
   json r = json::array();
   for (const auto& row : rows) r.push_back(RowJson(row));
   j["steps"] = r;
+  if (initial) {
+    j["initial_validation"] = {{"recall1_all", initial->recall1_all},
+                               {"recall1_rpt", initial->recall1_rpt},
+                               {"recall1_rev", initial->recall1_rev}};
+  }
   // Written last: its presence marks the checkpoint complete.
   return Env::Default()->WriteFileAtomically(dir_ + "/state.json", j.dump() + "\n");
 }
 
 absl::Status Checkpoint::Load(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer,
                               const json& config, int* epochs_done,
-                              std::vector<double>* epoch_losses, std::vector<StepRow>* rows) {
+                              std::vector<double>* epoch_losses, std::vector<StepRow>* rows,
+                              std::optional<ValidationScore>* initial) {
   const std::string path = dir_ + "/state.json";
   std::ifstream in(path);
   json j;
@@ -56,6 +63,12 @@ absl::Status Checkpoint::Load(model::EmbeddingNetImpl& net, torch::optim::Adam& 
     *epoch_losses = j.at("epoch_losses").get<std::vector<double>>();
     rows->clear();
     for (const auto& r : j.at("steps")) rows->push_back(RowFromJson(r));
+    initial->reset();
+    if (j.contains("initial_validation")) {
+      const json& v = j.at("initial_validation");
+      *initial = ValidationScore{v.at("recall1_all").get<double>(), v.at("recall1_rpt").get<double>(),
+                                 v.at("recall1_rev").get<double>()};
+    }
   } catch (const json::exception& e) {
     return absl::InvalidArgumentError(absl::StrCat(path, ": unreadable checkpoint state: ", e.what()));
   }

@@ -3,6 +3,7 @@
 // run continues exactly where an interrupted one stopped. Includes libtorch.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "absl/status/status.h"
 #include "lib/model/networks.h"
 #include "lib/train/training_log.h"
+#include "lib/train/validation.h"
 
 namespace radarplace::train {
 
@@ -23,14 +25,19 @@ class Checkpoint {
       : dir_(out_dir + "/checkpoint"), best_(out_dir + "/best_weights.pt") {}
   bool exists() const;
 
-  // state.json is written last, so a checkpoint without it is incomplete.
+  // state.json is written last, so a checkpoint without it is incomplete. `initial` is
+  // the initial weights' validation score of a validated run, kept so that a resumed
+  // run still records and draws it.
   absl::Status Save(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer,
                     const nlohmann::json& config, int epochs_done,
-                    const std::vector<double>& epoch_losses, const std::vector<StepRow>& rows);
-  // FAILED_PRECONDITION when the checkpoint was made with another config.
+                    const std::vector<double>& epoch_losses, const std::vector<StepRow>& rows,
+                    const std::optional<ValidationScore>& initial);
+  // FAILED_PRECONDITION when the checkpoint was made with another config. `initial` is
+  // left empty for a checkpoint that has none (an unvalidated run, or an older format).
   absl::Status Load(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer,
                     const nlohmann::json& config, int* epochs_done,
-                    std::vector<double>* epoch_losses, std::vector<StepRow>* rows);
+                    std::vector<double>* epoch_losses, std::vector<StepRow>* rows,
+                    std::optional<ValidationScore>* initial);
 
  private:
   std::string dir_;

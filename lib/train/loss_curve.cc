@@ -13,7 +13,8 @@ namespace radarplace::train {
 
 absl::Status DrawLossCurve(const std::vector<double>& losses, int steps_per_epoch,
                            const std::string& title, const std::string& path,
-                           const std::vector<std::pair<int64_t, double>>& validation) {
+                           const std::vector<std::pair<int64_t, double>>& validation,
+                           std::optional<double> initial_recall) {
   if (losses.empty()) return absl::InvalidArgumentError("loss curve: no losses to draw");
   const int width = 900, height = 450, left = 70, right = validation.empty() ? 20 : 60,
             top = 40, bottom = 50;
@@ -55,6 +56,15 @@ absl::Status DrawLossCurve(const std::vector<double>& losses, int steps_per_epoc
     auto pr = [&](double recall) {
       return top + static_cast<int>(std::lround((1.0 - recall) * (height - top - bottom)));
     };
+    if (initial_recall) {
+      const cv::Scalar pale(100, 175, 100);
+      const int y = pr(std::clamp(*initial_recall, 0.0, 1.0));
+      for (int x = left; x < width - right; x += 12) {
+        cv::line(img, {x, y}, {std::min(x + 6, width - right), y}, pale, 1, cv::LINE_AA);
+      }
+      cv::putText(img, absl::StrFormat("initial weights %.3f", *initial_recall),
+                  {left + 6, y - 5}, font, 0.42, pale, 1, cv::LINE_AA);
+    }
     std::vector<cv::Point> points;
     for (const auto& [step, recall] : validation) {
       points.emplace_back(px(static_cast<double>(step)), pr(recall));

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -14,9 +15,12 @@ namespace radarplace::train {
 
 // Draws `step_losses` (one per optimiser step) into a PNG at `path`.
 // `steps_per_epoch` > 0 marks epoch boundaries; `validation` holds (step index, Recall@1
-// in [0, 1]) points. Errors: no losses, write failure.
+// in [0, 1]) points; `initial_recall`, the initial weights' Recall@1, is drawn as a
+// dashed level across the plot (the baseline the trained steps must beat). Errors: no
+// losses, write failure.
 absl::Status DrawLossCurve(const std::vector<double>& step_losses, int steps_per_epoch,
                            const std::string& title, const std::string& path,
-                           const std::vector<std::pair<int64_t, double>>& validation = {});
+                           const std::vector<std::pair<int64_t, double>>& validation = {},
+                           std::optional<double> initial_recall = std::nullopt);
 
 }  // namespace radarplace::train

@@ -242,8 +242,13 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   int epochs_done = 0;
   std::vector<double> epoch_losses;
   std::vector<StepRow> rows;
+  // The initial weights' score: the baseline every validation is read against
+  // (recorded in model.json and drawn on the curve, not a candidate for the kept
+  // weights). A fresh run measures it; a resumed one has it from the checkpoint.
+  std::optional<ValidationScore> initial_score;
   if (o.resume && checkpoint.exists()) {
-    if (auto s = checkpoint.Load(*net, optimizer, config, &epochs_done, &epoch_losses, &rows);
+    if (auto s = checkpoint.Load(*net, optimizer, config, &epochs_done, &epoch_losses, &rows,
+                                 &initial_score);
         !s.ok()) {
       return s;
     }
@@ -294,20 +299,19 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     ++result.validations;
     return absl::OkStatus();
   };
-  // The initial weights' score: the baseline every validation of a fresh run is read
-  // against (recorded in model.json, not a candidate for the kept weights).
-  std::optional<ValidationScore> initial_score;
   if (setup.validator && first_step == 0 && first_step < end_step) {
     auto score = score_now();
     if (!score.ok()) return score.status();
     initial_score = *score;
-    result.initial_recall1_all = score->recall1_all;
-    result.initial_recall1_rpt = score->recall1_rpt;
-    result.initial_recall1_rev = score->recall1_rev;
     if (o.show_progress) {
       std::fprintf(stderr, "initial weights: held-out Recall@1 %.3f (rpt %.3f, rev %.3f)\n",
                    score->recall1_all, score->recall1_rpt, score->recall1_rev);
     }
+  }
+  if (initial_score) {
+    result.initial_recall1_all = initial_score->recall1_all;
+    result.initial_recall1_rpt = initial_score->recall1_rpt;
+    result.initial_recall1_rev = initial_score->recall1_rev;
   }
   std::string last_validation;
   const int images_per_step = 2 * o.batch;
@@ -374,7 +378,8 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
         epoch_sum = 0;
         epoch_count = 0;
         epochs_done = epoch + 1;
-        if (auto s = checkpoint.Save(*net, optimizer, config, epochs_done, epoch_losses, rows);
+        if (auto s = checkpoint.Save(*net, optimizer, config, epochs_done, epoch_losses, rows,
+                                    initial_score);
             !s.ok()) {
           return s;
         }
@@ -436,8 +441,10 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     const auto title = absl::StrFormat("%s  %s  W=%d  d=%d  batch %d  lr %g",
                                        StrategyName(setup.strategy), setup.config.backbone, w,
                                        setup.config.dim, o.batch, o.learning_rate);
+    std::optional<double> initial_recall;
+    if (initial_score) initial_recall = initial_score->recall1_all;
     if (auto s = DrawLossCurve(step_losses, static_cast<int>(spe), title,
-                               o.out_dir + "/loss_curve.png", validation_points);
+                               o.out_dir + "/loss_curve.png", validation_points, initial_recall);
         !s.ok()) {
       return s;
     }

@@ -158,6 +158,15 @@ TEST(ValidationTest, ResumedRunKeepsTheSameBestWeights) {
   EXPECT_EQ(resumed->best_step, straight->best_step);
   EXPECT_DOUBLE_EQ(resumed->best_recall1_all, straight->best_recall1_all);
   EXPECT_EQ(resumed->model_id, straight->model_id);
+  // The initial weights' score survives the interruption: the checkpoint carries it into
+  // the resumed run's result and model.json.
+  EXPECT_DOUBLE_EQ(resumed->initial_recall1_all, straight->initial_recall1_all);
+  EXPECT_DOUBLE_EQ(resumed->initial_recall1_rev, straight->initial_recall1_rev);
+  std::ifstream in(out + "/model.json");
+  const auto manifest = nlohmann::json::parse(in);
+  EXPECT_DOUBLE_EQ(
+      manifest.at("training").at("validation").at("initial").at("recall1_all").get<double>(),
+      straight->initial_recall1_all);
 }
 
 TEST(ValidationTest, RefusesTrainingForaysAndHalfPairs) {
