@@ -23,10 +23,13 @@ double UniformIn(std::mt19937_64& rng, double lo, double hi) {
   return lo + (hi - lo) * Uniform01(rng);
 }
 
+// The image's median. Loader threads call this for every training image, so each
+// keeps one scratch buffer instead of allocating a copy per image.
 float NoiseFloor(const float* image, size_t n) {
-  std::vector<float> copy(image, image + n);
-  auto mid = copy.begin() + static_cast<std::ptrdiff_t>(n / 2);
-  std::nth_element(copy.begin(), mid, copy.end());
+  thread_local std::vector<float> scratch;
+  scratch.assign(image, image + n);
+  auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(n / 2);
+  std::nth_element(scratch.begin(), mid, scratch.end());
   return *mid;
 }
 
