@@ -92,12 +92,13 @@ int RunOdometry(const std::vector<std::string>& args) {
   std::printf("scan pairs:  %zu, estimated %zu (%.1f %%)\n", pairs, estimated,
               pairs ? 100.0 * estimated / pairs : 0.0);
   if (!d_err.empty()) {
+    for (auto* errors : {&d_err, &rel_err, &yaw_err}) std::sort(errors->begin(), errors->end());
+    auto q = [](const std::vector<double>& sorted, double p) { return NearestRankQuantile(sorted, p); };
     std::printf("distance:    |error| median %.3f m, p90 %.3f m, p99 %.3f m; relative median %.1f %%\n",
-                NearestRankQuantileOf(d_err, 0.5), NearestRankQuantileOf(d_err, 0.9), NearestRankQuantileOf(d_err, 0.99),
-                100 * NearestRankQuantileOf(rel_err, 0.5));
+                q(d_err, 0.5), q(d_err, 0.9), q(d_err, 0.99), 100 * q(rel_err, 0.5));
+    constexpr double kDeg = 180 / M_PI;
     std::printf("yaw change:  |error| median %.2f deg, p90 %.2f deg, p99 %.2f deg\n",
-                NearestRankQuantileOf(yaw_err, 0.5) * 180 / M_PI, NearestRankQuantileOf(yaw_err, 0.9) * 180 / M_PI,
-                NearestRankQuantileOf(yaw_err, 0.99) * 180 / M_PI);
+                q(yaw_err, 0.5) * kDeg, q(yaw_err, 0.9) * kDeg, q(yaw_err, 0.99) * kDeg);
   } else if (!foray->has_ground_truth()) {
     std::printf("no ground truth: errors not computed\n");
   }

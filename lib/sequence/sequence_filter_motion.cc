@@ -133,6 +133,28 @@ void SequenceFilter::Predict(const ScanInput& scan, double dt, Belief* b) const 
   std::vector<Hypothesis> moved;
   moved.reserve(b->sparse.size() * kernel.size() * 2);
   double sparse_total = 0, left_run = 0;
+  // Moves `share` of mass at cell `from` along the run of cell `onto` (its own, or a
+  // twin's at a junction) in direction `d` by the kernel. With `weigh`, each move is
+  // weighed by the yaw evidence for the heading change it makes: the chords' change,
+  // plus `turn` (π when the direction along the teach runs changes at a junction).
+  auto spread = [&](int64_t from, int64_t onto, int d, double share, bool weigh, double turn) {
+    const int64_t sign = d == 0 ? 1 : -1;
+    for (size_t k = 0; k < kernel.size(); ++k) {
+      if (kernel[k] <= 0) continue;
+      const int64_t step = sign * (k0 + static_cast<int64_t>(k));
+      if (!track_->InRun(onto, step)) {
+        left_run += share * kernel[k];  // drove past the end of the taught stretch
+        continue;
+      }
+      double w = 1.0;
+      if (weigh) {
+        const double chords = track_->HeadingChange(from, onto + step);
+        const double change = turn == 0 ? chords : std::remainder(chords + turn, 2 * M_PI);
+        w = YawRatio(*scan.yaw_change_rad, change, yaw_reference);
+      }
+      moved.push_back({(onto + step) * 2 + d, share * kernel[k] * w});
+    }
+  };
   for (const Hypothesis& h : b->sparse) {
     sparse_total += h.mass;
     const int64_t c = h.state / 2;
@@ -144,46 +166,15 @@ void SequenceFilter::Predict(const ScanInput& scan, double dt, Belief* b) const 
       m -= junction;
       const double per_branch = junction / (2.0 * static_cast<double>(twins.size()));
       for (int64_t t : twins) {
-        for (int d = 0; d < 2; ++d) {
-          const int64_t sign = d == 0 ? 1 : -1;
-          for (size_t k = 0; k < kernel.size(); ++k) {
-            if (kernel[k] <= 0) continue;
-            const int64_t step = sign * (k0 + static_cast<int64_t>(k));
-            if (!track_->InRun(t, step)) {
-              left_run += per_branch * kernel[k];
-              continue;
-            }
-            // The vehicle's heading change: the chords' change from here to where it
-            // ends up, turned by π when the direction along the teach runs changes.
-            const double change = std::remainder(
-                track_->HeadingChange(c, t + step) + (d != dir ? M_PI : 0.0), 2 * M_PI);
-            moved.push_back({(t + step) * 2 + d, per_branch * kernel[k] *
-                                                     YawRatio(*scan.yaw_change_rad, change,
-                                                              yaw_reference)});
-          }
-        }
+        for (int d = 0; d < 2; ++d) spread(c, t, d, per_branch, true, d != dir ? M_PI : 0.0);
       }
     }
     for (int flip = 0; flip < 2; ++flip) {
-      const int d = flip ? 1 - dir : dir;
       const double share = m * (flip ? p_flip : 1 - p_flip);
       if (share <= 0) continue;
-      const int64_t sign = d == 0 ? 1 : -1;
-      for (size_t k = 0; k < kernel.size(); ++k) {
-        if (kernel[k] <= 0) continue;
-        const int64_t step = sign * (k0 + static_cast<int64_t>(k));
-        if (track_->InRun(c, step)) {
-          // A U-turn's own heading change is not the track's: only straight-on moves
-          // are weighed.
-          const double w = weigh_yaw && !flip ? YawRatio(*scan.yaw_change_rad,
-                                                         track_->HeadingChange(c, c + step),
-                                                         yaw_reference)
-                                              : 1.0;
-          moved.push_back({(c + step) * 2 + d, share * kernel[k] * w});
-        } else {
-          left_run += share * kernel[k];  // drove past the end of the taught stretch
-        }
-      }
+      // A U-turn's own heading change is not the track's: only straight-on moves are
+      // weighed.
+      spread(c, c, flip ? 1 - dir : dir, share, weigh_yaw && !flip, 0.0);
     }
   }
   internal::MergeByState(&moved);

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "lib/common/unit_interval.h"
+
 namespace radarplace::sim {
 
 // SplitMix64 finaliser: a strong 64-bit mix, used to derive child seeds.
@@ -28,7 +30,7 @@ inline uint64_t DeriveSeed(uint64_t parent, uint64_t a, uint64_t b = 0) {
 inline double CellHash01(uint64_t seed, int64_t x, int64_t y) {
   const uint64_t h = Mix64(seed ^ Mix64(static_cast<uint64_t>(x) * 0x9E3779B1ull +
                                         (static_cast<uint64_t>(y) << 32)));
-  return static_cast<double>(h >> 11) * (1.0 / 9007199254740992.0);
+  return UnitInterval(h);
 }
 
 // xoshiro256** generator seeded by SplitMix64.
@@ -55,7 +57,7 @@ class Rng {
   }
 
   // Uniform in [0, 1).
-  double Uniform() { return static_cast<double>(Next() >> 11) * (1.0 / 9007199254740992.0); }
+  double Uniform() { return UnitInterval(Next()); }
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
   // Uniform integer in [lo, hi] (inclusive).
   int UniformInt(int lo, int hi) {

@@ -11,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "lib/common/unit_interval.h"
 
 namespace radarplace::train {
 
@@ -275,7 +276,7 @@ BatchPlan BatchSampler::Sample(uint64_t seed) const {
     ImageSpec p = x;
     const auto other_drives = CrossDriveCandidates(x.foray, x.scan);
     if (!other_drives.empty() &&
-        static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0) < cross_.share) {
+        UnitInterval(rng()) < cross_.share) {
       p = other_drives[uniform(static_cast<int>(other_drives.size()))];
     } else if (UsesVideo()) {
       const auto w = PositiveWindow(x.foray, x.scan);

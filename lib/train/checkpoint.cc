@@ -36,11 +36,7 @@ absl::Status Checkpoint::Save(model::EmbeddingNetImpl& net, torch::optim::Adam& 
   json r = json::array();
   for (const auto& row : rows) r.push_back(RowJson(row));
   j["steps"] = r;
-  if (initial) {
-    j["initial_validation"] = {{"recall1_all", initial->recall1_all},
-                               {"recall1_rpt", initial->recall1_rpt},
-                               {"recall1_rev", initial->recall1_rev}};
-  }
+  if (initial) j["initial_validation"] = ScoreJson(*initial);
   // Written last: its presence marks the checkpoint complete.
   return Env::Default()->WriteFileAtomically(dir_ + "/state.json", j.dump() + "\n");
 }
@@ -64,11 +60,7 @@ absl::Status Checkpoint::Load(model::EmbeddingNetImpl& net, torch::optim::Adam& 
     rows->clear();
     for (const auto& r : j.at("steps")) rows->push_back(RowFromJson(r));
     initial->reset();
-    if (j.contains("initial_validation")) {
-      const json& v = j.at("initial_validation");
-      *initial = ValidationScore{v.at("recall1_all").get<double>(), v.at("recall1_rpt").get<double>(),
-                                 v.at("recall1_rev").get<double>()};
-    }
+    if (j.contains("initial_validation")) *initial = ScoreFromJson(j.at("initial_validation"));
   } catch (const json::exception& e) {
     return absl::InvalidArgumentError(absl::StrCat(path, ": unreadable checkpoint state: ", e.what()));
   }

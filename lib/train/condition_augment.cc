@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/unit_interval.h"
 
 namespace radarplace::train {
 namespace {
@@ -13,14 +14,10 @@ namespace {
 // The 8-bit log-power scale of the image: 2 counts per dB, value = counts / 255.
 constexpr double kValuePerDb = 2.0 / 255.0;
 
-// mt19937_64 is fully specified by the standard, and the mapping to [0, 1) is done
-// here (not by std:: distributions), so a seed gives the same image everywhere.
-double Uniform01(std::mt19937_64& rng) {
-  return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
-}
-
+// mt19937_64 is fully specified by the standard and UnitInterval is exact, so a seed
+// gives the same image everywhere.
 double UniformIn(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * Uniform01(rng);
+  return lo + (hi - lo) * UnitInterval(rng());
 }
 
 // The image's median. Loader threads call this for every training image, so each

@@ -416,17 +416,12 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   training["epoch_losses"] = epoch_losses;
   training["device"] = o.device;
   if (best != nullptr) {
-    training["validation"] = {{"map", o.val_map},
-                              {"query", o.val_query},
-                              {"best_step", best->step},
-                              {"recall1_all", best->validation.recall1_all},
-                              {"recall1_rpt", best->validation.recall1_rpt},
-                              {"recall1_rev", best->validation.recall1_rev}};
-    if (initial_score) {
-      training["validation"]["initial"] = {{"recall1_all", initial_score->recall1_all},
-                                           {"recall1_rpt", initial_score->recall1_rpt},
-                                           {"recall1_rev", initial_score->recall1_rev}};
-    }
+    json& validation = training["validation"];
+    validation = ScoreJson(best->validation);
+    validation["map"] = o.val_map;
+    validation["query"] = o.val_query;
+    validation["best_step"] = best->step;
+    if (initial_score) validation["initial"] = ScoreJson(*initial_score);
   }
   manifest.training_json = training.dump();
   auto saved = model::SaveModelFolder(o.out_dir, *net, manifest);

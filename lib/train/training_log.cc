@@ -41,6 +41,15 @@ StepRow RowFromJson(const nlohmann::json& r) {
   return row;
 }
 
+nlohmann::json ScoreJson(const ValidationScore& s) {
+  return {{"recall1_all", s.recall1_all}, {"recall1_rpt", s.recall1_rpt}, {"recall1_rev", s.recall1_rev}};
+}
+
+ValidationScore ScoreFromJson(const nlohmann::json& j) {
+  return {j.at("recall1_all").get<double>(), j.at("recall1_rpt").get<double>(),
+          j.at("recall1_rev").get<double>()};
+}
+
 const StepRow* BestRow(const std::vector<StepRow>& rows) {
   const StepRow* best = nullptr;
   for (const auto& r : rows) {

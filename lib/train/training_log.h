@@ -31,6 +31,12 @@ std::string CsvRow(const StepRow& r);
 nlohmann::json RowJson(const StepRow& r);
 StepRow RowFromJson(const nlohmann::json& r);
 
+// A held-out score as {"recall1_all", "recall1_rpt", "recall1_rev"} (model.json's
+// training.validation entries and the checkpoint's initial score), and back;
+// ScoreFromJson throws nlohmann::json::exception when a field is missing.
+nlohmann::json ScoreJson(const ValidationScore& s);
+ValidationScore ScoreFromJson(const nlohmann::json& j);
+
 // The best validated row so far (the earliest among equals), or null.
 const StepRow* BestRow(const std::vector<StepRow>& rows);
 

@@ -15,13 +15,19 @@
 namespace radarplace::train {
 namespace {
 
-TEST(BatchLoaderTest, ImagesAreRolledPolarScansRemappedInStepOrder) {
-  const std::string dir = radarplace::testing_util::ScratchPath("foray");
+// A 40-scan tiny foray written to scratch folder `name`, opened.
+radar::Foray TinyForay(const std::string& name) {
+  const std::string dir = radarplace::testing_util::ScratchPath(name);
   testing_util::WriteTinyForay(dir, testing_util::EvenTimes(40));
   auto foray = radar::Foray::Open(dir);
-  ASSERT_TRUE(foray.ok()) << foray.status();
-  std::vector<radar::Foray> forays = {*foray};
-  auto sampler = BatchSampler::Create(Strategy::kVTR2, {2, 6}, {foray->timestamps_us()}, 64, 4);
+  EXPECT_TRUE(foray.ok()) << foray.status();
+  return *std::move(foray);
+}
+
+TEST(BatchLoaderTest, ImagesAreRolledPolarScansRemappedInStepOrder) {
+  const radar::Foray foray = TinyForay("foray");
+  std::vector<radar::Foray> forays = {foray};
+  auto sampler = BatchSampler::Create(Strategy::kVTR2, {2, 6}, {foray.timestamps_us()}, 64, 4);
   ASSERT_TRUE(sampler.ok());
   const radar::CartesianGeometry geometry{32, 1.0};
   BatchLoader cached(forays, *sampler, geometry, 7, 3, 8, 3, 2, 64 << 20);
@@ -43,7 +49,7 @@ TEST(BatchLoaderTest, ImagesAreRolledPolarScansRemappedInStepOrder) {
   ASSERT_TRUE(batch.ok());
   const ImageSpec spec = batch->plan.positives[0];
   ASSERT_NE(spec.roll, 0);
-  auto scan = foray->ReadScan(spec.scan);
+  auto scan = foray.ReadScan(spec.scan);
   ASSERT_TRUE(scan.ok());
   const auto rolled = radar::RollAzimuths(*scan, spec.roll);
   const auto expected = radar::PolarToCartesian::ForScan(geometry, rolled).Convert(rolled);
@@ -70,12 +76,9 @@ TEST(BatchLoaderTest, ShiftImageMovesContentAndFillsWithZero) {
 }
 
 TEST(BatchLoaderTest, ConditionAugmentationIsPerImageAndAFunctionOfTheStep) {
-  const std::string dir = radarplace::testing_util::ScratchPath("augmented_foray");
-  testing_util::WriteTinyForay(dir, testing_util::EvenTimes(40));
-  auto foray = radar::Foray::Open(dir);
-  ASSERT_TRUE(foray.ok()) << foray.status();
-  std::vector<radar::Foray> forays = {*foray};
-  auto sampler = BatchSampler::Create(Strategy::kVT, {2, 6}, {foray->timestamps_us()}, 64, 4);
+  const radar::Foray foray = TinyForay("augmented_foray");
+  std::vector<radar::Foray> forays = {foray};
+  auto sampler = BatchSampler::Create(Strategy::kVT, {2, 6}, {foray.timestamps_us()}, 64, 4);
   ASSERT_TRUE(sampler.ok());
   const radar::CartesianGeometry geometry{32, 1.0};
   ConditionAugmentOptions gain;
