@@ -55,6 +55,10 @@ int RunAblation(const std::vector<std::string>& args) {
       .Flag("augment", "condition augmentation of every training image (as radarplace train)")
       .Flag("one-foray-batches", "draw every batch from one foray")
       .Option("query-headings", "H", "headings each model searches a query at: 1, 2 or 4", "1")
+      .Option("query-lateral", "METRES",
+              "each model's lateral search: every query heading also tried as seen from this "
+              "far to either side (0: off)",
+              "0")
       .Option("val-map", "FORAY", "validation map foray of a city not trained on (with --val-query)")
       .Option("val-query", "FORAY", "validation query foray: each model keeps its best weights")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
@@ -93,12 +97,13 @@ int RunAblation(const std::vector<std::string>& args) {
        loader = parser.GetInt("loader-threads"), headings = parser.GetInt("query-headings"),
        validate_every = parser.GetInt("validate-every");
   auto lr = parser.GetDouble("lr"), offset = parser.GetDouble("offset"),
-       cross_radius = parser.GetDouble("cross-drive-radius");
+       cross_radius = parser.GetDouble("cross-drive-radius"),
+       lateral = parser.GetDouble("query-lateral");
   for (const auto* v : {&epochs, &steps, &batch, &seed, &samples, &threads, &loader, &headings,
                         &validate_every}) {
     if (!v->ok()) return usage(std::string(v->status().message()));
   }
-  for (const auto* v : {&lr, &offset, &cross_radius}) {
+  for (const auto* v : {&lr, &offset, &cross_radius, &lateral}) {
     if (!v->ok()) return usage(std::string(v->status().message()));
   }
   const bool quiet = parser.GetBool("quiet");
@@ -129,6 +134,7 @@ int RunAblation(const std::vector<std::string>& args) {
     if (parser.GetBool("augment")) o.augment = train::ConditionAugmentOptions::Standard();
     o.one_foray_per_batch = parser.GetBool("one-foray-batches");
     o.query_headings = static_cast<int>(*headings);
+    o.query_lateral_m = *lateral;
     o.val_map = parser.Get("val-map");
     o.val_query = parser.Get("val-query");
     o.validate_every = static_cast<int>(*validate_every);
@@ -172,7 +178,7 @@ int RunAblation(const std::vector<std::string>& args) {
     if (strategy == "vTR2") metrics.push_back({place::Metric::kKl, "KL-vTR2"});
     eval::EmbedForayOptions eo;
     eo.samples = static_cast<int>(*samples);
-    eo.headings = (*embedder)->info().query_headings;  // as the model is served
+    eo.search = eval::ServedQuerySearch((*embedder)->info());  // as the model is served
     eo.threads = static_cast<int>(*loader);
     eo.show_progress = !quiet;  // dropout masks from each scan's content, as the server
     std::fprintf(stderr, "== evaluating %s\n", strategy.c_str());

@@ -11,6 +11,7 @@
 // METHOD` runs SeqSLAM over METHOD's distance matrix (OUT/single likewise).
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -75,6 +76,9 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("headings", "H", "heading search: each query tried as driven (1), also turned "
                                "180° (2) or at every quarter turn (4); nearest counts (0: the model's "
                                "query_headings)", "0")
+      .Option("lateral", "METRES", "lateral search: each query heading also tried as seen from "
+                                   "this far to either side, a lane's width; nearest counts "
+                                   "(default: the model's query_lateral_m; 0: off)")
       .Option("threads", "N", "decode/describe worker threads", "2")
       .Option("model-threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("device", "NAME", "cpu or cuda", "cpu")
@@ -127,6 +131,14 @@ int RunEval(const std::vector<std::string>& args) {
   }
   if (*headings != 0 && !model::ValidQueryHeadings(static_cast<int>(*headings))) {
     return usage("--headings: expected 0, 1, 2 or 4, got " + std::to_string(*headings));
+  }
+  std::optional<double> lateral;  // absent: the model's
+  if (parser.Has("lateral")) {
+    auto v = parser.GetDouble("lateral");
+    if (!v.ok() || !(*v >= 0) || !std::isfinite(*v)) {
+      return usage("--lateral: expected a distance >= 0 in metres, got " + parser.Get("lateral"));
+    }
+    lateral = *v;
   }
   if (*samples < 0 || *batch < 1 || *threads < 1 || *model_threads < 0) {
     return usage("--samples ≥ 0, --batch ≥ 1, --threads ≥ 1, --model-threads ≥ 0");
@@ -198,7 +210,9 @@ int RunEval(const std::vector<std::string>& args) {
     eval::EmbedForayOptions eo;
     eo.samples = static_cast<int>(*samples);
     eo.batch_size = static_cast<int>(*batch);
-    eo.headings = *headings == 0 ? (*embedder)->info().query_headings : static_cast<int>(*headings);
+    eo.search = eval::ServedQuerySearch((*embedder)->info());
+    if (*headings != 0) eo.search.headings = static_cast<int>(*headings);
+    if (lateral) eo.search.lateral_m = *lateral;
     eo.threads = static_cast<int>(*threads);
     eo.seed = static_cast<uint64_t>(*seed);
     eo.show_progress = !quiet;

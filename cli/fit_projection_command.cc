@@ -51,14 +51,14 @@ int RunFitProjection(const std::vector<std::string>& args) {
     auto foray = radar::Foray::Open(dir);
     if (!foray.ok()) return Fail(std::string(foray.status().message()));
     eval::EmbedForayOptions eo;
-    eo.headings = info.query_headings;  // queries are projected at every heading tried
+    eo.search = eval::ServedQuerySearch(info);  // queries are projected at every view tried
     eo.threads = static_cast<int>(*threads);
     eo.show_progress = !parser.GetBool("quiet");
     eo.label = std::filesystem::path(dir).filename().string();
     auto embedded = eval::EmbedForay(*foray, **embedder, eo);
     if (!embedded.ok()) return Fail(std::string(embedded.status().message()));
     means.insert(means.end(), embedded->mean.begin(), embedded->mean.end());
-    rows += embedded->rows * embedded->headings;
+    rows += embedded->rows * embedded->views;
   }
   place::ProjectionFitOptions fit;
   fit.out_dim = static_cast<int>(*dim);

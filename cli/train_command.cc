@@ -65,6 +65,11 @@ int RunTrain(const std::vector<std::string>& args) {
               "headings a query is searched at, recorded in model.json and used by validation: "
               "1 (as driven), 2 (also turned 180 degrees) or 4 (every quarter turn)",
               "1")
+      .Option("query-lateral", "METRES",
+              "lateral search recorded in model.json and used by validation: each query "
+              "heading also tried as seen from this far to either side, a lane's width "
+              "(0: off)",
+              "0")
       .Flag("augment", "condition augmentation of every training image: gain within +-3 dB, "
                        "contrast within +-25 %, up to 6 occluders of 2-10 m (what differs "
                        "between two drives past one place)")
@@ -104,7 +109,7 @@ int RunTrain(const std::vector<std::string>& args) {
   }
   for (RealOpt opt : {RealOpt{"lr", &o.learning_rate}, RealOpt{"temperature", &o.temperature},
                       RealOpt{"d-min", &o.d_min_s}, RealOpt{"d-max", &o.d_max_s},
-                      RealOpt{"offset", &o.offset_m},
+                      RealOpt{"offset", &o.offset_m}, RealOpt{"query-lateral", &o.query_lateral_m},
                       RealOpt{"cross-drive-radius", &o.cross_drive_radius_m},
                       RealOpt{"cross-drive-share", &o.cross_drive_share},
                       RealOpt{"dropout", &o.dropout}, RealOpt{"resolution", &o.metres_per_pixel}}) {

@@ -2,7 +2,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "lib/radar/polar_scan.h"
-#include "lib/radar/quarter_turn.h"
+#include "lib/radar/query_views.h"
 
 namespace radarplace::server {
 
@@ -18,6 +18,7 @@ v1::ModelInfo ToProto(const model::ModelInfo& info, int bins_needed_oxford) {
   out.set_strategy(info.strategy);
   out.set_bins_needed_oxford(bins_needed_oxford);
   out.set_query_headings(info.query_headings);
+  out.set_query_lateral_search_m(info.query_lateral_m);
   return out;
 }
 
@@ -45,30 +46,37 @@ absl::StatusOr<v1::EmbedResponse> EmbeddingCore::Embed(const v1::EmbedRequest& r
     return absl::InvalidArgumentError(
         absl::StrCat("samples: expected 0..", kMaxSamples, ", got ", request.samples()));
   }
-  const int headings = request.headings() == 0 ? 1 : static_cast<int>(request.headings());
-  if (!model::ValidQueryHeadings(headings)) {
+  if (request.headings() != 0 && !model::ValidQueryHeadings(static_cast<int>(request.headings()))) {
     return absl::InvalidArgumentError(
         absl::StrCat("headings: expected 0, 1, 2 or 4, got ", request.headings()));
   }
+  radar::QuerySearch search;
+  search.headings = request.headings() == 0 ? 1 : static_cast<int>(request.headings());
+  search.lateral_m = request.lateral_search_m();
   const int w = decoder_.width();
+  const double mpp = embedder_->info().metres_per_pixel;
+  if (absl::Status s = radar::ValidateQuerySearch(search, w, mpp, "lateral_search_m"); !s.ok()) {
+    return s;
+  }
+  const std::vector<radar::QueryView> views = radar::QueryViews(search, mpp);
+  const int v_count = static_cast<int>(views.size());
   const size_t pixels = static_cast<size_t>(w) * w;
-  std::vector<float> images(pixels * n * headings);
+  std::vector<float> images(pixels * n * v_count);
   for (int i = 0; i < n; ++i) {
-    float* as_driven = images.data() + pixels * i * headings;
+    float* as_driven = images.data() + pixels * i * v_count;
     absl::Status s = decoder_.Decode(request.scans(i), absl::StrCat("scans[", i, "]"), as_driven);
     if (!s.ok()) return s;
-    for (int h = 1; h < headings; ++h) {
-      radar::TurnQuarters(as_driven, w, h * 4 / headings, as_driven + pixels * h);
-    }
+    radar::RenderQueryViews(as_driven, w, views, as_driven);
   }
   model::EmbedOptions options;
   options.samples = static_cast<int>(request.samples());
   options.deterministic_only = request.deterministic_only();
-  auto families = batcher_->Embed(std::move(images), n * headings, options, deadline);
+  auto families = batcher_->Embed(std::move(images), n * v_count, options, deadline);
   if (!families.ok()) return families.status();
   v1::EmbedResponse response;
-  for (int k = 0; k < n * headings; ++k) {
-    const int i = k / headings;
+  for (int k = 0; k < n * v_count; ++k) {
+    const int i = k / v_count;
+    const radar::QueryView& view = views[k % v_count];
     model::EmbeddingFamily& family = (*families)[k];
     v1::Embedding* e = response.add_embeddings();
     e->set_model_id(info_.model_id());
@@ -77,7 +85,8 @@ absl::StatusOr<v1::EmbedResponse> EmbeddingCore::Embed(const v1::EmbedRequest& r
     e->mutable_variance()->Assign(family.variance.begin(), family.variance.end());
     e->mutable_deterministic()->Assign(family.deterministic.begin(), family.deterministic.end());
     e->set_timestamp_us(ScanDecoder::Timestamp(request.scans(i)));
-    e->set_quarter_turns(static_cast<uint32_t>((k % headings) * 4 / headings));
+    e->set_quarter_turns(static_cast<uint32_t>(view.quarter_turns));
+    e->set_lateral_offset_m(view.lateral_offset_m);
   }
   return response;
 }

@@ -38,26 +38,26 @@ float RankDistance(const place::Candidate& c, place::Rerank rank_by) {
   return rank_by == place::Rerank::kKl ? c.kl : c.cosine_distance;
 }
 
-absl::StatusOr<std::vector<HeadingCandidate>> SearchHeadings(
-    const place::RouteIndex& index, const std::vector<v1::Embedding>& headings,
+absl::StatusOr<std::vector<ViewCandidate>> SearchViews(
+    const place::RouteIndex& index, const std::vector<v1::Embedding>& views,
     const place::SearchOptions& search) {
-  std::vector<HeadingCandidate> merged;
-  for (const v1::Embedding& query : headings) {
+  std::vector<ViewCandidate> merged;
+  for (const v1::Embedding& query : views) {
     auto found = index.Search(query.mean().data(), query.variance().data(), search);
     if (!found.ok()) return found.status();
     for (place::Candidate& c : *found) {
-      auto same = std::find_if(merged.begin(), merged.end(), [&](const HeadingCandidate& f) {
+      auto same = std::find_if(merged.begin(), merged.end(), [&](const ViewCandidate& f) {
         return f.candidate.place_id == c.place_id;
       });
       const float d = RankDistance(c, search.rerank);
       if (same == merged.end()) {
-        merged.push_back({std::move(c), query.quarter_turns()});
-      } else if (d < RankDistance(same->candidate, search.rerank)) {  // ties: earlier heading
-        *same = {std::move(c), query.quarter_turns()};
+        merged.push_back({std::move(c), query.quarter_turns(), query.lateral_offset_m()});
+      } else if (d < RankDistance(same->candidate, search.rerank)) {  // ties: earlier view
+        *same = {std::move(c), query.quarter_turns(), query.lateral_offset_m()};
       }
     }
   }
-  std::sort(merged.begin(), merged.end(), [&](const HeadingCandidate& a, const HeadingCandidate& b) {
+  std::sort(merged.begin(), merged.end(), [&](const ViewCandidate& a, const ViewCandidate& b) {
     const float da = RankDistance(a.candidate, search.rerank);
     const float db = RankDistance(b.candidate, search.rerank);
     return da != db ? da < db : a.candidate.place_id < b.candidate.place_id;
@@ -67,12 +67,12 @@ absl::StatusOr<std::vector<HeadingCandidate>> SearchHeadings(
 }
 
 absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
-                                                    const std::vector<v1::Embedding>& headings,
+                                                    const std::vector<v1::Embedding>& views,
                                                     uint32_t top_k,
                                                     int num_candidates,
                                                     const DefaultThresholds& defaults,
                                                     place::Rerank rank_by) {
-  if (headings.empty()) return absl::InternalError("LocalizeFamily: no query family");
+  if (views.empty()) return absl::InternalError("LocalizeFamily: no query family");
   if (top_k == 0) top_k = kDefaultTopK;
   if (top_k > kMaxTopK) {
     return absl::InvalidArgumentError(absl::StrCat("top_k: expected 0..", kMaxTopK, ", got ", top_k));
@@ -81,9 +81,9 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
   search.top_k = static_cast<int>(top_k);
   search.num_candidates = std::max(num_candidates, search.top_k);
   search.rerank = rank_by;
-  auto merged = SearchHeadings(*route.index, headings, search);
+  auto merged = SearchViews(*route.index, views, search);
   if (!merged.ok()) return merged.status();
-  const v1::Embedding& query = headings.front();
+  const v1::Embedding& query = views.front();
 
   v1::LocalizeResponse response;
   response.set_route_id(route.info.route_id());
@@ -105,6 +105,7 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
     out->set_kl_divergence(c.kl);
     out->set_cosine_distance(c.cosine_distance);
     out->set_query_quarter_turns((*merged)[r].quarter_turns);
+    out->set_query_lateral_offset_m((*merged)[r].lateral_offset_m);
   }
 
   const v1::AcceptanceThresholds& own = route.info.thresholds();

@@ -28,30 +28,31 @@ inline constexpr uint32_t kMaxTopK = 100;
 absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& model_id, int dim,
                             const std::string& field);
 
-// One place found by a heading search, with the heading (clockwise quarter turns of
-// the query) at which it was nearest.
-struct HeadingCandidate {
+// One place found by a search over a query's views (headings, lateral offsets), with
+// the view at which it was nearest.
+struct ViewCandidate {
   place::Candidate candidate;
-  uint32_t quarter_turns = 0;
+  uint32_t quarter_turns = 0;     // clockwise quarter turns of the query
+  double lateral_offset_m = 0;    // Embedding.lateral_offset_m of that view
 };
 
 // The `rank_by` distance a candidate is ordered by (KL or cosine).
 float RankDistance(const place::Candidate& c, place::Rerank rank_by);
 
-// Searches `index` with each family of one scan (as driven first, then turned) and keeps
-// every place once, at its nearest heading (ties: the earlier heading); sorted by
+// Searches `index` with each family of one scan (as driven first, then its other views)
+// and keeps every place once, at its nearest view (ties: the earlier view); sorted by
 // search.rerank's distance (ties by place), at most search.top_k.
-absl::StatusOr<std::vector<HeadingCandidate>> SearchHeadings(
-    const place::RouteIndex& index, const std::vector<v1::Embedding>& headings,
+absl::StatusOr<std::vector<ViewCandidate>> SearchViews(
+    const place::RouteIndex& index, const std::vector<v1::Embedding>& views,
     const place::SearchOptions& search);
 
 // Searches `route` with validated families of one scan, the first as driven and any
-// others the same scan turned (heading search; each carries its quarter_turns). Each
-// place is kept at its nearest heading; candidates come in `rank_by` order and the
+// others its query views (turned, shifted sideways; each carries its quarter_turns and
+// lateral_offset_m). Each place is kept at its nearest view; candidates come in `rank_by` order and the
 // first of them is the one acceptance judges; the query uncertainty is the as-driven
 // family's. top_k 0 → kDefaultTopK.
 absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
-                                                    const std::vector<v1::Embedding>& headings,
+                                                    const std::vector<v1::Embedding>& views,
                                                     uint32_t top_k,
                                                     int num_candidates,
                                                     const DefaultThresholds& defaults,

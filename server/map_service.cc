@@ -76,7 +76,7 @@ MapServiceImpl::MapServiceImpl(const ServiceContext* context)
 
 absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(
     const v1::LocalizeRequest& request, absl::Time deadline, const std::string& field,
-    std::shared_ptr<const RouteSnapshot>* route_out, std::vector<v1::Embedding>* headings_out) const {
+    std::shared_ptr<const RouteSnapshot>* route_out, std::vector<v1::Embedding>* views_out) const {
   if (request.route_id().empty()) {
     return absl::InvalidArgumentError(absl::StrCat(field, "route_id: empty"));
   }
@@ -86,10 +86,10 @@ absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(
     return absl::InvalidArgumentError(
         absl::StrCat(field, "top_k: expected 0..", kMaxTopK, ", got ", request.top_k()));
   }
-  std::vector<v1::Embedding> headings;  // as driven first, then the turned families
+  std::vector<v1::Embedding> views;  // as driven first, then the other query views
   switch (request.query_case()) {
     case v1::LocalizeRequest::kEmbedding:
-      headings.push_back(request.embedding());
+      views.push_back(request.embedding());
       break;
     case v1::LocalizeRequest::kScan: {
       if (ctx_->embedding_source == nullptr) {
@@ -102,11 +102,14 @@ absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(
       }
       auto info = ctx_->embedding_source->Info();
       if (!info.ok()) return info.status();
-      const uint32_t want = std::max<uint32_t>(1, info->query_headings());
+      const uint32_t headings = std::max<uint32_t>(1, info->query_headings());
+      const bool lateral = info->query_lateral_search_m() > 0;
+      const uint32_t want = headings * (lateral ? 3 : 1);  // the query's views
       v1::EmbedRequest embed;
       *embed.add_scans() = request.scan();
       embed.set_samples(request.samples());
-      embed.set_headings(want);
+      embed.set_headings(headings);
+      embed.set_lateral_search_m(info->query_lateral_search_m());
       auto embedded = ctx_->embedding_source->Embed(embed, deadline);
       if (!embedded.ok()) {
         // Messages name "scans[0]": say which request field that was.
@@ -117,26 +120,26 @@ absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(
           static_cast<uint32_t>(embedded->embeddings_size()) > want) {
         return absl::InternalError(absl::StrCat("embedding service returned ",
                                                 embedded->embeddings_size(),
-                                                " families for one scan at ", want, " headings"));
+                                                " families for one scan of ", want, " views"));
       }
-      for (v1::Embedding& e : *embedded->mutable_embeddings()) headings.push_back(std::move(e));
+      for (v1::Embedding& e : *embedded->mutable_embeddings()) views.push_back(std::move(e));
       break;
     }
     default:
       return absl::InvalidArgumentError(absl::StrCat(field, "query: set scan or embedding"));
   }
-  for (const v1::Embedding& query : headings) {
+  for (const v1::Embedding& query : views) {
     if (absl::Status s = ValidateFamily(query, route->info.model_id(),
                                         static_cast<int>(route->info.dim()), field + "embedding");
         !s.ok()) {
       return s;
     }
   }
-  auto response = LocalizeFamily(*route, headings, request.top_k(),
+  auto response = LocalizeFamily(*route, views, request.top_k(),
                                  ctx_->options.localize_candidates,
                                  ctx_->options.default_thresholds, ctx_->options.rank_by);
   if (route_out) *route_out = route;
-  if (headings_out) *headings_out = std::move(headings);
+  if (views_out) *views_out = std::move(views);
   return response;
 }
 
@@ -175,15 +178,15 @@ grpc::Status MapServiceImpl::LocalizeStream(
     // responses to every earlier message have been written.
     const std::string field = absl::StrCat("requests[", sequence, "].");
     std::shared_ptr<const RouteSnapshot> route;
-    std::vector<v1::Embedding> headings;
-    auto result = Localize(request, CallDeadline(*context), field, &route, &headings);
+    std::vector<v1::Embedding> views;
+    auto result = Localize(request, CallDeadline(*context), field, &route, &views);
     if (result.ok() && ctx_->options.stream_sequence) {
       if (request.has_scan() && ctx_->embedding_source != nullptr) {
         if (auto info = ctx_->embedding_source->Info(); info.ok()) {
           tracker.SetScanGeometry(static_cast<int>(info->width()), info->metres_per_pixel());
         }
       }
-      if (absl::Status s = tracker.Track(request, *route, headings, field, &*result); !s.ok()) {
+      if (absl::Status s = tracker.Track(request, *route, views, field, &*result); !s.ok()) {
         result = s;
       }
     }

@@ -38,12 +38,12 @@ class MapServiceImpl final : public v1::MapService::Service {
 
  private:
   // Validation, embedding and search for one request; `field` prefixes error messages.
-  // `route` and `headings` (may be null) receive the snapshot searched and the query's
+  // `route` and `views` (may be null) receive the snapshot searched and the query's
   // families, as driven first.
   absl::StatusOr<v1::LocalizeResponse> Localize(
       const v1::LocalizeRequest& request, absl::Time deadline, const std::string& field,
       std::shared_ptr<const RouteSnapshot>* route = nullptr,
-      std::vector<v1::Embedding>* headings = nullptr) const;
+      std::vector<v1::Embedding>* views = nullptr) const;
   grpc::Status Admit(const grpc::ServerContext& context, Role role, const char* what) const;
 
   const ServiceContext* ctx_;

@@ -14,22 +14,22 @@ namespace {
 
 // Distances from one scan (at each searched heading: the nearest counts) to the
 // route's places, answered from the route index.
-class HeadingsScorer : public sequence::PlaceScorer {
+class ViewsScorer : public sequence::PlaceScorer {
  public:
-  HeadingsScorer(const place::RouteIndex& index, const std::vector<v1::Embedding>& headings,
+  ViewsScorer(const place::RouteIndex& index, const std::vector<v1::Embedding>& views,
                  place::Rerank rank_by)
-      : index_(index), headings_(headings), rank_by_(rank_by) {}
+      : index_(index), views_(views), rank_by_(rank_by) {}
 
   absl::StatusOr<std::vector<sequence::ScoredPlace>> Nearest(int k) override {
     place::SearchOptions search;
     search.top_k = std::max(1, k);
     search.num_candidates = std::max(search.top_k, 25);
     search.rerank = rank_by_;
-    auto found = SearchHeadings(index_, headings_, search);
+    auto found = SearchViews(index_, views_, search);
     if (!found.ok()) return found.status();
     std::vector<sequence::ScoredPlace> nearest;
     nearest.reserve(found->size());
-    for (const HeadingCandidate& c : *found) {
+    for (const ViewCandidate& c : *found) {
       nearest.push_back({c.candidate.place_id, RankDistance(c.candidate, rank_by_)});
     }
     return nearest;
@@ -38,7 +38,7 @@ class HeadingsScorer : public sequence::PlaceScorer {
   absl::Status Score(const std::vector<int64_t>& places, std::vector<float>* out) override {
     out->assign(places.size(), std::numeric_limits<float>::infinity());
     std::vector<float> one;
-    for (const v1::Embedding& e : headings_) {
+    for (const v1::Embedding& e : views_) {
       if (absl::Status s = index_.Distances(e.mean().data(), e.variance().data(), places,
                                             rank_by_, &one);
           !s.ok()) {
@@ -51,7 +51,7 @@ class HeadingsScorer : public sequence::PlaceScorer {
 
  private:
   const place::RouteIndex& index_;
-  const std::vector<v1::Embedding>& headings_;
+  const std::vector<v1::Embedding>& views_;
   place::Rerank rank_by_;
 };
 
@@ -67,7 +67,7 @@ v1::TrackState ToProto(sequence::TrackState s) {
 }  // namespace
 
 absl::Status StreamTracker::Track(const v1::LocalizeRequest& request, const RouteSnapshot& route,
-                                  const std::vector<v1::Embedding>& headings,
+                                  const std::vector<v1::Embedding>& views,
                                   const std::string& field, v1::LocalizeResponse* response) {
   if (route_id_.empty()) {
     route_id_ = request.route_id();
@@ -78,7 +78,7 @@ absl::Status StreamTracker::Track(const v1::LocalizeRequest& request, const Rout
   }
   sequence::ScanInput scan;
   scan.route_id = route_id_;
-  scan.timestamp_us = headings.front().timestamp_us();
+  scan.timestamp_us = views.front().timestamp_us();
   std::optional<radar::ScanMotion> radar_motion;
   if (request.has_odometry()) {
     scan.odometry_m = request.odometry().distance_m();
@@ -103,7 +103,7 @@ absl::Status StreamTracker::Track(const v1::LocalizeRequest& request, const Rout
     filter_.emplace(std::move(*created));
     sequence_ = *sequence;
   }
-  HeadingsScorer scorer(*route.index, headings, options_.rank_by);
+  ViewsScorer scorer(*route.index, views, options_.rank_by);
   auto estimate = filter_->Step(scan, scorer);
   if (!estimate.ok()) {
     // The filter names the field ("odometry_m", "timestamp_us"); say which message.

@@ -46,7 +46,7 @@ class StreamTracker {
   // response->estimate and accepted/reason. A route the filter cannot be calibrated for
   // leaves the response as the single-scan rule made it.
   absl::Status Track(const v1::LocalizeRequest& request, const RouteSnapshot& route,
-                     const std::vector<v1::Embedding>& headings, const std::string& field,
+                     const std::vector<v1::Embedding>& views, const std::string& field,
                      v1::LocalizeResponse* response);
 
   // Bytes of per-stream state (the belief), beyond the shared route sequence.

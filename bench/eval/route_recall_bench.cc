@@ -85,8 +85,8 @@ Result Evaluate(const place::RouteIndex& index, const eval::ForayEmbeddings& q,
     float best = INFINITY;
     int64_t best_id = -1;
     const auto t0 = Clock::now();
-    for (int h = 0; h < q.headings; ++h) {  // a place keeps its nearest heading
-      const int64_t row = i * q.headings + h;
+    for (int h = 0; h < q.views; ++h) {  // a place keeps its nearest view
+      const int64_t row = i * q.views + h;
       auto r = index.Search(q.mean.data() + row * q.dim, q.variance.data() + row * q.dim, o);
       if (!r.ok() || r->empty()) continue;
       const float d = rank == place::Rerank::kKl ? (*r)[0].kl : (*r)[0].cosine_distance;
@@ -129,7 +129,7 @@ std::vector<place::Place> MapPlaces(const eval::ForayEmbeddings& m, const radar:
                                     const bench::DistractorFamilies& distractors) {
   std::vector<place::Place> places(m.rows + distractors.rows);
   for (int64_t i = 0; i < m.rows; ++i) {
-    const int64_t row = i * m.headings;  // the map is stored as driven
+    const int64_t row = i * m.views;  // the map is stored as driven
     places[i].mean.assign(m.mean.begin() + row * m.dim, m.mean.begin() + (row + 1) * m.dim);
     places[i].variance.assign(m.variance.begin() + row * m.dim,
                               m.variance.begin() + (row + 1) * m.dim);
@@ -202,7 +202,7 @@ int main(int argc, char** argv) {
   eval::EmbedForayOptions eo;
   eo.show_progress = false;
   auto me = eval::EmbedForay(*map, **embedder, eo);
-  eo.headings = info.query_headings;
+  eo.search = eval::ServedQuerySearch(info);
   auto qe = eval::EmbedForay(*query, **embedder, eo);
   if (!me.ok()) return Fail(std::string(me.status().message()));
   if (!qe.ok()) return Fail(std::string(qe.status().message()));
@@ -214,7 +214,7 @@ int main(int argc, char** argv) {
     auto e = eval::EmbedForay(*f, **embedder, eo);
     if (!e.ok()) return Fail(std::string(e.status().message()));
     fit_means.insert(fit_means.end(), e->mean.begin(), e->mean.end());
-    fit_rows += e->rows * e->headings;
+    fit_rows += e->rows * e->views;
   }
   int64_t n_distractors = 0;
   uint64_t distractor_seed = 0;

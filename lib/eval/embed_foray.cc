@@ -13,13 +13,12 @@
 #include "lib/common/progress.h"
 #include "lib/radar/cartesian.h"
 #include "lib/radar/cartesian_cache.h"
-#include "lib/radar/quarter_turn.h"
 
 namespace radarplace::eval {
 
 place::EmbeddingView ForayEmbeddings::View(place::Metric metric) const {
   place::EmbeddingView v;
-  v.rows = rows * headings;
+  v.rows = rows * views;
   v.dim = dim;
   if (place::MetricUsesVariance(metric)) {
     v.mean = mean.data();
@@ -30,15 +29,23 @@ place::EmbeddingView ForayEmbeddings::View(place::Metric metric) const {
   return v;
 }
 
+radar::QuerySearch ServedQuerySearch(const model::ModelInfo& info) {
+  radar::QuerySearch search;
+  search.headings = info.query_headings;
+  search.lateral_m = info.query_lateral_m;
+  return search;
+}
+
 absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Embedder& embedder,
                                            const EmbedForayOptions& options) {
   const model::ModelInfo& info = embedder.info();
   const int w = info.width;
-  const int headings = options.headings;
-  if (headings != 1 && headings != 2 && headings != 4) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("headings: expected 1, 2 or 4, got ", headings));
+  if (auto s = radar::ValidateQuerySearch(options.search, w, info.metres_per_pixel); !s.ok()) {
+    return s;
   }
+  const std::vector<radar::QueryView> view_list =
+      radar::QueryViews(options.search, info.metres_per_pixel);
+  const int views = static_cast<int>(view_list.size());
   const int64_t n = static_cast<int64_t>(foray.size());
   const int bs = std::max(1, options.batch_size);
   radar::CartesianGeometry geometry;
@@ -49,15 +56,13 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
 
   auto prepare = [&](int64_t first, int count) -> absl::StatusOr<std::vector<float>> {
     const size_t pixels = static_cast<size_t>(w) * w;
-    std::vector<float> images(static_cast<size_t>(count) * headings * pixels);
+    std::vector<float> images(static_cast<size_t>(count) * views * pixels);
     absl::Status s = ParallelFor(count, options.threads, [&](int64_t k) -> absl::Status {
       auto scan = foray.ReadScan(first + k);
       if (!scan.ok()) return scan.status();
-      float* as_driven = images.data() + k * headings * pixels;
+      float* as_driven = images.data() + k * views * pixels;
       if (auto c = converters.Convert(*scan, as_driven); !c.ok()) return c;
-      for (int h = 1; h < headings; ++h) {
-        radar::TurnQuarters(as_driven, w, h * 4 / headings, as_driven + h * pixels);
-      }
+      radar::RenderQueryViews(as_driven, w, view_list, as_driven);
       return absl::OkStatus();
     });
     if (!s.ok()) return s;
@@ -66,7 +71,7 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
 
   ForayEmbeddings out;
   out.rows = n;
-  out.headings = headings;
+  out.views = views;
   std::optional<Progress> progress;  // absent when quiet: Progress prints on destruction
   if (options.show_progress) progress.emplace(options.label, n, "scans");
   model::EmbedOptions eo;
@@ -84,17 +89,17 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
                            static_cast<int>(std::min<int64_t>(bs, n - next)));
     }
     eo.seed = options.seed == 0 ? 0 : options.seed + static_cast<uint64_t>(first / bs);
-    auto families = embedder.Embed(images->data(), count * headings, eo);
+    auto families = embedder.Embed(images->data(), count * views, eo);
     if (!families.ok()) {
       if (pending.valid()) pending.wait();
       return absl::Status(families.status().code(),
                           absl::StrCat(foray.dir(), ": embedding scans ", first, "..",
                                        first + count - 1, ": ", families.status().message()));
     }
-    if (static_cast<int>(families->size()) != count * headings) {
+    if (static_cast<int>(families->size()) != count * views) {
       if (pending.valid()) pending.wait();
       return absl::InternalError(absl::StrCat("embedder returned ", families->size(),
-                                              " families for ", count * headings, " images"));
+                                              " families for ", count * views, " images"));
     }
     for (const model::EmbeddingFamily& f : *families) {
       const int d = static_cast<int>(f.deterministic.empty() ? f.mean.size() : f.deterministic.size());

@@ -15,16 +15,17 @@
 #include "lib/model/embedder.h"
 #include "lib/place/distances.h"
 #include "lib/radar/foray.h"
+#include "lib/radar/query_views.h"
 
 namespace radarplace::eval {
 
 // Row-major per-scan embeddings of one foray. `variance` is empty when only
-// deterministic embeddings were computed. With headings H > 1 each scan has H rows,
-// scan i at heading h (h quarter turns of H = 4, or h half turns of H = 2) at row i·H + h.
+// deterministic embeddings were computed. With V > 1 query views (radar::QueryViews:
+// headings, lateral offsets) each scan has V rows, scan i at view v at row i·V + v.
 struct ForayEmbeddings {
   int dim = 0;
-  int64_t rows = 0;      // scans (the matrices hold rows × headings rows)
-  int headings = 1;
+  int64_t rows = 0;      // scans (the matrices hold rows × views rows)
+  int views = 1;
   int samples = 0;  // T of the families (0 when only deterministic embeddings were made)
   std::vector<float> mean;
   std::vector<float> variance;
@@ -37,10 +38,12 @@ struct ForayEmbeddings {
 struct EmbedForayOptions {
   int samples = 0;               // T; 0 = the model's default
   bool deterministic_only = false;
-  // Headings each scan is embedded at: 1 (as driven), 2 (and turned 180°) or 4 (every
-  // quarter turn). A query tried at several headings matches a place revisited at another
-  // heading with a network that is not rotation-invariant (heading search).
-  int headings = 1;
+  // The views each scan is embedded at (radar::QuerySearch): headings 1 (as driven), 2
+  // (and turned 180°) or 4 (every quarter turn), each also seen from one lane to either
+  // side when lateral_m > 0. A query tried at several views matches a place revisited at
+  // another heading or in another lane with a network invariant to neither. Places are
+  // embedded as driven (the default).
+  radar::QuerySearch search;
   int batch_size = 16;           // scans per Embed call
   int threads = 2;               // decode/convert workers
   // Dropout masks: 0 = from each scan's content and the model id (what the server does,
@@ -49,6 +52,9 @@ struct EmbedForayOptions {
   bool show_progress = true;
   std::string label = "embed";   // progress-bar label
 };
+
+// The query search a model is served with (ModelInfo::query_headings, query_lateral_m).
+radar::QuerySearch ServedQuerySearch(const model::ModelInfo& info);
 
 // Errors: a scan that cannot be read, a model error, or scans of differing shapes that
 // the model's input cannot take (errors name the scan file).

@@ -53,9 +53,9 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
         "evaluation: embeddings (", query_embeddings.rows, " query, ", map_embeddings.rows,
         " map) do not match the forays (", query.size(), ", ", map.size(), " scans)"));
   }
-  if (map_embeddings.headings != 1) {
+  if (map_embeddings.views != 1) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "evaluation: the map is embedded as driven (1 heading), got ", map_embeddings.headings));
+        "evaluation: the map is embedded as driven (1 view), got ", map_embeddings.views));
   }
   const auto t0 = std::chrono::steady_clock::now();
   MethodResult r = Skeleton(map, query, name, place::MetricName(metric));
@@ -90,8 +90,8 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
       !s.ok()) {
     return s;
   }
-  if (const int h = query_embeddings.headings; h > 1) {
-    // Heading search: a query's distance to a place is its nearest over the headings.
+  if (const int h = query_embeddings.views; h > 1) {
+    // Heading and lateral search: a query's distance to a place is its nearest view's.
     const int64_t nq = query_embeddings.rows, nm = map_embeddings.rows;
     std::vector<float> nearest(static_cast<size_t>(nq) * nm);
     for (int64_t q = 0; q < nq; ++q) {
@@ -102,8 +102,8 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
       }
     }
     r.distances = std::move(nearest);
-    r.notes.push_back(absl::StrCat("heading search: each query at ", h,
-                                   " headings, its distance to a place the nearest of them"));
+    r.notes.push_back(absl::StrCat("query search: each query at ", h,
+                                   " views, its distance to a place the nearest of them"));
   }
   r.evaluation = Evaluate(r.input(), options);
   r.seconds = SecondsSince(t0);
@@ -140,11 +140,11 @@ absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
     return place::MetricUsesVariance(m.metric);
   });
   eo.label = "embed map";
-  eo.headings = 1;  // places as driven; only queries search over headings
+  eo.search = {};  // places as driven; only queries search over views
   auto me = EmbedForay(map, embedder, eo);
   if (!me.ok()) return me.status();
   eo.label = "embed query";
-  eo.headings = embed_options.headings;
+  eo.search = embed_options.search;
   // Seeded runs: different dropout masks from the map's (content seeds differ anyway).
   if (eo.seed != 0) eo.seed = embed_options.seed + 1000003;
   auto qe = EmbedForay(query, embedder, eo);

@@ -50,6 +50,7 @@ absl::Status WriteManifest(const std::string& dir, const ModelManifest& m) {
   j["default_samples"] = m.info.default_samples;
   j["strategy"] = m.info.strategy;
   j["query_headings"] = m.info.query_headings;
+  j["query_lateral_m"] = m.info.query_lateral_m;
   j["input"] = {{"channels", 1}, {"layout", "NCHW"}, {"range", {0.0, 1.0}},
                 {"cartesian", "Oxford SDK radar_polar_to_cartesian, row 0 = ahead"}};
   try {
@@ -104,6 +105,15 @@ absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {
   if (!ValidQueryHeadings(m.info.query_headings)) {
     return absl::InvalidArgumentError(absl::StrCat(
         path, ": query_headings expected 1, 2 or 4, got ", m.info.query_headings));
+  }
+  m.info.query_lateral_m = 0;  // folders written before lateral search
+  if (auto s = Field(j, "query_lateral_m", path, &m.info.query_lateral_m, false); !s.ok()) {
+    return s;
+  }
+  if (!ValidQueryLateral(m.info.query_lateral_m, m.info.width, m.info.metres_per_pixel)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": query_lateral_m expected 0 or 1..", (m.info.width - 1) / 2, " pixels of ",
+        m.info.metres_per_pixel, " m, got ", m.info.query_lateral_m));
   }
   if (m.runtime == "native" && m.weights_file.empty()) {
     return absl::InvalidArgumentError(absl::StrCat(path, ": runtime native needs 'weights'"));

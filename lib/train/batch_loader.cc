@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "lib/radar/azimuth_roll.h"
+#include "lib/radar/image_shift.h"
 
 namespace radarplace::train {
 
@@ -14,20 +15,6 @@ uint64_t StepSeed(uint64_t seed, int64_t step) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
   return z ^ (z >> 31);
-}
-
-void ShiftImage(float* image, int w, int dx, int dy) {
-  if (dx == 0 && dy == 0) return;
-  std::vector<float> shifted(static_cast<size_t>(w) * w, 0.f);
-  for (int r = 0; r < w; ++r) {
-    const int from_r = r - dy;
-    if (from_r < 0 || from_r >= w) continue;
-    for (int c = 0; c < w; ++c) {
-      const int from_c = c - dx;
-      if (from_c >= 0 && from_c < w) shifted[r * w + c] = image[from_r * w + from_c];
-    }
-  }
-  std::copy(shifted.begin(), shifted.end(), image);
 }
 
 absl::Status ImageRenderer::Render(const radar::PolarScan& scan, int roll, float* out) {
@@ -145,7 +132,7 @@ absl::StatusOr<PreparedBatch> BatchLoader::Prepare(int64_t step) {
       return absl::InvalidArgumentError(
           absl::StrCat(caches_[key.first]->foray().scan_path(key.second), ": ", s.message()));
     }
-    ShiftImage(image, w, specs[i].dx, specs[i].dy);
+    radar::ShiftImage(image, w, specs[i].dx, specs[i].dy);
     // Each image of each step gets its own draw, a function of (seed, step, image).
     AugmentConditions(image, w, renderer_.geometry().metres_per_pixel, augment_,
                       StepSeed(seed_ ^ 0xa0c0d1710a5ull, step * 4096 + i));

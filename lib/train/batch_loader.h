@@ -38,10 +38,6 @@ struct PreparedBatch {
 // The per-step sampler seed (a SplitMix64 mix of seed and step).
 uint64_t StepSeed(uint64_t seed, int64_t step);
 
-// Moves a W×W image by (dx, dy) pixels (content at (r, c) goes to (r + dy, c + dx)),
-// filling what enters from outside with 0.
-void ShiftImage(float* image, int w, int dx, int dy);
-
 // Renders single images; shared by the loader and by tools that need the exact
 // training-time image of a scan. Thread-safe.
 class ImageRenderer {

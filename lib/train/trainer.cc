@@ -109,6 +109,11 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
     return absl::InvalidArgumentError(
         absl::StrCat("query-headings: expected 1, 2 or 4, got ", o.query_headings));
   }
+  if (!model::ValidQueryLateral(o.query_lateral_m, config->width, config->metres_per_pixel)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "query-lateral: expected 0 or 1..", (config->width - 1) / 2, " pixels of ",
+        config->metres_per_pixel, " m, got ", o.query_lateral_m, " m"));
+  }
   if (!(o.learning_rate > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("lr: expected > 0, got ", o.learning_rate));
   }
@@ -277,6 +282,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     model::ModelManifest manifest;
     manifest.info.strategy = StrategyName(setup.strategy);
     manifest.info.query_headings = o.query_headings;
+    manifest.info.query_lateral_m = o.query_lateral_m;
     auto saved = model::SaveModelFolder(dir, *net, manifest);
     absl::StatusOr<ValidationScore> score =
         saved.ok() ? setup.validator->Score(dir, threads) : saved.status();
@@ -410,6 +416,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   model::ModelManifest manifest;
   manifest.info.strategy = StrategyName(setup.strategy);
   manifest.info.query_headings = o.query_headings;
+  manifest.info.query_lateral_m = o.query_lateral_m;
   json training = config;
   training["epochs"] = epochs_done;
   training["steps"] = static_cast<int64_t>(rows.size());

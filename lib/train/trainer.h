@@ -66,6 +66,8 @@ struct TrainOptions {
   // ModelInfo::query_headings of the model (1, 2 or 4): the headings its queries are
   // searched at, by validation here and by the map service and eval afterwards.
   int query_headings = 1;
+  // ModelInfo::query_lateral_m: the lateral search of its queries (0 = none), likewise.
+  double query_lateral_m = 0;
   uint64_t seed = 1;               // same seed + same data ⇒ same model (on one device)
 
   std::string device = "cpu";      // "cpu" or "cuda"

@@ -47,7 +47,7 @@ absl::StatusOr<ValidationScore> Validator::Score(const std::string& model_dir, i
   eval::EmbedForayOptions embed;
   embed.deterministic_only = true;
   embed.show_progress = false;
-  embed.headings = (*embedder)->info().query_headings;
+  embed.search = eval::ServedQuerySearch((*embedder)->info());
   embed.threads = 1;  // decoding overlaps the network; the trainer's loaders are idle now
   eval::EvalOptions options;
   options.max_n = 1;

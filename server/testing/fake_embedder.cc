@@ -25,6 +25,7 @@ FakeEmbedder::FakeEmbedder(const FakeEmbedderOptions& options) : options_(option
   info_.dropout = 0.5;
   info_.strategy = "none";
   info_.query_headings = options.query_headings;
+  info_.query_lateral_m = options.query_lateral_m;
   const int cells = (options.width / kPool) * (options.width / kPool);
   projection_.resize(static_cast<size_t>(options.dim) * cells);
   std::mt19937_64 rng(options.seed);

@@ -28,6 +28,7 @@ struct FakeEmbedderOptions {
   int64_t image_latency_us = 0;  // slept per image
   float base_variance = 1e-3f;
   int query_headings = 1;        // ModelInfo::query_headings it reports
+  double query_lateral_m = 0;    // ModelInfo::query_lateral_m it reports
 };
 
 class FakeEmbedder : public model::Embedder {

@@ -145,7 +145,7 @@ TEST_F(PipelineTest, HeadingSearchTakesTheNearestHeadingAndFindsReversedPlaces) 
   eo.deterministic_only = true;
   auto me = EmbedForay(*map, embedder, eo);
   auto plain = EmbedForay(*query, embedder, eo);
-  eo.headings = 2;
+  eo.search.headings = 2;
   auto turned = EmbedForay(*query, embedder, eo);
   ASSERT_TRUE(me.ok() && plain.ok() && turned.ok());
   ASSERT_EQ(turned->rows, plain->rows);
@@ -173,7 +173,10 @@ TEST_F(PipelineTest, HeadingSearchTakesTheNearestHeadingAndFindsReversedPlaces) 
   const double rev_two = two->evaluation.RecallN(Category::kRev)->recall[0];
   EXPECT_GT(rev_two, rev_one + 0.3) << rev_one << " -> " << rev_two;
   auto bad = eo;
-  bad.headings = 3;
+  bad.search.headings = 3;
+  EXPECT_FALSE(EmbedForay(*query, embedder, bad).ok());
+  bad.search.headings = 2;
+  bad.search.lateral_m = 0.2;  // under one pixel of the model's image
   EXPECT_FALSE(EmbedForay(*query, embedder, bad).ok());
   EXPECT_FALSE(EvaluateEmbeddings(*map, *query, *turned, *plain, place::Metric::kCosine, "x",
                                   options).ok());  // the map is embedded as driven

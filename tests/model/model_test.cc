@@ -244,6 +244,43 @@ TEST(ModelFolderTest, ErrorsNameTheFileAndField) {
   EXPECT_FALSE(LoadEmbedder(dir, {.device = "tpu"}).ok());
 }
 
+TEST(ModelFolderTest, QuerySearchRoundTripsAndOldFoldersSearchAsDriven) {
+  const std::string dir = TempDir("query_search");
+  EmbeddingNet net(Tiny("lite", 32, 16));
+  ModelManifest manifest;
+  manifest.info.query_headings = 2;
+  manifest.info.query_lateral_m = 3.5;
+  ASSERT_TRUE(SaveModelFolder(dir, *net, manifest).ok());
+  auto read = ReadManifest(dir);
+  ASSERT_TRUE(read.ok()) << read.status();
+  EXPECT_EQ(read->info.query_headings, 2);
+  EXPECT_DOUBLE_EQ(read->info.query_lateral_m, 3.5);
+
+  // A folder written before lateral search: none.
+  std::ifstream in(dir + "/model.json");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t at = text.find("\"query_lateral_m\"");
+  ASSERT_NE(at, std::string::npos);
+  const std::string old = text.substr(0, at) + text.substr(text.find(',', at) + 1);
+  std::ofstream(dir + "/model.json") << old;
+  read = ReadManifest(dir);
+  ASSERT_TRUE(read.ok()) << read.status();
+  EXPECT_EQ(read->info.query_lateral_m, 0.0);
+
+  // Out of range for a 32-pixel image of 1 m: refused, naming the file and the field.
+  ModelManifest written = *read;  // the folder's own width (32) and resolution (1 m)
+  ASSERT_EQ(written.info.width, 32);
+  for (double bad : {-1.0, 0.2, 16.0}) {
+    written.info.query_lateral_m = bad;
+    ASSERT_TRUE(WriteManifest(dir, written).ok());
+    auto refused = ReadManifest(dir);
+    ASSERT_FALSE(refused.ok()) << bad;
+    EXPECT_THAT(std::string(refused.status().message()), testing::HasSubstr("model.json"));
+    EXPECT_THAT(std::string(refused.status().message()),
+                testing::HasSubstr("query_lateral_m expected 0 or 1..15 pixels"));
+  }
+}
+
 // C++ → Python (torch.load of weights.pt, strict load_state_dict, torch.jit.script)
 // → C++ (TorchScript runtime): deterministic embeddings agree.
 class PythonInteropTest : public testing::TestWithParam<std::pair<const char*, const char*>> {};

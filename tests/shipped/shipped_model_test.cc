@@ -51,7 +51,7 @@ TEST(ShippedModelTest, ReproducesTheRecallItsCardRecords) {
   ASSERT_TRUE(embedder.ok()) << embedder.status();
   eval::EmbedForayOptions embed;
   embed.show_progress = false;
-  embed.headings = (*embedder)->info().query_headings;  // as `radarplace eval` searches
+  embed.search = eval::ServedQuerySearch((*embedder)->info());  // as `radarplace eval` searches
   auto results = eval::EvaluateModel(*map, *query, **embedder,
                                      {{place::Metric::kCosine, "cosine"}, {place::Metric::kKl, "kl"}},
                                      embed, eval::EvalOptions{});

@@ -62,19 +62,6 @@ TEST(BatchLoaderTest, ImagesAreRolledPolarScansRemappedInStepOrder) {
   EXPECT_GT(energy, 0.0);  // the image is not blank
 }
 
-TEST(BatchLoaderTest, ShiftImageMovesContentAndFillsWithZero) {
-  // 3×3: content at (r, c) moves to (r + dy, c + dx).
-  std::vector<float> image = {1, 2, 3, 4, 5, 6, 7, 8, 9};
-  ShiftImage(image.data(), 3, 1, -1);
-  EXPECT_EQ(image, (std::vector<float>{0, 4, 5, 0, 7, 8, 0, 0, 0}));
-  std::vector<float> same = {1, 2, 3, 4};
-  ShiftImage(same.data(), 2, 0, 0);
-  EXPECT_EQ(same, (std::vector<float>{1, 2, 3, 4}));
-  std::vector<float> gone = {1, 2, 3, 4};
-  ShiftImage(gone.data(), 2, 2, 0);
-  EXPECT_EQ(gone, (std::vector<float>{0, 0, 0, 0}));
-}
-
 TEST(BatchLoaderTest, ConditionAugmentationIsPerImageAndAFunctionOfTheStep) {
   const radar::Foray foray = TinyForay("augmented_foray");
   std::vector<radar::Foray> forays = {foray};
