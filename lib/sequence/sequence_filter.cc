@@ -76,6 +76,7 @@ absl::StatusOr<SequenceFilter> SequenceFilter::Create(std::shared_ptr<const Rout
         CheckPositive(o.kidnap_rate_hz, "kidnap_rate_hz", true),
         CheckShare(o.off_route_prior, "off_route_prior"),
         CheckPositive(o.evidence_weight, "evidence_weight"),
+        CheckPositive(o.turn_rate_rad_s, "turn_rate_rad_s", true),
         CheckPositive(o.prune_mass, "prune_mass", true),
         CheckPositive(o.confidence_radius_m, "confidence_radius_m"),
         CheckShare(o.tracking_confidence, "tracking_confidence"),
@@ -278,7 +279,11 @@ absl::StatusOr<Estimate> SequenceFilter::Step(const ScanInput& input, PlaceScore
       floor_lr = std::log(model_.miss_share);  // every place was a candidate
     }
   }
-  const double kappa = options_.evidence_weight;
+  double kappa = options_.evidence_weight;
+  if (scan.yaw_change_rad && dt > 0 && options_.turn_rate_rad_s > 0) {
+    const double r = std::abs(*scan.yaw_change_rad) / dt / options_.turn_rate_rad_s;
+    kappa /= 1 + r * r;
+  }
   auto lr_of = [&](int64_t c) {
     auto it = std::lower_bound(cell_lr.begin(), cell_lr.end(), std::pair<int64_t, double>{c, -1e300});
     return it != cell_lr.end() && it->first == c ? it->second : floor_lr;

@@ -91,6 +91,13 @@ struct FilterOptions {
   // Lower resists aliased stretches longer; higher re-finds a kidnapped vehicle sooner
   // (0.3 missed the 10-scan re-find of the stream tests, docs/sequence.md).
   double evidence_weight = 0.4;
+  // Turns: a scan taken while the vehicle turns faces the route at a heading that the
+  // query search does not try (mid-U-turn, it is side-on to the road), so its distances
+  // say little about where the vehicle is, and a place that happens to look alike could
+  // capture the belief. With a yaw change, the evidence weight is scaled by
+  // 1 / (1 + (yaw rate / turn_rate_rad_s)²): half at this rate, and the belief coasts on
+  // its motion model through the turn. 0 = off.
+  double turn_rate_rad_s = 0.5;
   int global_candidates = 25;  // k of the global search
   int global_every = 8;        // scans between global searches while tracking
   int max_scored_cells = 192;  // local scoring budget per scan

@@ -424,6 +424,68 @@ TEST(SequenceFilter, TheTurnsYawTakesTheBeliefOntoTheCrossingRoadAtOnce) {
   EXPECT_LT(with_yaw.window, no_junctions.window);
 }
 
+// A U-turn on the road, turning on the spot for 5 s with the yaw change given (as radar
+// odometry gives it). Side-on to the road (12 of the 20 turning scans), a scan looks
+// like no place near it but like one place 100 m further on. Counts, from the turn on, the
+// estimates more than 10 m off, and those of them that were accepted.
+struct UTurnErrors {
+  int wrong = 0, wrong_accepted = 0, scans = 0;
+};
+UTurnErrors UTurnPastALookAlike(double turn_rate_rad_s) {
+  const Fixture f = MakeFixture(MakeRoute(400));
+  std::vector<StreamScan> stream;
+  std::vector<radar::Pose2D> seen;  // where each scan looks like it was taken
+  auto scan = [&](double s, bool against, double odometry, double yaw_change, double looks_at) {
+    StreamScan x;
+    x.truth = testing::RoadAt(s, 1.5);
+    if (against) x.truth.yaw = std::remainder(x.truth.yaw + M_PI, 2 * M_PI);
+    x.input.route_id = "r";
+    x.input.timestamp_us = kT0 + int64_t{250000} * static_cast<int64_t>(stream.size());
+    if (!stream.empty()) {
+      x.input.odometry_m = odometry;
+      x.input.yaw_change_rad = yaw_change;
+      x.input.odometry_estimated = true;
+    }
+    stream.push_back(x);
+    seen.push_back(testing::RoadAt(looks_at, 1.5));
+  };
+  double s = 100;
+  for (int k = 0; k < 60; ++k, s += 2.25) scan(s, false, 2.25, 0.0, s);
+  const int turn = static_cast<int>(stream.size());
+  for (int k = 1; k <= 20; ++k) {  // side-on from the 5th to the 16th
+    scan(s, k > 10, 0.1, M_PI / 20, k > 4 && k <= 16 ? s + 100 : s);
+  }
+  for (int k = 0; k < 60; ++k) scan(s -= 2.25, true, 2.25, 0.0, s);
+  FilterOptions options;
+  options.turn_rate_rad_s = turn_rate_rad_s;
+  SequenceFilter filter = NewFilter(f, options);
+  UTurnErrors e;
+  for (size_t k = 0; k < stream.size(); ++k) {
+    SyntheticScorer scorer(&f.places, seen[k], k, 0.15);
+    auto est = filter.Step(stream[k].input, scorer);
+    EXPECT_TRUE(est.ok()) << est.status();
+    if (!est.ok() || static_cast<int>(k) < turn) continue;
+    const bool wrong = ErrorM(f, *est, stream[k].truth) > 10;
+    e.wrong += wrong;
+    e.wrong_accepted += wrong && Accepted(*est);
+    ++e.scans;
+  }
+  return e;
+}
+
+// Mid-turn scans weigh less (FilterOptions::turn_rate_rad_s): the belief coasts through
+// the turn instead of following the look-alike.
+TEST(SequenceFilter, AUTurnsSideOnScansDoNotCaptureTheBelief) {
+  const UTurnErrors tempered = UTurnPastALookAlike(0.5);
+  const UTurnErrors untempered = UTurnPastALookAlike(0.0);
+  // Measured: 5 wrong (none accepted) of the 80 scans from the turn on, against 12 (9
+  // of them accepted) without tempering.
+  EXPECT_LT(tempered.wrong, untempered.wrong);
+  EXPECT_GT(untempered.wrong_accepted, 0) << "the look-alike must be a real trap";
+  EXPECT_EQ(tempered.wrong_accepted, 0);
+  EXPECT_LE(tempered.wrong, 6) << "of " << tempered.scans;
+}
+
 TEST(SequenceFilter, CreateRejectsBadOptions) {
   const Fixture f = MakeFixture(MakeRoute(100));
   FilterOptions o;
@@ -451,6 +513,13 @@ TEST(SequenceFilter, CreateRejectsBadOptions) {
   r = SequenceFilter::Create(f.track, f.model, "r", o);
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(std::string(r.status().message()), HasSubstr("junction_share"));
+  o = {};
+  o.turn_rate_rad_s = -1;
+  r = SequenceFilter::Create(f.track, f.model, "r", o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(std::string(r.status().message()), HasSubstr("turn_rate_rad_s"));
+  o.turn_rate_rad_s = 0;  // off
+  EXPECT_TRUE(SequenceFilter::Create(f.track, f.model, "r", o).ok());
   EXPECT_FALSE(SequenceFilter::Create(f.track, f.model, "").ok());
   EXPECT_FALSE(SequenceFilter::Create(nullptr, f.model, "r").ok());
 }
