@@ -179,6 +179,12 @@ int RunAblation(const std::vector<std::string>& args) {
     eval::EmbedForayOptions eo;
     eo.samples = static_cast<int>(*samples);
     eo.search = eval::ServedQuerySearch((*embedder)->info());  // as the model is served
+    training_lines.back() += absl::StrCat("; queries searched at ", eo.search.headings,
+                                          " heading(s)",
+                                          eo.search.lateral_m > 0
+                                              ? absl::StrCat(" x 3 lateral views (", eo.search.lateral_m, " m)")
+                                              : "",
+                                          " (model.json)");
     eo.threads = static_cast<int>(*loader);
     eo.show_progress = !quiet;  // dropout masks from each scan's content, as the server
     std::fprintf(stderr, "== evaluating %s\n", strategy.c_str());
@@ -212,7 +218,9 @@ int RunAblation(const std::vector<std::string>& args) {
       ", offset ", *offset, " m, cross-drive radius ", *cross_radius, " m",
       parser.GetBool("augment") ? ", condition augmentation" : "",
       parser.GetBool("one-foray-batches") ? ", one-foray batches" : "", ", queries searched at ",
-      *headings, " heading(s)\n",
+      *headings, " heading(s)",
+      *lateral > 0 ? absl::StrCat(" x 3 lateral views (", *lateral, " m)") : "",
+      " (trained models; each model is evaluated at its model.json's query search, listed below)\n",
       "- strategies use cosine distance on deterministic embeddings; KL-vTR2 uses KL(query‖map) "
       "on MC-dropout families of the vTR2 model; SC is Scan Context with ", in.sc_candidates,
       " ring-key candidates (others never retrieved)\n",

@@ -1,5 +1,7 @@
 // Cost of an MC-dropout family (T = the models' default, 48) over one deterministic pass
-// through the Embedder, same model, same run; and the paper preset's embedding time on this CPU.
+// through the Embedder, same model, same run; what a query scan costs at the views the
+// query search embeds (1 view; 2 headings; 2 headings × 3 lateral views, the shipped
+// model's), side by side; and the paper preset's embedding time on this CPU.
 //
 //   family_bench [--threads N] [--reps R] [--paper]
 #include <algorithm>
@@ -15,6 +17,7 @@
 #include "lib/model/model_folder.h"
 #include "lib/model/network_config.h"
 #include "lib/model/networks.h"
+#include "lib/radar/query_views.h"
 
 namespace {
 
@@ -62,6 +65,52 @@ void Compare(const std::string& label, const NetworkConfig& config, int n, int r
   std::filesystem::remove_all(dir);
 }
 
+// One query scan's embedding at each query search: the views rendered from the as-driven
+// image (lib/radar/query_views.h, as the embedding service does) and their families.
+void CompareQueryViews(const NetworkConfig& config, int scans, int reps, int threads) {
+  const std::string dir = "/tmp/radarplace_family_bench_views";
+  EmbeddingNet net(config);
+  if (!SaveModelFolder(dir, *net, {}).ok()) std::abort();
+  auto embedder = LoadEmbedder(dir, {.threads = threads});
+  if (!embedder.ok()) std::abort();
+  const int w = config.width;
+  const size_t pixels = static_cast<size_t>(w) * w;
+  std::vector<float> scan(pixels);
+  for (size_t i = 0; i < pixels; ++i) scan[i] = static_cast<float>((i * 2654435761u) % 1000) / 1000.f;
+  struct Search { const char* name; radarplace::radar::QuerySearch search; };
+  const Search searches[] = {{"1 view (as driven)", {1, 0.0}},
+                             {"2 views (2 headings)", {2, 0.0}},
+                             {"6 views (2 headings, lateral 3.5 m)", {2, 3.5}}};
+  std::vector<std::vector<double>> times(3);
+  auto& e = **embedder;
+  for (int r = 0; r <= reps; ++r) {  // round 0 warms up; alternating rounds share the load
+    for (int s = 0; s < 3; ++s) {
+      const auto views = radarplace::radar::QueryViews(searches[s].search, config.metres_per_pixel);
+      std::vector<float> images(views.size() * pixels * scans);
+      const double t = Median(1, [&] {
+        for (int k = 0; k < scans; ++k) {
+          radarplace::radar::RenderQueryViews(scan.data(), w, views,
+                                              images.data() + k * views.size() * pixels);
+        }
+        (void)e.Embed(images.data(), static_cast<int>(views.size()) * scans, {});
+      });
+      if (r > 0) times[s].push_back(t);
+    }
+  }
+  std::printf("query scans at each query search, %d scans per call, T=%d, %d threads, median of %d\n",
+              scans, ModelInfo{}.default_samples, threads, reps);
+  std::vector<double> med(3);
+  for (int s = 0; s < 3; ++s) {
+    std::sort(times[s].begin(), times[s].end());
+    med[s] = times[s][times[s].size() / 2];
+  }
+  for (int s = 0; s < 3; ++s) {
+    std::printf("  %-38s %8.2f ms/scan  %.2fx of 2 views\n", searches[s].name, med[s] * 1e3 / scans,
+                med[s] / med[1]);
+  }
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -86,6 +135,9 @@ int main(int argc, char** argv) {
   const bool paper = parser.GetBool("paper");
   NetworkConfig lite;
   Compare("lite (W=128, d=256)", lite, 16, reps, threads);
+  NetworkConfig shipped = lite;  // the shipped model's head
+  shipped.head = "projection";
+  CompareQueryViews(shipped, 4, reps, threads);
   if (paper) {
     const NetworkConfig vgg = radarplace::model::PresetConfig("paper").value();
     Compare("paper (VGG-19, W=256, d=4096)", vgg, 1, std::max(3, reps / 3), threads);

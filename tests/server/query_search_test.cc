@@ -25,26 +25,39 @@ v1::LocalizeRequest ReversedRequest(const std::string& route_id, int place) {
   return request;
 }
 
+// The Cartesian image the test servers' model sees for place `place`'s scan.
+std::vector<float> PlaceImage(int place) {
+  radar::CartesianGeometry geometry{64, 2.0};
+  radar::PolarToCartesian converter(geometry, kTestAzimuths, kTestBins, kTestResolution);
+  std::vector<float> image(64 * 64);
+  const v1::PolarScan polar = MakePolarScan(place, PlaceTime(place));
+  converter.Convert(reinterpret_cast<const uint8_t*>(polar.power().data()), kTestBins, image.data());
+  return image;
+}
+
+// An EmbedRequest for places 4 and 5 at `headings`.
+v1::EmbedRequest TwoScans(uint32_t headings) {
+  v1::EmbedRequest request;
+  *request.add_scans() = MakeScan(4, PlaceTime(4));
+  *request.add_scans() = MakeScan(5, PlaceTime(5));
+  request.set_headings(headings);
+  return request;
+}
+
 TEST(QuerySearchTest, EmbedReturnsEveryHeadingScanMajor) {
   auto t = TestServer::Start();
   ASSERT_NE(t, nullptr);
-  v1::EmbedRequest request;
-  *request.add_scans() = MakeScan(4, 123);
-  *request.add_scans() = MakeScan(5, 456);
-  request.set_headings(2);
+  v1::EmbedRequest request = TwoScans(2);
   v1::EmbedResponse response;
   ASSERT_TRUE(t->embedding().Embed(Context().get(), request, &response).ok());
   ASSERT_EQ(response.embeddings_size(), 4);
   for (int k = 0; k < 4; ++k) {
     EXPECT_EQ(response.embeddings(k).quarter_turns(), k % 2 == 0 ? 0u : 2u) << k;
-    EXPECT_EQ(response.embeddings(k).timestamp_us(), k < 2 ? 123 : 456) << k;
+    EXPECT_EQ(response.embeddings(k).timestamp_us(), PlaceTime(k < 2 ? 4 : 5)) << k;
   }
   // The turned family is the model's family of the turned image.
-  radar::CartesianGeometry geometry{64, 2.0};
-  radar::PolarToCartesian converter(geometry, kTestAzimuths, kTestBins, kTestResolution);
-  std::vector<float> image(64 * 64), turned(64 * 64);
-  const v1::PolarScan polar = MakePolarScan(4, 123);
-  converter.Convert(reinterpret_cast<const uint8_t*>(polar.power().data()), kTestBins, image.data());
+  const std::vector<float> image = PlaceImage(4);
+  std::vector<float> turned(64 * 64);
   radar::TurnQuarters(image.data(), 64, 2, turned.data());
   FakeEmbedder reference;
   auto family = reference.Embed(turned.data(), 1, {});
@@ -97,23 +110,10 @@ TEST(QuerySearchTest, MapServiceFindsAReversedScanAtTheModelsHeadings) {
   EXPECT_GT(answer.candidates(0).cosine_distance(), 1e-3);
 }
 
-// The Cartesian image the test servers' model sees for place `place`'s scan.
-std::vector<float> PlaceImage(int place) {
-  radar::CartesianGeometry geometry{64, 2.0};
-  radar::PolarToCartesian converter(geometry, kTestAzimuths, kTestBins, kTestResolution);
-  std::vector<float> image(64 * 64);
-  const v1::PolarScan polar = MakePolarScan(place, PlaceTime(place));
-  converter.Convert(reinterpret_cast<const uint8_t*>(polar.power().data()), kTestBins, image.data());
-  return image;
-}
-
 TEST(QuerySearchTest, EmbedReturnsEachHeadingsSidewaysViews) {
   auto t = TestServer::Start();
   ASSERT_NE(t, nullptr);
-  v1::EmbedRequest request;
-  *request.add_scans() = MakeScan(4, PlaceTime(4));
-  *request.add_scans() = MakeScan(5, PlaceTime(5));
-  request.set_headings(2);
+  v1::EmbedRequest request = TwoScans(2);
   request.set_lateral_search_m(5.0);  // 2.5 pixels of 2 m: rounds to 3, rendered as 6 m
   v1::EmbedResponse response;
   ASSERT_TRUE(t->embedding().Embed(Context().get(), request, &response).ok());
