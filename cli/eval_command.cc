@@ -23,6 +23,7 @@
 #include "lib/eval/run_method.h"
 #include "lib/eval/sequence_eval.h"
 #include "lib/radar/foray_odometry.h"
+#include "lib/radar/query_views.h"
 #include "lib/model/default_model.h"
 #include "lib/model/embedder.h"
 
@@ -213,6 +214,11 @@ int RunEval(const std::vector<std::string>& args) {
     eo.search = eval::ServedQuerySearch((*embedder)->info());
     if (*headings != 0) eo.search.headings = static_cast<int>(*headings);
     if (lateral) eo.search.lateral_m = *lateral;
+    if (auto s = radar::ValidateQuerySearch(eo.search, model_geometry.width,
+                                            model_geometry.metres_per_pixel, "--lateral");
+        !s.ok()) {
+      return usage(std::string(s.message()));
+    }
     eo.threads = static_cast<int>(*threads);
     eo.seed = static_cast<uint64_t>(*seed);
     eo.show_progress = !quiet;
