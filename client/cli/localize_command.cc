@@ -61,6 +61,13 @@ void WriteCsv(std::ofstream& out, size_t index, const radar::Foray& foray, const
   } else {
     out << ",,,,,";
   }
+  // The query view that found the best candidate (heading and lateral search).
+  if (r.candidates_size() > 0) {
+    out << ',' << r.candidates(0).query_quarter_turns() << ','
+        << absl::StrFormat("%.2f", r.candidates(0).query_lateral_offset_m());
+  } else {
+    out << ",,";
+  }
   out << '\n';
 }
 
@@ -229,7 +236,8 @@ int RunLocalize(const std::vector<std::string>& args) {
   csv << "query_index,query_timestamp_us,accepted,place_index,run_name,teach_timestamp_us,"
          "teach_x_m,teach_y_m,teach_yaw_rad,kl_divergence,cosine_distance,query_uncertainty,"
          "latency_ms,query_x_m,query_y_m,query_yaw_rad,distance_m,reason,estimate_place_index,"
-         "estimate_x_m,estimate_y_m,estimate_confidence,estimate_state,estimate_direction\n";
+         "estimate_x_m,estimate_y_m,estimate_confidence,estimate_state,estimate_direction,"
+         "query_quarter_turns,query_lateral_offset_m\n";
   std::vector<QueryOutcome> outcomes;
   // The stream's sequence estimates (when the server sent them), scored the same way.
   std::vector<QueryOutcome> estimates;
@@ -262,6 +270,18 @@ int RunLocalize(const std::vector<std::string>& args) {
   }
   csv.close();
 
+  // Which query view found each scan's best candidate: how much the server's heading and
+  // lateral search did (a road driven the other way, or in another lane than the teach
+  // run). A view may be both turned and moved sideways.
+  int as_driven = 0, turned = 0, sideways = 0, answered = 0;
+  for (const Row& row : rows) {
+    if (!row.done || row.response.candidates_size() == 0) continue;
+    const v1::Candidate& best = row.response.candidates(0);
+    ++answered;
+    turned += best.query_quarter_turns() != 0;
+    sideways += best.query_lateral_offset_m() != 0;
+    as_driven += best.query_quarter_turns() == 0 && best.query_lateral_offset_m() == 0;
+  }
   const LatencySummary lat = latency.Summarize();
   std::printf("localize: %zu of %zu scans in %.1f s (%.1f scans/s), matches in %s\n", done,
               indices.size(), wall_s, wall_s > 0 ? done / wall_s : 0.0, parser.Get("out").c_str());
@@ -271,6 +291,11 @@ int RunLocalize(const std::vector<std::string>& args) {
               done ? static_cast<double>(bytes_sent) / done : 0.0,
               done ? static_cast<double>(bytes_received) / done : 0.0,
               PreparationName((*preparer)->preparation()));
+  if (answered > 0) {
+    std::printf("best candidate's query view: as driven %.1f %%; turned %.1f %%, moved sideways "
+                "%.1f %% (either or both)\n",
+                100.0 * as_driven / answered, 100.0 * turned / answered, 100.0 * sideways / answered);
+  }
   RecallSummary recall, sequence_recall;
   if (!outcomes.empty()) {
     recall = SummarizeRecall(outcomes, map_poses);
@@ -296,6 +321,11 @@ int RunLocalize(const std::vector<std::string>& args) {
                        {"p99", lat.p99_s * 1e3}, {"max", lat.max_s * 1e3}};
     j["bytes_per_scan"] = {{"sent", done ? bytes_sent / done : 0},
                            {"received", done ? bytes_received / done : 0}};
+    if (answered > 0) {
+      j["best_view_share"] = {{"as_driven", static_cast<double>(as_driven) / answered},
+                              {"turned", static_cast<double>(turned) / answered},
+                              {"lateral", static_cast<double>(sideways) / answered}};
+    }
     if (!outcomes.empty()) {
       j["recall_at_1"] = {{"all", recall.all.recall()}, {"rpt", recall.rpt.recall()},
                           {"rev", recall.rev.recall()}};

@@ -1,6 +1,7 @@
 // radarplace-client, the binary, against an in-process server on tiny forays.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -79,10 +80,17 @@ TEST(ClientCliTest, TeachLocalizeManageAndLoadTest) {
   ASSERT_EQ(localize.exit_code, 0) << localize.output;
   EXPECT_TRUE(Contains(localize.output, "Recall@1 (25 m): all")) << localize.output;
   EXPECT_TRUE(Contains(localize.output, "latency: p50")) << localize.output;
+  EXPECT_TRUE(Contains(localize.output, "best candidate's query view: as driven")) << localize.output;
   std::ifstream csv(out);
-  std::string line;
-  int rows = -1;  // header
-  while (std::getline(csv, line)) ++rows;
+  std::string line, header;
+  std::getline(csv, header);
+  EXPECT_TRUE(Contains(header, ",query_quarter_turns,query_lateral_offset_m")) << header;
+  const auto fields = [](const std::string& s) { return std::count(s.begin(), s.end(), ',') + 1; };
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    EXPECT_EQ(fields(line), fields(header)) << line;  // every row fills every column
+  }
   EXPECT_EQ(rows, 30);
   std::ifstream summary_in(summary);
   nlohmann::json j = nlohmann::json::parse(summary_in);
@@ -90,6 +98,11 @@ TEST(ClientCliTest, TeachLocalizeManageAndLoadTest) {
   EXPECT_GE(j["recall_at_1"]["all"].get<double>(), 0.8);
   EXPECT_LT(j["bytes_per_scan"]["sent"].get<int>(), 2000);  // a 32x32 8-bit image
   EXPECT_TRUE(j["exact_denominators"].get<bool>());
+  // The test server's model searches queries as driven only.
+  const auto& view = j["best_view_share"];
+  EXPECT_EQ(view["as_driven"].get<double>(), 1.0);
+  EXPECT_EQ(view["turned"].get<double>(), 0.0);
+  EXPECT_EQ(view["lateral"].get<double>(), 0.0);
 
   CliRun unary = Client("localize --route street --foray " + World().query + " --limit 5 --out " +
                      out + target + " --token " + kVehicleToken);
