@@ -4,7 +4,6 @@
 // the implementation lives beside it in lib/model.
 #pragma once
 
-#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -36,21 +35,13 @@ struct ModelInfo {
   int query_headings = 1;
   // Lateral search: each heading of a query is also tried as seen from this many metres
   // to its right and to its left (a lane's width), so a road driven in another lane than
-  // the teach run still matches; 0 = off. Costs 3× the query's embedding work.
+  // the teach run still matches; 0 = off. Costs 3× the query's embedding work. Valid
+  // values: lib/common/lateral_pixels.h.
   double query_lateral_m = 0;
 };
 
 // Whether `h` is a valid ModelInfo::query_headings.
 inline bool ValidQueryHeadings(int h) { return h == 1 || h == 2 || h == 4; }
-
-// Whether `m` is a valid ModelInfo::query_lateral_m on W×W images of `metres_per_pixel`:
-// 0, or a distance that rounds to 1..(W − 1)/2 pixels.
-inline bool ValidQueryLateral(double m, int width, double metres_per_pixel) {
-  if (m == 0) return true;
-  if (!(m > 0) || !std::isfinite(m) || !(metres_per_pixel > 0)) return false;
-  const long px = std::lround(m / metres_per_pixel);
-  return px >= 1 && px <= (width - 1) / 2;
-}
 
 // A scan's family: T embeddings with dropout active, as per-dimension mean and
 // variance, and the deterministic (dropout off) embedding. All L2-normalised before

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/lateral_pixels.h"
 #include "lib/common/env.h"
 
 namespace radarplace::model {
@@ -110,9 +111,9 @@ absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {
   if (auto s = Field(j, "query_lateral_m", path, &m.info.query_lateral_m, false); !s.ok()) {
     return s;
   }
-  if (!ValidQueryLateral(m.info.query_lateral_m, m.info.width, m.info.metres_per_pixel)) {
+  if (!ValidLateralDistance(m.info.query_lateral_m, m.info.width, m.info.metres_per_pixel)) {
     return absl::InvalidArgumentError(absl::StrCat(
-        path, ": query_lateral_m expected 0 or 1..", (m.info.width - 1) / 2, " pixels of ",
+        path, ": query_lateral_m expected 0 or 1..", MaxLateralPixels(m.info.width), " pixels of ",
         m.info.metres_per_pixel, " m, got ", m.info.query_lateral_m));
   }
   if (m.runtime == "native" && m.weights_file.empty()) {

@@ -4,17 +4,11 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/lateral_pixels.h"
 #include "lib/radar/image_shift.h"
 #include "lib/radar/quarter_turn.h"
 
 namespace radarplace::radar {
-namespace {
-
-int LateralPixels(double metres, double metres_per_pixel) {
-  return static_cast<int>(std::lround(metres / metres_per_pixel));
-}
-
-}  // namespace
 
 absl::Status ValidateQuerySearch(const QuerySearch& search, int width, double metres_per_pixel,
                                  const char* lateral_field) {
@@ -27,20 +21,17 @@ absl::Status ValidateQuerySearch(const QuerySearch& search, int width, double me
         absl::StrCat(lateral_field, ": expected 0 or a positive distance in metres, got ",
                      search.lateral_m));
   }
-  if (search.lateral_m == 0) return absl::OkStatus();
-  const int px = LateralPixels(search.lateral_m, metres_per_pixel);
-  const int most = (width - 1) / 2;
-  if (px < 1 || px > most) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        lateral_field, ": expected 0 or 1..", most, " pixels of ", metres_per_pixel, " m (",
-        metres_per_pixel, "..", most * metres_per_pixel, " m) on a ", width,
-        "-pixel image, got ", search.lateral_m, " m (", px, " pixels)"));
-  }
-  return absl::OkStatus();
+  if (ValidLateralDistance(search.lateral_m, width, metres_per_pixel)) return absl::OkStatus();
+  const int most = MaxLateralPixels(width);
+  return absl::InvalidArgumentError(absl::StrCat(
+      lateral_field, ": expected 0 or 1..", most, " pixels of ", metres_per_pixel, " m (",
+      metres_per_pixel, "..", most * metres_per_pixel, " m) on a ", width, "-pixel image, got ",
+      search.lateral_m, " m (", LateralPixels(search.lateral_m, metres_per_pixel), " pixels)"));
 }
 
 std::vector<QueryView> QueryViews(const QuerySearch& search, double metres_per_pixel) {
-  const int px = search.lateral_m > 0 ? LateralPixels(search.lateral_m, metres_per_pixel) : 0;
+  const int px =
+      search.lateral_m > 0 ? static_cast<int>(LateralPixels(search.lateral_m, metres_per_pixel)) : 0;
   std::vector<QueryView> views;
   for (int h = 0; h < search.headings; ++h) {
     const int turns = h * 4 / search.headings;

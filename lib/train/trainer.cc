@@ -15,6 +15,7 @@
 #include <torch/torch.h>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/lateral_pixels.h"
 #include "lib/common/env.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
@@ -109,9 +110,9 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
     return absl::InvalidArgumentError(
         absl::StrCat("query-headings: expected 1, 2 or 4, got ", o.query_headings));
   }
-  if (!model::ValidQueryLateral(o.query_lateral_m, config->width, config->metres_per_pixel)) {
+  if (!ValidLateralDistance(o.query_lateral_m, config->width, config->metres_per_pixel)) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "query-lateral: expected 0 or 1..", (config->width - 1) / 2, " pixels of ",
+        "query-lateral: expected 0 or 1..", MaxLateralPixels(config->width), " pixels of ",
         config->metres_per_pixel, " m, got ", o.query_lateral_m, " m"));
   }
   if (!(o.learning_rate > 0)) {
