@@ -240,7 +240,9 @@ std::vector<ForayPlan> PlanForays(const City& city, const SimulationPreset& pres
         cut = i;
       }
     }
-    centre.resize(std::max<size_t>(cut + 4, 20));
+    // Never longer than it was: growing the polyline would append default (0, 0) points,
+    // a straight drive through the city to its origin that the query would follow.
+    centre.resize(std::min(centre.size(), std::max<size_t>(cut + 4, 20)));
     map.drive = build_map(centre);
   }
   map.num_scans = std::min(preset.test_scans, ScansIn(map.drive, map.first_sweep_us, model));

@@ -113,6 +113,28 @@ TEST_F(ForaysTest, QueryHasReversedAndOtherLaneStretches) {
   }
 }
 
+// The query drives the map's route and nothing else. Benchmark seed 9595 is a city where
+// the map's scans end near the end of the route: the route was once cut "to" a point
+// past its end, which appended points at the city's origin, and the query drove 600 m
+// straight through blocks towards it.
+TEST(ForaysBenchmarkTest, TheQueryStaysOnTheMapsRoute) {
+  const SimulationPreset preset = *PresetByName("benchmark");
+  const RadarModel model{RadarConfig{}};
+  for (uint64_t seed : {9595u, 9494u}) {
+    const City city = MakeCity(preset, seed);
+    const auto plans = PlanForays(city, preset, seed, model);
+    const ForayPlan& map = plans[plans.size() - 2];
+    const ForayPlan& query = plans.back();
+    ASSERT_EQ(map.role, "map");
+    ASSERT_EQ(query.role, "query");
+    const auto rel = RelateToMap(ScanPoses(query, model), ScanPoses(map, model));
+    double farthest = 0;
+    for (const auto& r : rel) farthest = std::max(farthest, r.distance);
+    // A lane and a half beside the map at most (the other-lane stretch, the U-turn).
+    EXPECT_LT(farthest, 12.0) << "seed " << seed;
+  }
+}
+
 TEST_F(ForaysTest, TrainingForaysIdleAtJunctions) {
   const auto plans = PlanForays(*city_, *preset_, 4, *model_);
   for (int i = 0; i < preset_->train_forays; ++i) {
