@@ -24,6 +24,7 @@
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
 #include "lib/model/embedder.h"
+#include "lib/radar/query_views.h"
 #include "lib/train/trainer.h"
 
 namespace radarplace::cli {
@@ -179,12 +180,8 @@ int RunAblation(const std::vector<std::string>& args) {
     eval::EmbedForayOptions eo;
     eo.samples = static_cast<int>(*samples);
     eo.search = eval::ServedQuerySearch((*embedder)->info());  // as the model is served
-    training_lines.back() += absl::StrCat("; queries searched at ", eo.search.headings,
-                                          " heading(s)",
-                                          eo.search.lateral_m > 0
-                                              ? absl::StrCat(" x 3 lateral views (", eo.search.lateral_m, " m)")
-                                              : "",
-                                          " (model.json)");
+    training_lines.back() += absl::StrCat("; queries searched at ",
+                                          radar::DescribeQuerySearch(eo.search), " (model.json)");
     eo.threads = static_cast<int>(*loader);
     eo.show_progress = !quiet;  // dropout masks from each scan's content, as the server
     std::fprintf(stderr, "== evaluating %s\n", strategy.c_str());
@@ -218,8 +215,7 @@ int RunAblation(const std::vector<std::string>& args) {
       ", offset ", *offset, " m, cross-drive radius ", *cross_radius, " m",
       parser.GetBool("augment") ? ", condition augmentation" : "",
       parser.GetBool("one-foray-batches") ? ", one-foray batches" : "", ", queries searched at ",
-      *headings, " heading(s)",
-      *lateral > 0 ? absl::StrCat(" x 3 lateral views (", *lateral, " m)") : "",
+      radar::DescribeQuerySearch({static_cast<int>(*headings), *lateral}),
       " (trained models; each model is evaluated at its model.json's query search, listed below)\n",
       "- strategies use cosine distance on deterministic embeddings; KL-vTR2 uses KL(query‖map) "
       "on MC-dropout families of the vTR2 model; SC is Scan Context with ", in.sc_candidates,

@@ -3,6 +3,9 @@
 #pragma once
 
 #include <cmath>
+#include <string>
+
+#include "absl/strings/str_cat.h"
 
 namespace radarplace {
 
@@ -20,6 +23,18 @@ inline bool ValidLateralDistance(double metres, int width, double metres_per_pix
   if (!(metres > 0) || !std::isfinite(metres) || !(metres_per_pixel > 0)) return false;
   const long px = LateralPixels(metres, metres_per_pixel);
   return px >= 1 && px <= MaxLateralPixels(width);
+}
+
+// What ValidLateralDistance accepts, for error messages: "expected 0 or 1..63 pixels of
+// 1 m (1..63 m) on a 128-pixel image, got 0.3 m (0 pixels)".
+inline std::string LateralDistanceError(double metres, int width, double metres_per_pixel) {
+  const int most = MaxLateralPixels(width);
+  return absl::StrCat("expected 0 or 1..", most, " pixels of ", metres_per_pixel, " m (",
+                      metres_per_pixel, "..", most * metres_per_pixel, " m) on a ", width,
+                      "-pixel image, got ", metres, " m",
+                      metres_per_pixel > 0 && std::isfinite(metres)
+                          ? absl::StrCat(" (", LateralPixels(metres, metres_per_pixel), " pixels)")
+                          : "");
 }
 
 }  // namespace radarplace

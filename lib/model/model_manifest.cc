@@ -113,8 +113,8 @@ absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {
   }
   if (!ValidLateralDistance(m.info.query_lateral_m, m.info.width, m.info.metres_per_pixel)) {
     return absl::InvalidArgumentError(absl::StrCat(
-        path, ": query_lateral_m expected 0 or 1..", MaxLateralPixels(m.info.width), " pixels of ",
-        m.info.metres_per_pixel, " m, got ", m.info.query_lateral_m));
+        path, ": query_lateral_m ",
+        LateralDistanceError(m.info.query_lateral_m, m.info.width, m.info.metres_per_pixel)));
   }
   if (m.runtime == "native" && m.weights_file.empty()) {
     return absl::InvalidArgumentError(absl::StrCat(path, ": runtime native needs 'weights'"));

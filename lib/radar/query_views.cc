@@ -22,11 +22,15 @@ absl::Status ValidateQuerySearch(const QuerySearch& search, int width, double me
                      search.lateral_m));
   }
   if (ValidLateralDistance(search.lateral_m, width, metres_per_pixel)) return absl::OkStatus();
-  const int most = MaxLateralPixels(width);
   return absl::InvalidArgumentError(absl::StrCat(
-      lateral_field, ": expected 0 or 1..", most, " pixels of ", metres_per_pixel, " m (",
-      metres_per_pixel, "..", most * metres_per_pixel, " m) on a ", width, "-pixel image, got ",
-      search.lateral_m, " m (", LateralPixels(search.lateral_m, metres_per_pixel), " pixels)"));
+      lateral_field, ": ", LateralDistanceError(search.lateral_m, width, metres_per_pixel)));
+}
+
+std::string DescribeQuerySearch(const QuerySearch& search) {
+  return absl::StrCat(search.headings, " heading(s)",
+                      search.lateral_m > 0
+                          ? absl::StrCat(" x 3 lateral views (", search.lateral_m, " m)")
+                          : "");
 }
 
 std::vector<QueryView> QueryViews(const QuerySearch& search, double metres_per_pixel) {

@@ -7,6 +7,7 @@
 // Views are heading-major: for heading h, as turned, then right, then left. Torch-free.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -32,6 +33,9 @@ struct QueryView {
 // expected and what was got.
 absl::Status ValidateQuerySearch(const QuerySearch& search, int width, double metres_per_pixel,
                                  const char* lateral_field = "lateral_m");
+
+// For reports: "2 heading(s)", or "2 heading(s) x 3 lateral views (3.5 m)".
+std::string DescribeQuerySearch(const QuerySearch& search);
 
 // The views of `search` in order (precondition: ValidateQuerySearch is OK).
 std::vector<QueryView> QueryViews(const QuerySearch& search, double metres_per_pixel);

@@ -15,8 +15,8 @@
 #include <torch/torch.h>
 
 #include "absl/strings/str_cat.h"
-#include "lib/common/lateral_pixels.h"
 #include "lib/common/env.h"
+#include "lib/common/lateral_pixels.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "lib/common/progress.h"
@@ -112,8 +112,8 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
   }
   if (!ValidLateralDistance(o.query_lateral_m, config->width, config->metres_per_pixel)) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "query-lateral: expected 0 or 1..", MaxLateralPixels(config->width), " pixels of ",
-        config->metres_per_pixel, " m, got ", o.query_lateral_m, " m"));
+        "query-lateral: ",
+        LateralDistanceError(o.query_lateral_m, config->width, config->metres_per_pixel)));
   }
   if (!(o.learning_rate > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("lr: expected > 0, got ", o.learning_rate));
@@ -274,17 +274,19 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   TrainResult result;
   result.model_dir = o.out_dir;
   const std::string best_weights = o.out_dir + "/best_weights.pt";
+  // What model.json says of the model, for the validation folder and the result alike:
+  // its strategy and the query search it is served (and validated) with.
+  model::ModelManifest served;
+  served.info.strategy = StrategyName(setup.strategy);
+  served.info.query_headings = o.query_headings;
+  served.info.query_lateral_m = o.query_lateral_m;
   // Scores the current weights on the held-out pair (through a model folder, exactly as
   // `radarplace eval` would read it).
   auto score_now = [&]() -> absl::StatusOr<ValidationScore> {
     const std::string dir = o.out_dir + "/validation";
     net->eval();
     net->to(torch::kCPU);
-    model::ModelManifest manifest;
-    manifest.info.strategy = StrategyName(setup.strategy);
-    manifest.info.query_headings = o.query_headings;
-    manifest.info.query_lateral_m = o.query_lateral_m;
-    auto saved = model::SaveModelFolder(dir, *net, manifest);
+    auto saved = model::SaveModelFolder(dir, *net, served);
     absl::StatusOr<ValidationScore> score =
         saved.ok() ? setup.validator->Score(dir, threads) : saved.status();
     net->to(device);
@@ -414,10 +416,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     result.best_recall1_rpt = best->validation.recall1_rpt;
     result.best_recall1_rev = best->validation.recall1_rev;
   }
-  model::ModelManifest manifest;
-  manifest.info.strategy = StrategyName(setup.strategy);
-  manifest.info.query_headings = o.query_headings;
-  manifest.info.query_lateral_m = o.query_lateral_m;
+  model::ModelManifest manifest = served;
   json training = config;
   training["epochs"] = epochs_done;
   training["steps"] = static_cast<int64_t>(rows.size());
