@@ -13,17 +13,7 @@ namespace radarplace::sequence {
 namespace {
 
 using ::testing::HasSubstr;
-using testing::Accepted;
-using testing::Drive;
-using testing::ErrorM;
-using testing::Fixture;
-using testing::kT0;
-using testing::MakeFixture;
-using testing::MakeRoute;
-using testing::NewFilter;
-using testing::RunStream;
-using testing::StreamScan;
-using testing::SyntheticScorer;
+using namespace testing;  // the synthetic route and stream (filter_test_util.h)
 
 TEST(SequenceFilter, BadInputNamesTheFieldAndLeavesTheBeliefAlone) {
   const Fixture f = MakeFixture(MakeRoute(400));

@@ -2,25 +2,13 @@
 
 #include <cmath>
 
-#include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/sequence/filter_test_util.h"
 
 namespace radarplace::sequence {
 namespace {
 
-using ::testing::HasSubstr;
-using testing::Accepted;
-using testing::Drive;
-using testing::ErrorM;
-using testing::Fixture;
-using testing::kT0;
-using testing::MakeFixture;
-using testing::MakeRoute;
-using testing::NewFilter;
-using testing::RunStream;
-using testing::StreamScan;
-using testing::SyntheticScorer;
+using namespace testing;  // the synthetic route and stream (filter_test_util.h)
 
 // How often a single scan's nearest place is right: the tests' streams must be hard.
 double SingleScanRecall(const Fixture& f, const std::vector<StreamScan>& stream) {

@@ -4,7 +4,6 @@
 #include <string>
 #include <vector>
 
-#include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "lib/sequence/sequence_filter.h"
 #include "tests/sequence/filter_test_util.h"
@@ -12,18 +11,7 @@
 namespace radarplace::sequence {
 namespace {
 
-using ::testing::HasSubstr;
-using testing::Accepted;
-using testing::Drive;
-using testing::ErrorM;
-using testing::Fixture;
-using testing::kT0;
-using testing::MakeFixture;
-using testing::MakeRoute;
-using testing::NewFilter;
-using testing::RunStream;
-using testing::StreamScan;
-using testing::SyntheticScorer;
+using namespace testing;  // the synthetic route and stream (filter_test_util.h)
 
 // Two teach runs crossing at right angles; the vehicle drives along one and turns onto
 // the other at the crossing, reporting its yaw change (as radar odometry does) when
