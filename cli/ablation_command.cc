@@ -3,9 +3,10 @@
 // plus KL-vTR2 (MC-dropout families of the vTR2 model) and Scan Context, and writes
 // OUT/ablation.md (the table), the bar charts, and every method's full evaluation in
 // OUT/<method>/. Models go to OUT/models/<strategy>. The recipe options of `radarplace
-// train` that the shipped model uses (head, offset, augmentation, cross-drive positives,
-// one-foray batches, heading search, validation) apply to every strategy alike, so the
-// strategies can be compared under the final recipe as well as the paper's.
+// train` (lib/train/training_recipe.h: --defaults shipped|paper, head, offset,
+// augmentation, cross-drive positives, one-foray batches, query search, validation) apply
+// to every strategy alike, so the strategies can be compared under the shipped recipe
+// (the default) as well as the paper's.
 //
 //   radarplace ablation --train FORAY... --map FORAY --query FORAY --out DIR [--steps N]
 //   radarplace ablation --recipe recipes/oxford.recipe --data-root DIR --out DIR
@@ -20,6 +21,7 @@
 #include "absl/strings/str_join.h"
 #include "cli/command.h"
 #include "cli/experiment_inputs.h"
+#include "cli/recipe_options.h"
 #include "lib/common/arg_parser.h"
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
@@ -47,19 +49,6 @@ int RunAblation(const std::vector<std::string>& args) {
       .Option("data-root", "DIR", "folder holding the recipe's forays")
       .List("strategies", "NAME", "strategies to train (default vR vT vTR vTR2)")
       .Option("preset", "NAME", "model preset: ring, lite or paper", "lite")
-      .Option("head", "NAME", "classifier (the paper's) or projection (default: the preset's)")
-      .Option("offset", "METRES", "positives also shifted by up to this much (lateral tolerance; "
-                                  "0: the paper's strategies)", "0")
-      .Option("cross-drive-radius", "METRES",
-              "positives also drawn from other forays of the same folder within this of the "
-              "anchor's pose (0: temporal positives only)", "0")
-      .Flag("augment", "condition augmentation of every training image (as radarplace train)")
-      .Flag("one-foray-batches", "draw every batch from one foray")
-      .Option("query-headings", "H", "headings each model searches a query at: 1, 2 or 4", "1")
-      .Option("query-lateral", "METRES",
-              "each model's lateral search: every query heading also tried as seen from this "
-              "far to either side (0: off)",
-              "0")
       .Option("val-map", "FORAY", "validation map foray of a city not trained on (with --val-query)")
       .Option("val-query", "FORAY", "validation query foray: each model keeps its best weights")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
@@ -75,6 +64,7 @@ int RunAblation(const std::vector<std::string>& args) {
       .Option("loader-threads", "N", "threads preparing training batches / decoding scans", "2")
       .Flag("reuse-models", "skip training a strategy whose OUT/models/<strategy> exists")
       .Flag("quiet", "no progress output");
+  AddRecipeOptions(parser, /*with_strategy=*/false);
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   auto usage = [&](const std::string& msg) {
     std::fprintf(stderr, "radarplace ablation: %s\n\n%s", msg.c_str(), parser.Usage().c_str());
@@ -95,17 +85,22 @@ int RunAblation(const std::vector<std::string>& args) {
   auto epochs = parser.GetInt("epochs"), steps = parser.GetInt("steps"),
        batch = parser.GetInt("batch"), seed = parser.GetInt("seed"),
        samples = parser.GetInt("samples"), threads = parser.GetInt("threads"),
-       loader = parser.GetInt("loader-threads"), headings = parser.GetInt("query-headings"),
-       validate_every = parser.GetInt("validate-every");
-  auto lr = parser.GetDouble("lr"), offset = parser.GetDouble("offset"),
-       cross_radius = parser.GetDouble("cross-drive-radius"),
-       lateral = parser.GetDouble("query-lateral");
-  for (const auto* v : {&epochs, &steps, &batch, &seed, &samples, &threads, &loader, &headings,
+       loader = parser.GetInt("loader-threads"), validate_every = parser.GetInt("validate-every");
+  auto lr = parser.GetDouble("lr");
+  for (const auto* v : {&epochs, &steps, &batch, &seed, &samples, &threads, &loader,
                         &validate_every}) {
     if (!v->ok()) return usage(std::string(v->status().message()));
   }
-  for (const auto* v : {&lr, &offset, &cross_radius, &lateral}) {
-    if (!v->ok()) return usage(std::string(v->status().message()));
+  if (!lr.ok()) return usage(std::string(lr.status().message()));
+  // The recipe every strategy shares: its defaults, then the options given.
+  train::TrainOptions recipe_options;
+  recipe_options.preset = parser.Get("preset");
+  train::TrainingRecipe recipe;
+  if (absl::Status s = ReadRecipeOptions(parser, "radarplace ablation", /*with_strategy=*/false,
+                                         &recipe_options, &recipe);
+      !s.ok()) {
+    std::fprintf(stderr, "%s\n\n%s", std::string(s.message()).c_str(), parser.Usage().c_str());
+    return 2;
   }
   const bool quiet = parser.GetBool("quiet");
   const std::string out = parser.Get("out");
@@ -120,22 +115,14 @@ int RunAblation(const std::vector<std::string>& args) {
 
   // Same seed, data and budget for every strategy: only the batch strategy differs.
   auto options_for = [&](const std::string& strategy) {
-    train::TrainOptions o;
+    train::TrainOptions o = recipe_options;
     o.train_forays = train;
     o.out_dir = out + "/models/" + strategy;
     o.strategy = strategy;
-    o.preset = parser.Get("preset");
     o.epochs = static_cast<int>(*epochs);
     o.steps_per_epoch = static_cast<int>(*steps);
     o.batch = static_cast<int>(*batch);
     o.learning_rate = *lr;
-    o.offset_m = *offset;
-    o.head = parser.Get("head");
-    o.cross_drive_radius_m = *cross_radius;
-    if (parser.GetBool("augment")) o.augment = train::ConditionAugmentOptions::Standard();
-    o.one_foray_per_batch = parser.GetBool("one-foray-batches");
-    o.query_headings = static_cast<int>(*headings);
-    o.query_lateral_m = *lateral;
     o.val_map = parser.Get("val-map");
     o.val_query = parser.Get("val-query");
     o.validate_every = static_cast<int>(*validate_every);
@@ -211,11 +198,8 @@ int RunAblation(const std::vector<std::string>& args) {
       absl::StrJoin(train, ", "), ")\n- budget per strategy: preset ", parser.Get("preset"),
       ", ", *epochs, " epochs × ", *steps == 0 ? std::string("a full pass") : absl::StrCat(*steps, " steps"),
       ", batch ", *batch, ", lr ", *lr, ", seed ", *seed, "\n",
-      "- recipe: head ", parser.Get("head").empty() ? "of the preset" : parser.Get("head"),
-      ", offset ", *offset, " m, cross-drive radius ", *cross_radius, " m",
-      parser.GetBool("augment") ? ", condition augmentation" : "",
-      parser.GetBool("one-foray-batches") ? ", one-foray batches" : "", ", queries searched at ",
-      radar::DescribeQuerySearch({static_cast<int>(*headings), *lateral}),
+      "- ", DescribeRecipe(recipe, recipe_options), ", queries searched at ",
+      radar::DescribeQuerySearch({recipe_options.query_headings, recipe_options.query_lateral_m}),
       " (trained models; each model is evaluated at its model.json's query search, listed below)\n",
       "- strategies use cosine distance on deterministic embeddings; KL-vTR2 uses KL(query‖map) "
       "on MC-dropout families of the vTR2 model; SC is Scan Context with ", in.sc_candidates,

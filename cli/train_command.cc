@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_format.h"
 #include "cli/command.h"
+#include "cli/recipe_options.h"
 #include "lib/common/arg_parser.h"
 #include "lib/train/trainer.h"
 
@@ -24,12 +25,10 @@ int RunTrain(const std::vector<std::string>& args) {
                    "and checkpoint/.");
   parser.List("train", "FORAY", "training forays (Oxford or MulRan layout)", true)
       .Option("out", "DIR", "output model folder", "", true)
-      .Option("strategy", "NAME", "batch strategy: vR, vT, vTR or vTR2", "vTR2")
       .Option("preset", "NAME", "ring (heading-invariant polar trunk, W=128, 1 m/px, d=256), lite "
                                 "(W=128, 1 m/px, d=256) or paper (VGG-19, W=256, 0.5 m/px, "
                                 "d=4096)", "lite")
       .Option("backbone", "NAME", "vgg19, resnet152, lite or ring (default: the preset's)")
-      .Option("head", "NAME", "classifier (the paper's) or projection (default: the preset's)")
       .Option("width", "PIXELS", "Cartesian image side W (default: the preset's)")
       .Option("resolution", "METRES", "metres per pixel (default: the preset's)")
       .Option("dim", "D", "embedding size d (default: the preset's)")
@@ -42,14 +41,6 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("temperature", "TAU", "instance-loss temperature", "0.1")
       .Option("d-min", "SECONDS", "positive window (vT/vTR) and nearest partner (vTR2)", "2")
       .Option("d-max", "SECONDS", "farthest vTR2 partner", "6")
-      .Option("offset", "METRES", "positives also shifted by up to this much in x and y (lateral "
-                                  "tolerance; 0: the paper's strategies)", "0")
-      .Option("cross-drive-radius", "METRES",
-              "positives also drawn from other forays of the same folder whose ground-truth "
-              "pose lies within this of the anchor's, turned to its heading (0: the paper's "
-              "temporal positives only)",
-              "0")
-      .Option("cross-drive-share", "P", "share of positives drawn from other drives", "0.5")
       .Option("device", "NAME", "cpu or cuda", "cpu")
       .Option("threads", "N", "libtorch intra-op threads (0: all cores)", "0")
       .Option("loader-threads", "N", "threads preparing batches in the background", "2")
@@ -61,35 +52,24 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("val-map", "FORAY", "held-out map foray of a city not trained on (with --val-query)")
       .Option("val-query", "FORAY", "held-out query foray: Recall@1 logged, best weights kept")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
-      .Option("query-headings", "H",
-              "headings a query is searched at, recorded in model.json and used by validation: "
-              "1 (as driven), 2 (also turned 180 degrees) or 4 (every quarter turn)",
-              "1")
-      .Option("query-lateral", "METRES",
-              "lateral search recorded in model.json and used by validation: each query "
-              "heading also tried as seen from this far to either side, a lane's width "
-              "(0: off)",
-              "0")
-      .Flag("augment", "condition augmentation of every training image: gain within +-3 dB, "
-                       "contrast within +-25 %, up to 6 occluders of 2-10 m (what differs "
-                       "between two drives past one place)")
-      .Flag("one-foray-batches", "draw every batch from one foray (no place of two forays is "
-                                 "its own negative)")
       .Flag("resume", "continue from DIR/checkpoint if it exists")
       .Flag("quiet", "no progress output");
+  AddRecipeOptions(parser, /*with_strategy=*/true);
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   train::TrainOptions o;
   o.train_forays = parser.GetList("train");
   o.out_dir = parser.Get("out");
-  o.strategy = parser.Get("strategy");
   o.preset = parser.Get("preset");
+  train::TrainingRecipe recipe;
+  if (absl::Status s = ReadRecipeOptions(parser, "radarplace train", /*with_strategy=*/true, &o,
+                                         &recipe);
+      !s.ok()) {
+    return Usage(parser, std::string(s.message()));
+  }
   o.backbone = parser.Get("backbone");
-  o.head = parser.Get("head");
   o.val_map = parser.Get("val-map");
   o.val_query = parser.Get("val-query");
   o.resume = parser.GetBool("resume");
-  o.one_foray_per_batch = parser.GetBool("one-foray-batches");
-  if (parser.GetBool("augment")) o.augment = train::ConditionAugmentOptions::Standard();
   o.show_progress = !parser.GetBool("quiet");
   o.device = parser.Get("device");
   // Numeric options: each parse error names its option.
@@ -100,8 +80,7 @@ int RunTrain(const std::vector<std::string>& args) {
                      IntOpt{"batch", &o.batch}, IntOpt{"threads", &o.threads},
                      IntOpt{"loader-threads", &o.loader_threads}, IntOpt{"width", &o.width},
                      IntOpt{"dim", &o.dim}, IntOpt{"validate-every", &o.validate_every},
-                     IntOpt{"cache-mb", &o.cache_mb},
-                     IntOpt{"query-headings", &o.query_headings}}) {
+                     IntOpt{"cache-mb", &o.cache_mb}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetInt(opt.name);
     if (!v.ok()) return Usage(parser, std::string(v.status().message()));
@@ -109,9 +88,6 @@ int RunTrain(const std::vector<std::string>& args) {
   }
   for (RealOpt opt : {RealOpt{"lr", &o.learning_rate}, RealOpt{"temperature", &o.temperature},
                       RealOpt{"d-min", &o.d_min_s}, RealOpt{"d-max", &o.d_max_s},
-                      RealOpt{"offset", &o.offset_m}, RealOpt{"query-lateral", &o.query_lateral_m},
-                      RealOpt{"cross-drive-radius", &o.cross_drive_radius_m},
-                      RealOpt{"cross-drive-share", &o.cross_drive_share},
                       RealOpt{"dropout", &o.dropout}, RealOpt{"resolution", &o.metres_per_pixel}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetDouble(opt.name);
@@ -128,6 +104,10 @@ int RunTrain(const std::vector<std::string>& args) {
   if (absl::Status s = train::ValidateTrainOptions(o); !s.ok()) {
     std::fprintf(stderr, "radarplace train: %s\n", std::string(s.message()).c_str());
     return s.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
+  }
+  if (!parser.GetBool("quiet")) {
+    std::fprintf(stderr, "radarplace train: %s %s\n", o.strategy.c_str(),
+                 DescribeRecipe(recipe, o).c_str());
   }
   auto result = train::Train(o);
   if (!result.ok()) {

@@ -48,6 +48,7 @@ struct Setup {
   int steps_per_epoch = 0;
   size_t total_scans = 0;
   size_t cropped_scan_bytes = 0;  // one scan in the cache (the first scan's shape)
+  double cross_drive_radius_m = 0;  // as run: 0 when optional and a foray has no poses
 };
 
 // The scan cache's budget: the option, or with -1 room for every scan (plus the
@@ -171,7 +172,19 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
     return absl::InvalidArgumentError(absl::StrCat(
         "cross-drive radius: expected >= 0 metres (0: off), got ", o.cross_drive_radius_m));
   }
-  auto cross = CrossDriveFromForays(setup.forays, o.train_forays, o.cross_drive_radius_m,
+  setup.cross_drive_radius_m = o.cross_drive_radius_m;
+  if (o.cross_drive_radius_m > 0 && o.cross_drive_optional) {
+    for (size_t f = 0; f < setup.forays.size(); ++f) {
+      if (setup.forays[f].has_ground_truth()) continue;
+      std::fprintf(stderr,
+                   "radarplace train: cross-drive positives off: %s has no ground-truth poses; "
+                   "positives come from each drive's own time order\n",
+                   o.train_forays[f].c_str());
+      setup.cross_drive_radius_m = 0;
+      break;
+    }
+  }
+  auto cross = CrossDriveFromForays(setup.forays, o.train_forays, setup.cross_drive_radius_m,
                                     o.cross_drive_share);
   if (!cross.ok()) return cross.status();
   auto sampler = BatchSampler::Create(setup.strategy, {o.d_min_s, o.d_max_s}, std::move(timestamps),
@@ -199,8 +212,8 @@ json ConfigJson(const TrainOptions& o, const Setup& s) {
           {"offset_m", o.offset_m},          {"one_foray_per_batch", o.one_foray_per_batch},
           {"seed", o.seed},                  {"forays", o.train_forays}};
   // Additions to the paper appear only when used, so older checkpoints still resume.
-  if (o.cross_drive_radius_m > 0) {
-    j["cross_drive"] = {{"radius_m", o.cross_drive_radius_m}, {"share", o.cross_drive_share}};
+  if (s.cross_drive_radius_m > 0) {
+    j["cross_drive"] = {{"radius_m", s.cross_drive_radius_m}, {"share", o.cross_drive_share}};
   }
   if (o.augment.enabled()) {
     j["augment"] = {{"gain_db", o.augment.gain_db},

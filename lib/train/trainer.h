@@ -60,6 +60,11 @@ struct TrainOptions {
   // positives. 0 = the paper's temporal positives only.
   double cross_drive_radius_m = 0;
   double cross_drive_share = 0.5;
+  // With a radius > 0: false makes a foray without ground-truth poses an error (naming
+  // it); true turns cross-drive positives off for the run instead, says so on stderr and
+  // records no cross_drive in model.json (the shipped recipe's default, for a user's own
+  // forays that have no poses).
+  bool cross_drive_optional = false;
   // Drive-to-drive variation (gain, contrast, occluders) added to every training image on
   // its own (condition_augment.h; an addition to the paper); all zero = the paper's.
   ConditionAugmentOptions augment;

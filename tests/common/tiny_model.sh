@@ -14,5 +14,5 @@ if [ ! -f "$dir/model/model.json" ]; then
   mkdir -p "$dir"
   "$build/cli/radarplace" simulate --out "$dir/sim" --preset tiny --quiet
   "$build/cli/radarplace" train --out "$dir/model" --train "$dir/sim/train-00" \
-    --epochs 1 --steps 1 --batch 2 --threads 2 --quiet
+    --defaults paper --epochs 1 --steps 1 --batch 2 --threads 2 --quiet
 fi

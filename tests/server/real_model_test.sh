@@ -11,7 +11,7 @@ if [ ! -f "$fixtures/model/model.json" ]; then
   mkdir -p "$fixtures"
   "$build/cli/radarplace" simulate --out "$fixtures/sim" --preset tiny --quiet
   "$build/cli/radarplace" train --out "$fixtures/model" --train "$fixtures/sim/train-00" \
-    --epochs 1 --steps 1 --batch 2 --threads 2 --quiet
+    --defaults paper --epochs 1 --steps 1 --batch 2 --threads 2 --quiet
 fi
 RADARPLACE_TEST_MODEL_DIR="$fixtures/model" RADARPLACE_TEST_FORAY="$fixtures/sim/map" \
   exec "$test_binary"

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -189,6 +190,24 @@ TEST(TrainerTest, BadOptionsFailBeforeTraining) {
   bad_augment.augment.contrast = 2;
   EXPECT_THAT(std::string(ValidateTrainOptions(bad_augment).message()),
               testing::HasSubstr("contrast"));
+}
+
+// The shipped recipe asks for cross-drive positives where it can: forays without
+// ground-truth poses (a user's own radar-only drives) train on temporal positives alone.
+TEST(TrainerTest, OptionalCrossDrivePositivesAreOffForForaysWithoutPoses) {
+  const std::string out = Fresh("optional_cross");
+  auto o = Tiny(out);
+  o.epochs = 1;
+  o.steps_per_epoch = 1;
+  o.cross_drive_radius_m = 5;
+  o.cross_drive_optional = true;
+  auto result = Train(o);
+  ASSERT_TRUE(result.ok()) << result.status();
+  std::ifstream manifest(out + "/model.json");
+  std::stringstream text;
+  text << manifest.rdbuf();
+  EXPECT_THAT(text.str(), testing::HasSubstr("\"strategy\""));
+  EXPECT_THAT(text.str(), testing::Not(testing::HasSubstr("cross_drive")));
 }
 
 }  // namespace
