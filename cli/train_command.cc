@@ -60,13 +60,13 @@ int RunTrain(const std::vector<std::string>& args) {
   o.train_forays = parser.GetList("train");
   o.out_dir = parser.Get("out");
   o.preset = parser.Get("preset");
+  o.backbone = parser.Get("backbone");
   train::TrainingRecipe recipe;
   if (absl::Status s = ReadRecipeOptions(parser, "radarplace train", /*with_strategy=*/true, &o,
                                          &recipe);
       !s.ok()) {
     return Usage(parser, std::string(s.message()));
   }
-  o.backbone = parser.Get("backbone");
   o.val_map = parser.Get("val-map");
   o.val_query = parser.Get("val-query");
   o.resume = parser.GetBool("resume");

@@ -43,7 +43,9 @@ void ApplyTrainingRecipe(TrainingRecipe recipe, TrainOptions* o) {
   // temporal positives alone instead of failing.
   o->cross_drive_optional = true;
   o->augment = ConditionAugmentOptions::Standard();
-  o->query_headings = 2;
+  // The ring trunk pools over azimuth, so a query turned 180° embeds as it was driven:
+  // a second heading would cost an embedding and find nothing new.
+  o->query_headings = (o->preset == "ring" || o->backbone == "ring") ? 1 : 2;
   o->query_lateral_m = 3.5;
 }
 

@@ -5,7 +5,8 @@
 //            projection head, positives shifted up to ±3 m, positives from other drives
 //            within 5 m (where the forays have ground truth), condition augmentation,
 //            one foray per batch, and queries searched at 2 headings × 3 lateral views
-//            (3.5 m), which validation uses and model.json records. Why each part is
+//            (3.5 m), which validation uses and model.json records (1 heading for the
+//            heading-invariant ring trunk). Why each part is
 //            there, and what it buys, is in docs/training.md.
 //   paper    the paper's recipe alone: vTR2 batches and none of the additions; queries
 //            searched as driven only.
@@ -34,7 +35,8 @@ TrainingRecipe DefaultTrainingRecipe(const std::string& preset);
 
 // Sets every field of `o` that the recipe decides: strategy, head, offset_m,
 // one_foray_per_batch, cross_drive_radius_m / share / optional, augment,
-// query_headings and query_lateral_m. Other fields are left as they are.
+// query_headings and query_lateral_m. Other fields are left as they are; set `preset`
+// and `backbone` first (the query headings depend on the trunk).
 void ApplyTrainingRecipe(TrainingRecipe recipe, TrainOptions* o);
 
 }  // namespace radarplace::train

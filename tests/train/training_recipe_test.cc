@@ -93,6 +93,10 @@ TEST(RecipeOptionsTest, NoOptionsGiveThePresetsRecipe) {
   EXPECT_EQ(o.strategy, "vT");
   EXPECT_EQ(o.query_headings, 2);
   EXPECT_TRUE(o.augment.enabled());
+  TrainOptions ring;
+  ASSERT_TRUE(Read({}, "ring", &ring, &recipe).ok());
+  EXPECT_EQ(ring.query_headings, 1);  // the ring trunk is heading-invariant
+  EXPECT_EQ(ring.query_lateral_m, 3.5);
   TrainOptions p;
   ASSERT_TRUE(Read({}, "paper", &p, &recipe).ok());
   EXPECT_EQ(recipe, TrainingRecipe::kPaper);
