@@ -49,6 +49,7 @@ struct Setup {
   size_t total_scans = 0;
   size_t cropped_scan_bytes = 0;  // one scan in the cache (the first scan's shape)
   double cross_drive_radius_m = 0;  // as run: 0 when optional and a foray has no poses
+  std::string cross_drive_note;     // why cross-drive positives were turned off, if they were
 };
 
 // The scan cache's budget: the option, or with -1 room for every scan (plus the
@@ -176,10 +177,9 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
   if (o.cross_drive_radius_m > 0 && o.cross_drive_optional) {
     for (size_t f = 0; f < setup.forays.size(); ++f) {
       if (setup.forays[f].has_ground_truth()) continue;
-      std::fprintf(stderr,
-                   "radarplace train: cross-drive positives off: %s has no ground-truth poses; "
-                   "positives come from each drive's own time order\n",
-                   o.train_forays[f].c_str());
+      setup.cross_drive_note = absl::StrCat(
+          "cross-drive positives off: ", o.train_forays[f],
+          " has no ground-truth poses; positives come from each drive's own time order");
       setup.cross_drive_radius_m = 0;
       break;
     }
@@ -239,6 +239,10 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   auto setup_or = PrepareSetup(o);
   if (!setup_or.ok()) return setup_or.status();
   Setup& setup = *setup_or;
+  // A change to what was asked for is said whether or not progress is shown.
+  if (!setup.cross_drive_note.empty()) {
+    std::fprintf(stderr, "train: %s\n", setup.cross_drive_note.c_str());
+  }
   std::error_code ec;
   fs::create_directories(o.out_dir, ec);
   if (ec) return absl::InternalError(absl::StrCat(o.out_dir, ": cannot create: ", ec.message()));
