@@ -7,3 +7,8 @@ radarplace_test(training_recipe_test
   SOURCES training_recipe_test.cc ${PROJECT_SOURCE_DIR}/cli/recipe_options.cc
   DEPS radarplace_train radarplace_common nlohmann_json::nlohmann_json LABELS unit)
 target_include_directories(training_recipe_test PRIVATE ${PROJECT_SOURCE_DIR})
+# `radarplace train` end to end: the recipe it defaults to, and forays without poses.
+add_test(NAME train_defaults_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_defaults_test.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/train_defaults)
+set_tests_properties(train_defaults_test PROPERTIES LABELS integration TIMEOUT 300)

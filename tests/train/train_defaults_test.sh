@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# `radarplace train` end to end: with no recipe options it trains the shipped recipe,
+# `--defaults paper` the paper's, and a foray without ground truth turns cross-drive
+# positives off under the shipped recipe but is an error when a radius is asked for.
+#   train_defaults_test.sh BUILD_DIR SCRATCH_DIR
+set -euo pipefail
+build="$1"
+work="$2"
+radarplace="$build/cli/radarplace"
+rm -rf "$work"
+mkdir -p "$work"
+"$radarplace" simulate --out "$work/sim" --preset tiny --quiet
+train() { "$radarplace" train --epochs 1 --steps 1 --batch 2 --threads 2 --quiet "$@"; }
+# field FILE PYTHON-EXPRESSION-OF-m: prints the value
+field() { /usr/bin/python3 -c 'import json, sys; m = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"; }
+expect() {  # expect WHAT GOT WANT
+  if [ "$2" != "$3" ]; then echo "FAIL: $1: expected '$3', got '$2'" >&2; exit 1; fi
+}
+
+train --train "$work/sim/train-00" --out "$work/shipped"
+m="$work/shipped/model.json"
+expect "shipped strategy" "$(field "$m" 'm["strategy"]')" vT
+expect "shipped head" "$(field "$m" 'm["head"]')" projection
+expect "shipped query headings" "$(field "$m" 'm["query_headings"]')" 2
+expect "shipped lateral search" "$(field "$m" 'm["query_lateral_m"]')" 3.5
+expect "shipped offset" "$(field "$m" 'm["training"]["offset_m"]')" 3.0
+expect "shipped one-foray batches" "$(field "$m" 'm["training"]["one_foray_per_batch"]')" True
+expect "shipped augmentation" "$(field "$m" '"augment" in m["training"]')" True
+expect "shipped cross-drive" "$(field "$m" 'm["training"]["cross_drive"]["radius_m"]')" 5.0
+
+train --train "$work/sim/train-00" --out "$work/paper" --defaults paper
+m="$work/paper/model.json"
+expect "paper strategy" "$(field "$m" 'm["strategy"]')" vTR2
+expect "paper head" "$(field "$m" 'm["head"]')" classifier
+expect "paper query headings" "$(field "$m" 'm["query_headings"]')" 1
+expect "paper lateral search" "$(field "$m" 'm["query_lateral_m"]')" 0.0
+expect "paper augmentation" "$(field "$m" '"augment" in m["training"] or "cross_drive" in m["training"]')" False
+
+# A foray of radar only: the same scans without the INS file.
+mkdir -p "$work/own"
+cp -r "$work/sim/train-00" "$work/own/drive"
+rm -rf "$work/own/drive/gps"
+train --train "$work/own/drive" --out "$work/own-model" 2> "$work/own.err"
+grep -q "cross-drive positives off: .*drive has no ground-truth poses" "$work/own.err" ||
+  { echo "FAIL: no note that cross-drive positives are off:" >&2; cat "$work/own.err" >&2; exit 1; }
+expect "no cross-drive recorded" "$(field "$work/own-model/model.json" '"cross_drive" in m["training"]')" False
+if train --train "$work/own/drive" --out "$work/asked" --cross-drive-radius 5 2> "$work/asked.err"; then
+  echo "FAIL: an explicit --cross-drive-radius trained on a foray without poses" >&2
+  exit 1
+fi
+grep -q "need ground-truth poses" "$work/asked.err" ||
+  { echo "FAIL: the error does not say poses are missing:" >&2; cat "$work/asked.err" >&2; exit 1; }
+echo "train defaults: ok"
