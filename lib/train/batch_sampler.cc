@@ -36,7 +36,8 @@ const char* StrategyName(Strategy strategy) {
 
 absl::StatusOr<CrossDrivePositives> CrossDriveFromForays(const std::vector<radar::Foray>& forays,
                                                          const std::vector<std::string>& dirs,
-                                                         double radius_m, double share) {
+                                                         double radius_m, double share,
+                                                         bool optional, std::string* off_because) {
   CrossDrivePositives cross;
   cross.radius_m = radius_m;
   cross.share = share;
@@ -44,8 +45,18 @@ absl::StatusOr<CrossDrivePositives> CrossDriveFromForays(const std::vector<radar
   std::map<std::string, int> areas;
   for (size_t f = 0; f < forays.size(); ++f) {
     if (!forays[f].has_ground_truth()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "cross-drive positives need ground-truth poses: ", dirs[f], " has none"));
+      if (!optional) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "cross-drive positives need ground-truth poses: ", dirs[f], " has none"));
+      }
+      if (off_because != nullptr) {
+        *off_because = absl::StrCat(
+            "cross-drive positives off: ", dirs[f],
+            " has no ground-truth poses; positives come from each drive's own time order");
+      }
+      CrossDrivePositives off;
+      off.share = share;
+      return off;
     }
     cross.poses.push_back(forays[f].poses());
     std::error_code ec;

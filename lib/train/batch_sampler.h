@@ -73,10 +73,14 @@ struct CrossDrivePositives {
 
 // The cross-drive settings for training forays opened from `dirs`: their ground-truth
 // poses, and one area per parent folder (forays of different cities belong in different
-// folders). radius 0: off, nothing read. Errors: a foray without ground truth (naming it).
+// folders). radius 0: off, nothing read. A foray without ground truth is an error naming
+// it, unless `optional`: then the result is off (radius 0) and `*off_because`, when not
+// null, says which foray turned it off.
 absl::StatusOr<CrossDrivePositives> CrossDriveFromForays(const std::vector<radar::Foray>& forays,
                                                          const std::vector<std::string>& dirs,
-                                                         double radius_m, double share);
+                                                         double radius_m, double share,
+                                                         bool optional = false,
+                                                         std::string* off_because = nullptr);
 
 // Images anchors[i] and positives[i] form instance i's pair; the network sees
 // [anchors; positives] (2m rows). For vTR2, instances 2q and 2q+1 are a partner pair.

@@ -173,20 +173,11 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
     return absl::InvalidArgumentError(absl::StrCat(
         "cross-drive radius: expected >= 0 metres (0: off), got ", o.cross_drive_radius_m));
   }
-  setup.cross_drive_radius_m = o.cross_drive_radius_m;
-  if (o.cross_drive_radius_m > 0 && o.cross_drive_optional) {
-    for (size_t f = 0; f < setup.forays.size(); ++f) {
-      if (setup.forays[f].has_ground_truth()) continue;
-      setup.cross_drive_note = absl::StrCat(
-          "cross-drive positives off: ", o.train_forays[f],
-          " has no ground-truth poses; positives come from each drive's own time order");
-      setup.cross_drive_radius_m = 0;
-      break;
-    }
-  }
-  auto cross = CrossDriveFromForays(setup.forays, o.train_forays, setup.cross_drive_radius_m,
-                                    o.cross_drive_share);
+  auto cross = CrossDriveFromForays(setup.forays, o.train_forays, o.cross_drive_radius_m,
+                                    o.cross_drive_share, o.cross_drive_optional,
+                                    &setup.cross_drive_note);
   if (!cross.ok()) return cross.status();
+  setup.cross_drive_radius_m = cross->radius_m;  // the sampler keeps `cross` itself
   auto sampler = BatchSampler::Create(setup.strategy, {o.d_min_s, o.d_max_s}, std::move(timestamps),
                                       num_azimuths, o.batch, offset_px, o.one_foray_per_batch,
                                       *std::move(cross));

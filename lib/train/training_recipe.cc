@@ -19,34 +19,44 @@ TrainingRecipe DefaultTrainingRecipe(const std::string& preset) {
   return preset == "paper" ? TrainingRecipe::kPaper : TrainingRecipe::kShipped;
 }
 
+namespace {
+
+// The fields a recipe decides, from one set of options to another.
+void CopyRecipeFields(const TrainOptions& from, TrainOptions* to) {
+  to->strategy = from.strategy;
+  to->head = from.head;
+  to->offset_m = from.offset_m;
+  to->one_foray_per_batch = from.one_foray_per_batch;
+  to->cross_drive_radius_m = from.cross_drive_radius_m;
+  to->cross_drive_share = from.cross_drive_share;
+  to->cross_drive_optional = from.cross_drive_optional;
+  to->augment = from.augment;
+  to->query_headings = from.query_headings;
+  to->query_lateral_m = from.query_lateral_m;
+}
+
+}  // namespace
+
 void ApplyTrainingRecipe(TrainingRecipe recipe, TrainOptions* o) {
-  if (recipe == TrainingRecipe::kPaper) {
-    o->strategy = "vTR2";
-    o->head.clear();  // the preset's: classifier for lite and paper
-    o->offset_m = 0;
-    o->one_foray_per_batch = false;
-    o->cross_drive_radius_m = 0;
-    o->cross_drive_share = 0.5;
-    o->cross_drive_optional = false;
-    o->augment = ConditionAugmentOptions{};
-    o->query_headings = 1;
-    o->query_lateral_m = 0;
-    return;
+  // TrainOptions' own defaults are the paper's recipe (vTR2, the preset's head, none of
+  // the additions, queries as driven).
+  TrainOptions r;
+  if (recipe == TrainingRecipe::kShipped) {
+    r.strategy = "vT";
+    r.head = "projection";
+    r.offset_m = 3.0;
+    r.one_foray_per_batch = true;
+    r.cross_drive_radius_m = 5.0;
+    // A user's own forays may have no ground truth; training then goes on with the
+    // temporal positives alone instead of failing.
+    r.cross_drive_optional = true;
+    r.augment = ConditionAugmentOptions::Standard();
+    // The ring trunk pools over azimuth, so a query turned 180° embeds as it was driven:
+    // a second heading would cost an embedding and find nothing new.
+    r.query_headings = (o->preset == "ring" || o->backbone == "ring") ? 1 : 2;
+    r.query_lateral_m = 3.5;
   }
-  o->strategy = "vT";
-  o->head = "projection";
-  o->offset_m = 3.0;
-  o->one_foray_per_batch = true;
-  o->cross_drive_radius_m = 5.0;
-  o->cross_drive_share = 0.5;
-  // A user's own forays may have no ground truth; training then goes on with the
-  // temporal positives alone instead of failing.
-  o->cross_drive_optional = true;
-  o->augment = ConditionAugmentOptions::Standard();
-  // The ring trunk pools over azimuth, so a query turned 180° embeds as it was driven:
-  // a second heading would cost an embedding and find nothing new.
-  o->query_headings = (o->preset == "ring" || o->backbone == "ring") ? 1 : 2;
-  o->query_lateral_m = 3.5;
+  CopyRecipeFields(r, o);
 }
 
 }  // namespace radarplace::train
