@@ -21,6 +21,7 @@
 #include "lib/common/arg_parser.h"
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
+#include "lib/eval/scan_context_rerank.h"
 #include "lib/eval/sequence_eval.h"
 #include "lib/radar/foray_odometry.h"
 #include "lib/radar/query_views.h"
@@ -68,6 +69,15 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("recall-boundary", "METRES", "Recall@N boundary (default 25)")
       .Option("rpt-max-heading", "DEGREES", "rpt/rev split on heading difference (default 90)")
       .Option("sc-candidates", "K", "Scan Context ring-key candidates, 0 = all (default 25)")
+      .Option("rerank-sc", "K",
+              "re-rank each query's K nearest places by the method with Scan Context (0: off)",
+              "0")
+      .Option("rerank-weight", "W",
+              "--rerank-sc: a shortlisted place's distance × exp(W · its Scan Context distance)",
+              "8")
+      .Option("rerank-range", "METRES",
+              "--rerank-sc: describe scans to this range (0: the whole scan; default: as far "
+              "as the model's image reaches, as the server does)")
       .Option("variance-floor", "V", "lower clamp of family variances in KL", "1e-6")
       .Option("variance-prior-samples", "NU",
               "KL: shrink each family's variances toward its mean variance by NU "
@@ -150,6 +160,33 @@ int RunEval(const std::vector<std::string>& args) {
   const std::string method = seqslam ? parser.Get("base") : parser.Get("method");
   if (seqslam && sequence) return usage("--sequence and --method seqslam are two methods; pick one");
   if (seqslam && method == "seqslam") return usage("--base: expected the method SeqSLAM searches, got seqslam");
+  eval::ScanContextRerankOptions rerank;
+  {
+    auto k = parser.GetInt("rerank-sc");
+    auto w = parser.GetDouble("rerank-weight");
+    if (!k.ok() || *k < 0) return usage("--rerank-sc: expected an integer >= 0");
+    if (!w.ok() || !(*w >= 0) || !std::isfinite(*w)) {
+      return usage("--rerank-weight: expected a number >= 0");
+    }
+    rerank.candidates = static_cast<int>(*k);
+    rerank.weight = *w;
+    rerank.threads = static_cast<int>(*threads);
+  }
+  std::optional<double> rerank_range;  // default: the model's reach, known once it loads
+  if (parser.Has("rerank-range")) {
+    auto range = parser.GetDouble("rerank-range");
+    if (!range.ok() || !(*range >= 0) || !std::isfinite(*range)) {
+      return usage("--rerank-range: expected metres >= 0");
+    }
+    rerank_range = *range;
+  }
+  if (rerank.candidates > 0 && method == "scancontext") {
+    return usage("--rerank-sc re-ranks an embedding method with Scan Context; not scancontext itself");
+  }
+  if (rerank.candidates > 0 && sequence) {
+    return usage("--rerank-sc and --sequence: the sequence filter scores places from the "
+                 "embeddings, not the re-ranked matrix; pick one (SeqSLAM takes it)");
+  }
   if (sequence && method == "scancontext") {
     return usage("--sequence calibrates from embeddings; use it with kl, symmetric_kl, cosine or l2");
   }
@@ -240,6 +277,14 @@ int RunEval(const std::vector<std::string>& args) {
     prior_used = *prior;
   }
   if (!result.ok()) return Fail(result.status());
+  if (rerank.candidates > 0) {
+    rerank.descriptor.max_range_m =
+        rerank_range ? *rerank_range : model_geometry.HalfExtentM() * std::sqrt(2.0);
+    if (auto s = eval::RerankWithScanContext(*map, *query, rerank, options, &*result, !quiet);
+        !s.ok()) {
+      return Fail(s);
+    }
+  }
   const std::string out = parser.Get("out");
   if (!sequence && !seqslam) {
     if (absl::Status s = eval::WriteEvalOutputs(*result, out); !s.ok()) return Fail(s);

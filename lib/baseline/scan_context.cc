@@ -11,16 +11,56 @@
 
 namespace radarplace::baseline {
 
+namespace {
+
+// Ring key, unit columns and column validity from the cells.
+void DeriveFromCells(ScanContext* sc) {
+  const int R = sc->rings, S = sc->sectors;
+  sc->ring_key.assign(R, 0.0f);
+  for (int r = 0; r < R; ++r) {
+    double s = 0;
+    for (int j = 0; j < S; ++j) s += sc->cells[size_t(r) * S + j];
+    sc->ring_key[r] = static_cast<float>(s / S);
+  }
+  sc->unit_columns.assign(static_cast<size_t>(S) * R, 0.0f);
+  sc->column_valid.assign(S, 0);
+  for (int j = 0; j < S; ++j) {
+    double nn = 0;
+    for (int r = 0; r < R; ++r) nn += double(sc->cells[size_t(r) * S + j]) * sc->cells[size_t(r) * S + j];
+    if (nn <= 0) continue;
+    sc->column_valid[j] = 1;
+    const double inv = 1.0 / std::sqrt(nn);
+    for (int r = 0; r < R; ++r) {
+      sc->unit_columns[size_t(j) * R + r] = static_cast<float>(sc->cells[size_t(r) * S + j] * inv);
+    }
+  }
+}
+
+}  // namespace
+
 absl::StatusOr<ScanContext> MakeScanContext(const radar::PolarScan& scan,
                                             const ScanContextOptions& options) {
   if (auto s = scan.Validate(); !s.ok()) return s;
+  return MakeScanContext(PolarPower{scan.power.data(), scan.num_azimuths(), scan.num_bins,
+                                    scan.range_resolution_m},
+                         options);
+}
+
+absl::StatusOr<ScanContext> MakeScanContext(const PolarPower& scan,
+                                            const ScanContextOptions& options) {
   const int R = options.rings, S = options.sectors;
   if (R < 1 || S < 1) {
     return absl::InvalidArgumentError(
         absl::StrCat("scan context: rings and sectors must be ≥ 1, got ", R, " × ", S));
   }
-  const int A = scan.num_azimuths();
-  int bins = scan.num_bins;
+  if (scan.power == nullptr || scan.azimuths < 1 || scan.bins < 1 ||
+      !(scan.range_resolution_m > 0)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "scan context: expected a power grid with azimuths, bins and a resolution > 0, got ",
+        scan.azimuths, " × ", scan.bins, " at ", scan.range_resolution_m, " m"));
+  }
+  const int A = scan.azimuths;
+  int bins = scan.bins;
   if (options.max_range_m > 0) {
     bins = std::min(bins, static_cast<int>(options.max_range_m / scan.range_resolution_m));
   }
@@ -32,41 +72,60 @@ absl::StatusOr<ScanContext> MakeScanContext(const radar::PolarScan& scan,
   ScanContext sc;
   sc.rings = R;
   sc.sectors = S;
-  std::vector<double> sum(static_cast<size_t>(R) * S, 0.0);
-  std::vector<int64_t> count(sum.size(), 0);
-  std::vector<int> ring_of(bins);
-  for (int b = 0; b < bins; ++b) ring_of[b] = static_cast<int>(int64_t(b) * R / bins);
+  // Ring r is the contiguous bins [first[r], first[r + 1]) (b·R / bins = r), sector s the
+  // rows a with a·S / A = s: sums of bytes are exact in integers, and each cell's count is
+  // rows × bins.
+  std::vector<int> first(R + 1, bins);
+  for (int b = bins - 1; b >= 0; --b) first[static_cast<int>(int64_t(b) * R / bins)] = b;
+  for (int r = R - 1; r >= 0; --r) first[r] = std::min(first[r], first[r + 1]);
+  std::vector<uint64_t> sum(static_cast<size_t>(R) * S, 0);
+  std::vector<int64_t> rows(S, 0);
   for (int a = 0; a < A; ++a) {
     const int s = static_cast<int>(int64_t(a) * S / A);
-    const uint8_t* row = scan.row(a);
-    for (int b = 0; b < bins; ++b) {
-      const size_t cell = size_t(ring_of[b]) * S + s;
-      sum[cell] += row[b];
-      ++count[cell];
+    ++rows[s];
+    const uint8_t* row = scan.power + static_cast<size_t>(a) * scan.bins;
+    for (int r = 0; r < R; ++r) {
+      uint32_t ring_sum = 0;  // ≤ 255 × bins per ring: no overflow below 16 M bins
+      for (int b = first[r]; b < first[r + 1]; ++b) ring_sum += row[b];
+      sum[size_t(r) * S + s] += ring_sum;
     }
   }
   sc.cells.resize(sum.size());
-  for (size_t c = 0; c < sum.size(); ++c) {
-    sc.cells[c] = static_cast<float>(sum[c] / (255.0 * std::max<int64_t>(1, count[c])));
-  }
-  sc.ring_key.assign(R, 0.0f);
   for (int r = 0; r < R; ++r) {
-    double s = 0;
-    for (int j = 0; j < S; ++j) s += sc.cells[size_t(r) * S + j];
-    sc.ring_key[r] = static_cast<float>(s / S);
-  }
-  sc.unit_columns.assign(static_cast<size_t>(S) * R, 0.0f);
-  sc.column_valid.assign(S, 0);
-  for (int j = 0; j < S; ++j) {
-    double nn = 0;
-    for (int r = 0; r < R; ++r) nn += double(sc.cells[size_t(r) * S + j]) * sc.cells[size_t(r) * S + j];
-    if (nn <= 0) continue;
-    sc.column_valid[j] = 1;
-    const double inv = 1.0 / std::sqrt(nn);
-    for (int r = 0; r < R; ++r) {
-      sc.unit_columns[size_t(j) * R + r] = static_cast<float>(sc.cells[size_t(r) * S + j] * inv);
+    for (int s = 0; s < S; ++s) {
+      const int64_t count = rows[s] * int64_t(first[r + 1] - first[r]);
+      sc.cells[size_t(r) * S + s] = static_cast<float>(
+          double(sum[size_t(r) * S + s]) / (255.0 * std::max<int64_t>(1, count)));
     }
   }
+  DeriveFromCells(&sc);
+  return sc;
+}
+
+std::string ScanContextCellBytes(const ScanContext& sc) {
+  std::string out(sc.cells.size(), '\0');
+  for (size_t c = 0; c < sc.cells.size(); ++c) {
+    const double v = std::clamp(double(sc.cells[c]), 0.0, 1.0);
+    out[c] = static_cast<char>(static_cast<uint8_t>(std::lround(v * 255)));
+  }
+  return out;
+}
+
+absl::StatusOr<ScanContext> ScanContextFromCellBytes(int rings, int sectors,
+                                                     std::string_view bytes) {
+  if (rings < 1 || sectors < 1 ||
+      bytes.size() != static_cast<size_t>(rings) * static_cast<size_t>(sectors)) {
+    return absl::InvalidArgumentError(absl::StrCat("scan context: expected ", rings, " × ",
+                                                   sectors, " cell bytes, got ", bytes.size()));
+  }
+  ScanContext sc;
+  sc.rings = rings;
+  sc.sectors = sectors;
+  sc.cells.resize(bytes.size());
+  for (size_t c = 0; c < bytes.size(); ++c) {
+    sc.cells[c] = static_cast<float>(static_cast<uint8_t>(bytes[c]) / 255.0);
+  }
+  DeriveFromCells(&sc);
   return sc;
 }
 
@@ -84,8 +143,15 @@ AlignedDistance ScanContextDistance(const ScanContext& query, const ScanContext&
       if (!query.column_valid[j] || !candidate.column_valid[c]) continue;
       const float* qa = query.unit_columns.data() + size_t(j) * R;
       const float* cb = candidate.unit_columns.data() + size_t(c) * R;
+      // Eight partial sums, so the compiler can keep them in one vector register.
+      float part[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      int r = 0;
+      for (; r + 8 <= R; r += 8) {
+        for (int k = 0; k < 8; ++k) part[k] += qa[r + k] * cb[r + k];
+      }
       float dot = 0;
-      for (int r = 0; r < R; ++r) dot += qa[r] * cb[r];
+      for (; r < R; ++r) dot += qa[r] * cb[r];
+      for (int k = 0; k < 8; ++k) dot += part[k];
       sum += dot;
       ++valid;
     }
@@ -98,6 +164,10 @@ AlignedDistance ScanContextDistance(const ScanContext& query, const ScanContext&
   }
   if (std::isfinite(best_similarity)) best.distance = static_cast<float>(1.0 - best_similarity);
   return best;
+}
+
+double ScanContextRerankedDistance(double distance, double scan_context_distance, double weight) {
+  return distance * std::exp(weight * scan_context_distance);
 }
 
 float RingKeyDistance(const ScanContext& a, const ScanContext& b) {

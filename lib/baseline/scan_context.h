@@ -21,6 +21,8 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -52,12 +54,43 @@ struct ScanContext {
 absl::StatusOr<ScanContext> MakeScanContext(const radar::PolarScan& scan,
                                             const ScanContextOptions& options = {});
 
+// A polar power grid as Scan Context reads it: `azimuths` rows of `bins` bytes, row-major
+// (a PolarScan's power, or a wire scan's bytes after their shape was checked).
+struct PolarPower {
+  const uint8_t* power = nullptr;
+  int azimuths = 0;
+  int bins = 0;
+  double range_resolution_m = 0;
+};
+// The same descriptor from a bare grid. Errors: an empty grid, rings/sectors < 1, or
+// fewer azimuths than sectors / bins than rings inside max_range_m.
+absl::StatusOr<ScanContext> MakeScanContext(const PolarPower& scan,
+                                            const ScanContextOptions& options = {});
+
+// The stored form: one byte per cell, round(255 · cell), ring-major. Cells are mean
+// power / 255, so the byte is the cell's mean power to the nearest unit; the aligned
+// distance of two decoded descriptors differs from the floats' by ~1e-3.
+std::string ScanContextCellBytes(const ScanContext& sc);
+// Decodes ScanContextCellBytes (ring key and unit columns rebuilt). INVALID_ARGUMENT
+// when `bytes` is not rings × sectors long.
+absl::StatusOr<ScanContext> ScanContextFromCellBytes(int rings, int sectors,
+                                                     std::string_view bytes);
+
 struct AlignedDistance {
   float distance = 1;  // in [0, 2]; 0 = identical up to rotation
   int shift = 0;       // sectors, in [0, S)
 };
 // Both descriptors must have the same rings × sectors (else distance 1, shift 0).
 AlignedDistance ScanContextDistance(const ScanContext& query, const ScanContext& candidate);
+
+// Re-ranking another method's shortlist with Scan Context, as both `radarplace eval
+// --rerank-sc` and the map service do it: a shortlisted place's ranking distance d becomes
+// d · exp(weight · sc), sc its aligned distance to the query; a place without a comparable
+// descriptor, or outside the shortlist, counts as sc = kMaxScanContextDistance, so it
+// never overtakes one inside. A product keeps distances comparable across queries, so a
+// threshold on them is still one threshold.
+inline constexpr float kMaxScanContextDistance = 2;
+double ScanContextRerankedDistance(double distance, double scan_context_distance, double weight);
 
 // L2 distance between ring keys.
 float RingKeyDistance(const ScanContext& a, const ScanContext& b);

@@ -184,4 +184,27 @@ absl::StatusOr<MethodResult> EvaluateScanContext(const radar::Foray& map,
   return r;
 }
 
+absl::Status RerankWithScanContext(const radar::Foray& map, const radar::Foray& query,
+                                   const ScanContextRerankOptions& rerank,
+                                   const EvalOptions& options, MethodResult* r,
+                                   bool show_progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto map_sc = ScanContextForay(map, rerank.descriptor, rerank.threads, show_progress);
+  if (!map_sc.ok()) return map_sc.status();
+  auto query_sc = ScanContextForay(query, rerank.descriptor, rerank.threads, show_progress);
+  if (!query_sc.ok()) return query_sc.status();
+  if (auto s = RerankWithScanContext(*query_sc, *map_sc, rerank, &r->distances); !s.ok()) {
+    return s;
+  }
+  r->notes.push_back(absl::StrCat("re-ranked with Scan Context: each query's ",
+                                  rerank.candidates, " nearest places, distance × exp(",
+                                  rerank.weight, " · Scan Context distance), descriptors to ",
+                                  rerank.descriptor.max_range_m > 0
+                                      ? absl::StrCat(rerank.descriptor.max_range_m, " m")
+                                      : std::string("the scan's full range")));
+  r->evaluation = Evaluate(r->input(), options);
+  r->seconds += SecondsSince(t0);
+  return absl::OkStatus();
+}
+
 }  // namespace radarplace::eval

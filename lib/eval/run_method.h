@@ -12,6 +12,7 @@
 #include "lib/eval/embed_foray.h"
 #include "lib/eval/metrics.h"
 #include "lib/eval/report.h"
+#include "lib/eval/scan_context_rerank.h"
 #include "lib/model/embedder.h"
 #include "lib/place/distances.h"
 #include "lib/radar/foray.h"
@@ -62,5 +63,14 @@ absl::StatusOr<MethodResult> EvaluateScanContext(const radar::Foray& map,
                                                  const EvalOptions& options,
                                                  const std::string& name = "SC",
                                                  int threads = 2, bool show_progress = true);
+
+// Re-ranks an evaluated method's matrix with Scan Context (scan_context_rerank.h): both
+// forays are described with the baseline's default descriptor, `r`'s distances are
+// rewritten, scored again and a note says how. Errors: a scan that cannot be read, or
+// bad options (r is then unchanged).
+absl::Status RerankWithScanContext(const radar::Foray& map, const radar::Foray& query,
+                                   const ScanContextRerankOptions& rerank,
+                                   const EvalOptions& options, MethodResult* r,
+                                   bool show_progress = true);
 
 }  // namespace radarplace::eval

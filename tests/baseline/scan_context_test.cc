@@ -121,5 +121,38 @@ TEST(ScanContext, MatrixScoresOnlyRingKeyCandidates) {
   for (float v : all) EXPECT_TRUE(std::isfinite(v));
 }
 
+TEST(ScanContext, CellBytesRoundTripToTheNearestPowerUnit) {
+  const ScanContext a = *MakeScanContext(SmoothScan(11));
+  const ScanContext b = *MakeScanContext(SmoothScan(12));
+  const std::string bytes = ScanContextCellBytes(a);
+  ASSERT_EQ(bytes.size(), a.cells.size());
+  auto back = ScanContextFromCellBytes(a.rings, a.sectors, bytes);
+  ASSERT_TRUE(back.ok()) << back.status();
+  for (size_t c = 0; c < a.cells.size(); ++c) {
+    EXPECT_NEAR(back->cells[c], a.cells[c], 0.5 / 255 + 1e-6);
+  }
+  const ScanContext b_back = *ScanContextFromCellBytes(b.rings, b.sectors, ScanContextCellBytes(b));
+  EXPECT_NEAR(ScanContextDistance(*back, b_back).distance, ScanContextDistance(a, b).distance, 2e-3);
+  EXPECT_EQ(ScanContextDistance(*back, b_back).shift, ScanContextDistance(a, b).shift);
+  EXPECT_NEAR(RingKeyDistance(*back, b_back), RingKeyDistance(a, b), 1e-2);
+  auto wrong = ScanContextFromCellBytes(a.rings, a.sectors, bytes.substr(1));
+  EXPECT_EQ(wrong.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(wrong.status().message().find("expected 40 × 120 cell bytes, got 4799"),
+            std::string::npos)
+      << wrong.status().message();
+}
+
+TEST(ScanContext, ABareGridDescribesAsItsScan) {
+  const radar::PolarScan scan = SmoothScan(13);
+  ScanContextOptions o;
+  o.max_range_m = 60;
+  const ScanContext from_scan = *MakeScanContext(scan, o);
+  const ScanContext from_grid = *MakeScanContext(
+      PolarPower{scan.power.data(), scan.num_azimuths(), scan.num_bins, scan.range_resolution_m}, o);
+  EXPECT_EQ(from_scan.cells, from_grid.cells);
+  EXPECT_FALSE(MakeScanContext(PolarPower{nullptr, 400, 400, 0.25}).ok());
+  EXPECT_FALSE(MakeScanContext(PolarPower{scan.power.data(), 400, 400, 0}).ok());
+}
+
 }  // namespace
 }  // namespace radarplace::baseline
