@@ -5,9 +5,9 @@ radarplace_library(radarplace_server_lib
   SOURCES grpc_status.cc user_string.cc route_files.cc auth.cc route_index_policy.cc metrics.cc metrics_http.cc embed_batcher.cc scan_decoder.cc
           embedding_core.cc embedding_source.cc embedding_service.cc
           calibration.cc route_store.cc route_store_load.cc localizer.cc route_sequence.cc stream_odometry.cc stream_tracker.cc
-          map_service.cc server.cc
+          scan_context_descriptor.cc map_service.cc server.cc
   DEPS PUBLIC radarplace_proto radarplace_common radarplace_place radarplace_radar radarplace_model
-              radarplace_sequence
+              radarplace_sequence radarplace_baseline
               gRPC::grpc++ absl::status absl::statusor absl::time absl::synchronization
               spdlog::spdlog
        PRIVATE gRPC::grpc++_reflection prometheus-cpp::core

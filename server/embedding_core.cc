@@ -3,6 +3,7 @@
 #include "absl/strings/str_cat.h"
 #include "lib/radar/polar_scan.h"
 #include "lib/radar/query_views.h"
+#include "server/scan_context_descriptor.h"
 
 namespace radarplace::server {
 
@@ -30,6 +31,7 @@ EmbeddingCore::EmbeddingCore(std::shared_ptr<model::Embedder> embedder,
       max_scans_per_request_(max_scans_per_request),
       batcher_(std::make_unique<EmbedBatcher>(embedder_, batching, metrics)) {
   info_ = ToProto(embedder_->info(), decoder_.BinsNeeded(radar::kOxfordRangeResolutionM));
+  scan_context_range_m_ = ScanContextRangeM(embedder_->info().width, embedder_->info().metres_per_pixel);
   info_.set_max_scans_per_request(static_cast<uint32_t>(std::max(0, max_scans_per_request)));
   info_.set_max_message_bytes(static_cast<uint64_t>(std::max<int64_t>(0, max_message_bytes)));
 }
@@ -87,6 +89,13 @@ absl::StatusOr<v1::EmbedResponse> EmbeddingCore::Embed(const v1::EmbedRequest& r
     e->set_timestamp_us(ScanDecoder::Timestamp(request.scans(i)));
     e->set_quarter_turns(static_cast<uint32_t>(view.quarter_turns));
     e->set_lateral_offset_m(view.lateral_offset_m);
+    if (k % v_count == 0 && request.scans(i).has_polar()) {
+      // Decode accepted the scan's shape; the descriptor goes on the as-driven family. A
+      // scan too coarse for it (under 120 azimuths or 40 bins in range) goes without, and
+      // is then not re-ranked.
+      auto sc = DescribePolarScan(request.scans(i).polar(), scan_context_range_m_);
+      if (sc.ok()) *e->mutable_scan_context() = std::move(*sc);
+    }
   }
   return response;
 }

@@ -36,6 +36,7 @@ class EmbeddingCore {
   std::shared_ptr<model::Embedder> embedder_;
   v1::ModelInfo info_;
   ScanDecoder decoder_;
+  double scan_context_range_m_ = 0;  // ScanContextRangeM of the model's image
   int max_scans_per_request_;
   std::unique_ptr<EmbedBatcher> batcher_;
 };

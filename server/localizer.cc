@@ -8,6 +8,7 @@
 #include "lib/place/family_bounds.h"
 #include "server/calibration.h"
 #include "server/grpc_status.h"
+#include "server/scan_context_descriptor.h"
 
 namespace radarplace::server {
 
@@ -51,9 +52,9 @@ absl::StatusOr<std::vector<ViewCandidate>> SearchViews(
       });
       const float d = RankDistance(c, search.rerank);
       if (same == merged.end()) {
-        merged.push_back({std::move(c), query.quarter_turns(), query.lateral_offset_m()});
+        merged.push_back({std::move(c), query.quarter_turns(), query.lateral_offset_m(), {}});
       } else if (d < RankDistance(same->candidate, search.rerank)) {  // ties: earlier view
-        *same = {std::move(c), query.quarter_turns(), query.lateral_offset_m()};
+        *same = {std::move(c), query.quarter_turns(), query.lateral_offset_m(), {}};
       }
     }
   }
@@ -66,24 +67,76 @@ absl::StatusOr<std::vector<ViewCandidate>> SearchViews(
   return merged;
 }
 
+absl::Status RerankWithScanContext(const place::RouteIndex& index,
+                                   const v1::ScanContextDescriptor& query,
+                                   const ScanContextRerank& rerank, place::Rerank rank_by,
+                                   std::vector<ViewCandidate>* candidates) {
+  const size_t k = std::min(candidates->size(), static_cast<size_t>(std::max(0, rerank.candidates)));
+  if (k == 0) return absl::OkStatus();
+  auto query_sc = DecodeScanContext(query);
+  if (!query_sc.ok()) return query_sc.status();
+  std::vector<int64_t> ids(k);
+  for (size_t c = 0; c < k; ++c) ids[c] = (*candidates)[c].candidate.place_id;
+  std::vector<std::string> stored;
+  if (absl::Status s = index.ScanContexts(ids, &stored); !s.ok()) return s;
+  std::vector<double> score(k);
+  for (size_t c = 0; c < k; ++c) {
+    ViewCandidate& v = (*candidates)[c];
+    double sc = baseline::kMaxScanContextDistance;  // no comparable descriptor
+    if (!stored[c].empty()) {
+      v1::ScanContextDescriptor place;
+      if (!place.ParseFromString(stored[c])) {
+        return absl::InternalError(absl::StrCat("place ", ids[c], ": stored scan context does not parse"));
+      }
+      if (ComparableScanContexts(query, place)) {
+        auto place_sc = DecodeScanContext(place);
+        if (!place_sc.ok()) return place_sc.status();
+        sc = baseline::ScanContextDistance(*query_sc, *place_sc).distance;
+        v.scan_context_distance = sc;
+      }
+    }
+    score[c] = baseline::ScanContextRerankedDistance(RankDistance(v.candidate, rank_by), sc,
+                                                     rerank.weight);
+  }
+  std::vector<size_t> order(k);
+  for (size_t c = 0; c < k; ++c) order[c] = c;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return score[a] < score[b]; });
+  std::vector<ViewCandidate> shortlist;
+  shortlist.reserve(k);
+  for (size_t c : order) shortlist.push_back(std::move((*candidates)[c]));
+  std::move(shortlist.begin(), shortlist.end(), candidates->begin());
+  return absl::OkStatus();
+}
+
 absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
                                                     const std::vector<v1::Embedding>& views,
                                                     uint32_t top_k,
                                                     int num_candidates,
                                                     const DefaultThresholds& defaults,
-                                                    place::Rerank rank_by) {
+                                                    place::Rerank rank_by,
+                                                    const ScanContextRerank& scan_context) {
   if (views.empty()) return absl::InternalError("LocalizeFamily: no query family");
   if (top_k == 0) top_k = kDefaultTopK;
   if (top_k > kMaxTopK) {
     return absl::InvalidArgumentError(absl::StrCat("top_k: expected 0..", kMaxTopK, ", got ", top_k));
   }
+  const v1::Embedding& query = views.front();
+  const bool verify = scan_context.candidates > 0 && query.has_scan_context();
   place::SearchOptions search;
-  search.top_k = static_cast<int>(top_k);
+  search.top_k = static_cast<int>(
+      verify ? std::max<uint32_t>(top_k, static_cast<uint32_t>(scan_context.candidates)) : top_k);
   search.num_candidates = std::max(num_candidates, search.top_k);
   search.rerank = rank_by;
   auto merged = SearchViews(*route.index, views, search);
   if (!merged.ok()) return merged.status();
-  const v1::Embedding& query = views.front();
+  if (verify) {
+    if (absl::Status s = RerankWithScanContext(*route.index, query.scan_context(), scan_context,
+                                               rank_by, &*merged);
+        !s.ok()) {
+      return s;
+    }
+    if (merged->size() > top_k) merged->resize(top_k);
+  }
 
   v1::LocalizeResponse response;
   response.set_route_id(route.info.route_id());
@@ -106,6 +159,10 @@ absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
     out->set_cosine_distance(c.cosine_distance);
     out->set_query_quarter_turns((*merged)[r].quarter_turns);
     out->set_query_lateral_offset_m((*merged)[r].lateral_offset_m);
+    if (const auto& sc = (*merged)[r].scan_context_distance) {
+      out->set_scan_context_distance(*sc);
+      out->set_scan_context_compared(true);
+    }
   }
 
   const v1::AcceptanceThresholds& own = route.info.thresholds();

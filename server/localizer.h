@@ -9,10 +9,12 @@
 // Thread-safe (pure functions over immutable snapshots).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "radarplace/v1/embedding.pb.h"
 #include "radarplace/v1/map.pb.h"
 #include "server/route_store.h"
 #include "server/server.h"
@@ -34,7 +36,18 @@ struct ViewCandidate {
   place::Candidate candidate;
   uint32_t quarter_turns = 0;     // clockwise quarter turns of the query
   double lateral_offset_m = 0;    // Embedding.lateral_offset_m of that view
+  // Set when the candidate was re-ranked with Scan Context and both descriptors compare.
+  std::optional<double> scan_context_distance;
 };
+
+// Re-orders `candidates` (in `rank_by` order) as ScanContextRerank says, setting each
+// compared candidate's scan_context_distance. Places' descriptors come from `index`
+// (Place::scan_context holds a serialized v1::ScanContextDescriptor). INTERNAL for a
+// stored descriptor that does not parse.
+absl::Status RerankWithScanContext(const place::RouteIndex& index,
+                                   const v1::ScanContextDescriptor& query,
+                                   const ScanContextRerank& rerank, place::Rerank rank_by,
+                                   std::vector<ViewCandidate>* candidates);
 
 // The `rank_by` distance a candidate is ordered by (KL or cosine).
 float RankDistance(const place::Candidate& c, place::Rerank rank_by);
@@ -50,12 +63,14 @@ absl::StatusOr<std::vector<ViewCandidate>> SearchViews(
 // others its query views (turned, shifted sideways; each carries its quarter_turns and
 // lateral_offset_m). Each place is kept at its nearest view; candidates come in `rank_by` order and the
 // first of them is the one acceptance judges; the query uncertainty is the as-driven
-// family's. top_k 0 → kDefaultTopK.
+// family's. With `scan_context` on and a descriptor on the as-driven family, the
+// shortlist is re-ranked with Scan Context first. top_k 0 → kDefaultTopK.
 absl::StatusOr<v1::LocalizeResponse> LocalizeFamily(const RouteSnapshot& route,
                                                     const std::vector<v1::Embedding>& views,
                                                     uint32_t top_k,
                                                     int num_candidates,
                                                     const DefaultThresholds& defaults,
-                                                    place::Rerank rank_by = place::Rerank::kKl);
+                                                    place::Rerank rank_by = place::Rerank::kKl,
+                                                    const ScanContextRerank& scan_context = {});
 
 }  // namespace radarplace::server

@@ -7,6 +7,7 @@
 // SIGTERM/SIGINT: stop accepting calls, let in-flight calls finish (--grace-s), exit 0.
 #include <signal.h>
 
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -49,6 +50,11 @@ ArgParser MakeParser() {
       .Option("rank-by", "ORDER",
               "candidate order: kl (the paper's KL divergence of the families) or cosine "
               "(of the means)", "kl")
+      .Option("rerank-scan-context", "K",
+              "re-rank each query's K nearest places with Scan Context of the polar scans "
+              "(0 = off)", "10")
+      .Option("rerank-scan-context-weight", "W",
+              "a shortlisted place's distance x exp(W x its Scan Context distance)", "8")
       .Option("stream-accept-confidence", "C",
               "streams accept an estimate tracking with at least this confidence (0..1)", "0.9")
       .Flag("allow-plaintext", "serve without TLS on a non-loopback address (an encrypting "
@@ -153,6 +159,7 @@ int main(int argc, char** argv) {
       {"max-scans-per-request", nullptr, &o.max_scans_per_request},
       {"max-message-bytes", nullptr, &o.max_message_bytes},
       {"localize-candidates", nullptr, &o.localize_candidates},
+      {"rerank-scan-context", nullptr, &o.scan_context_rerank.candidates},
       {"approximate-above", &o.route_index.approximate_above, nullptr},
       {"hnsw-ef-search", nullptr, &o.route_index.approximate.hnsw_ef_search},
       {"ivf-nprobe", nullptr, &o.route_index.approximate.ivf_nprobe},
@@ -169,9 +176,19 @@ int main(int argc, char** argv) {
   auto exclusion = parser.GetDouble("calibration-exclusion-s");
   auto grace = parser.GetDouble("grace-s");
   auto accept_confidence = parser.GetDouble("stream-accept-confidence");
-  for (const auto* v : {&max_kl, &max_uncertainty, &exclusion, &grace, &accept_confidence}) {
+  auto sc_weight = parser.GetDouble("rerank-scan-context-weight");
+  for (const auto* v :
+       {&max_kl, &max_uncertainty, &exclusion, &grace, &accept_confidence, &sc_weight}) {
     if (!v->ok()) return Fail(std::string(v->status().message()));
   }
+  if (o.scan_context_rerank.candidates < 0 || o.scan_context_rerank.candidates > 100) {
+    return Fail("--rerank-scan-context: expected 0..100 places, got " +
+                std::to_string(o.scan_context_rerank.candidates));
+  }
+  if (!(*sc_weight >= 0) || !std::isfinite(*sc_weight)) {
+    return Fail("--rerank-scan-context-weight: expected a number >= 0");
+  }
+  o.scan_context_rerank.weight = *sc_weight;
   const std::string rank_by = parser.Get("rank-by");
   if (rank_by == "kl") {
     o.rank_by = radarplace::place::Rerank::kKl;

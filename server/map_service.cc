@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "server/embedding_core.h"
 #include "server/embedding_source.h"
+#include "server/scan_context_descriptor.h"
 #include "server/grpc_status.h"
 #include "server/localizer.h"
 #include "server/metrics.h"
@@ -48,6 +49,7 @@ place::Place ToPlace(const v1::Embedding& embedding, const v1::Pose& pose,
   p.pose.y = pose.y_m();
   p.pose.yaw = pose.yaw_rad();
   p.run = run;
+  if (embedding.has_scan_context()) p.scan_context = embedding.scan_context().SerializeAsString();
   return p;
 }
 
@@ -135,9 +137,17 @@ absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(
       return s;
     }
   }
+  if (views.front().has_scan_context()) {
+    if (absl::Status s = CheckScanContext(views.front().scan_context(),
+                                          field + "embedding.scan_context");
+        !s.ok()) {
+      return s;
+    }
+  }
   auto response = LocalizeFamily(*route, views, request.top_k(),
                                  ctx_->options.localize_candidates,
-                                 ctx_->options.default_thresholds, ctx_->options.rank_by);
+                                 ctx_->options.default_thresholds, ctx_->options.rank_by,
+                                 ctx_->options.scan_context_rerank);
   if (route_out) *route_out = route;
   if (views_out) *views_out = std::move(views);
   return response;
@@ -271,6 +281,12 @@ grpc::Status MapServiceImpl::UploadTeachRun(grpc::ServerContext* context,
     }
     if (absl::Status s = ValidateFamily(embedding, model_id, dim, field + ".embedding"); !s.ok()) {
       return s;
+    }
+    if (embedding.has_scan_context()) {
+      if (absl::Status s = CheckScanContext(embedding.scan_context(), field + ".embedding.scan_context");
+          !s.ok()) {
+        return s;
+      }
     }
     if (embedding.timestamp_us() < last_timestamp) {
       return absl::InvalidArgumentError(absl::StrCat(field, ".timestamp_us: ",

@@ -39,6 +39,17 @@ struct DefaultThresholds {
   double max_uncertainty = 0.0;
 };
 
+// Re-ranking a query's nearest places with Scan Context (server/scan_context_descriptor.h):
+// each of the first `candidates` places' ranking distance d becomes d · exp(weight · sc),
+// sc the aligned Scan Context distance of the query and teach scans in [0, 2]; a
+// shortlisted place without a comparable descriptor counts as sc = 2, the largest, as
+// does every place beyond the shortlist, which therefore stays behind it. A query without
+// a descriptor (Cartesian input, a family sent without one) is not re-ranked.
+struct ScanContextRerank {
+  int candidates = 0;  // shortlist per query; 0 = off
+  double weight = 8;
+};
+
 struct ServerOptions {
   // host:port to listen on; port 0 lets the OS pick (read it back with Server::port()).
   std::string listen_address = "127.0.0.1:0";
@@ -67,6 +78,8 @@ struct ServerOptions {
   // similarity, or the means' cosine distance (FAISS's own order). Acceptance and
   // calibration use the best candidate of this order either way.
   place::Rerank rank_by = place::Rerank::kKl;
+  // On by default: 10 places, weight 8 (docs/services.md has how they were chosen).
+  ScanContextRerank scan_context_rerank{10, 8};
   DefaultThresholds default_thresholds;
   // Streams: a sequence filter per stream (docs/sequence.md) gives each response an
   // estimate, and `accepted` means tracking with at least this confidence. false:

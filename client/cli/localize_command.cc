@@ -64,9 +64,12 @@ void WriteCsv(std::ofstream& out, size_t index, const radar::Foray& foray, const
   // The query view that found the best candidate (heading and lateral search).
   if (r.candidates_size() > 0) {
     out << ',' << r.candidates(0).query_quarter_turns() << ','
-        << absl::StrFormat("%.2f", r.candidates(0).query_lateral_offset_m());
+        << absl::StrFormat("%.2f", r.candidates(0).query_lateral_offset_m()) << ',';
+    if (r.candidates(0).scan_context_compared()) {
+      out << absl::StrFormat("%.4f", r.candidates(0).scan_context_distance());
+    }
   } else {
-    out << ",,";
+    out << ",,,";
   }
   out << '\n';
 }
@@ -237,7 +240,7 @@ int RunLocalize(const std::vector<std::string>& args) {
          "teach_x_m,teach_y_m,teach_yaw_rad,kl_divergence,cosine_distance,query_uncertainty,"
          "latency_ms,query_x_m,query_y_m,query_yaw_rad,distance_m,reason,estimate_place_index,"
          "estimate_x_m,estimate_y_m,estimate_confidence,estimate_state,estimate_direction,"
-         "query_quarter_turns,query_lateral_offset_m\n";
+         "query_quarter_turns,query_lateral_offset_m,scan_context_distance\n";
   std::vector<QueryOutcome> outcomes;
   // The stream's sequence estimates (when the server sent them), scored the same way.
   std::vector<QueryOutcome> estimates;

@@ -60,7 +60,11 @@ size_t RouteIndex::MemoryBytes() const {
                  m.variances.size() * sizeof(float) + m.variance_codes.size() +
                  m.log_variance_sums.size() * sizeof(double) +
                  m.timestamps.size() * sizeof(int64_t) + m.poses.size() * sizeof(radar::Pose2D);
-  for (const std::string& r : m.runs) bytes += sizeof(std::string) + (r.size() > 15 ? r.capacity() : 0);
+  for (const auto* strings : {&m.runs, &m.scan_contexts}) {
+    for (const std::string& r : *strings) {
+      bytes += sizeof(std::string) + (r.size() > 15 ? r.capacity() : 0);
+    }
+  }
   return bytes;
 }
 
@@ -164,13 +168,27 @@ absl::StatusOr<Place> RouteIndex::GetPlace(int64_t id) const {
   p.timestamp_us = impl_->timestamps[id];
   p.pose = impl_->poses[id];
   p.run = impl_->runs[id];
+  p.scan_context = impl_->scan_contexts[id];
   return p;
 }
 
 absl::StatusOr<PlaceInfo> RouteIndex::GetPlaceInfo(int64_t id) const {
   std::shared_lock lock(impl_->mutex);
   if (auto s = impl_->CheckId(id); !s.ok()) return s;
-  return PlaceInfo{impl_->timestamps[id], impl_->poses[id], impl_->runs[id]};
+  return PlaceInfo{impl_->timestamps[id], impl_->poses[id], impl_->runs[id],
+                   impl_->scan_contexts[id]};
+}
+
+absl::Status RouteIndex::ScanContexts(const std::vector<int64_t>& ids,
+                                      std::vector<std::string>* out) const {
+  std::shared_lock lock(impl_->mutex);
+  out->clear();
+  out->reserve(ids.size());
+  for (int64_t id : ids) {
+    if (auto s = impl_->CheckId(id); !s.ok()) return s;
+    out->push_back(impl_->scan_contexts[id]);
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace radarplace::place

@@ -45,7 +45,12 @@ struct Place {
   int64_t timestamp_us = 0;
   radar::Pose2D pose;     // ground truth or the teach run's odometry; zeros when unknown
   std::string run;        // name of the teach run (foray) the place came from
+  // The teach scan's verification descriptor (the map service's Scan Context cells),
+  // opaque here, at most kMaxScanContextBytes; empty when the place has none.
+  std::string scan_context;
 };
+
+inline constexpr size_t kMaxScanContextBytes = 1 << 16;
 
 // One search result.
 struct Candidate {
@@ -85,6 +90,7 @@ struct PlaceInfo {
   int64_t timestamp_us = 0;
   radar::Pose2D pose;
   std::string run;
+  std::string scan_context;  // Place::scan_context
 };
 
 class RouteIndex {
@@ -138,14 +144,17 @@ class RouteIndex {
   // A copy of place `id` (bounds-checked); compact indices return the projected family
   // (stored_dim floats, variances as decoded).
   absl::StatusOr<Place> GetPlace(int64_t id) const;
-  // Place `id`'s timestamp, pose and run.
+  // The places' verification descriptors (Place::scan_context, empty where a place has
+  // none), in the order of `ids`. OUT_OF_RANGE for an id outside the index.
+  absl::Status ScanContexts(const std::vector<int64_t>& ids, std::vector<std::string>* out) const;
+  // Place `id`'s timestamp, pose, run and descriptor.
   absl::StatusOr<PlaceInfo> GetPlaceInfo(int64_t id) const;
 
   // A self-contained binary image of the index (magic, version, dim, projection,
-  // places, search structure, FNV-1a checksum). Deserialize rejects truncated,
+  // places with their descriptors, search structure, FNV-1a checksum). Deserialize rejects truncated,
   // corrupted or foreign data, naming what is wrong; a flat structure is rebuilt from
   // the stored means, HNSW and IVF are read back as saved. Version-1 images (exact
-  // families, flat) still load. The image's projection and structure override
+  // families, flat) and version-2 ones (no descriptors) still load. The image's projection and structure override
   // `options`; only the variance floor is taken from it.
   std::string Serialize() const;
   static absl::StatusOr<RouteIndex> Deserialize(std::string_view bytes,

@@ -18,8 +18,8 @@ namespace {
 
 constexpr char kMagic[8] = {'R', 'P', 'R', 'O', 'U', 'T', 'E', '1'};
 // 1: exact families, flat search. 2: adds the projection, the variance encoding and the
-// persisted search structure.
-constexpr uint32_t kVersion = 2;
+// persisted search structure. 3: adds each place's verification descriptor.
+constexpr uint32_t kVersion = 3;
 
 enum class VarianceEncoding : uint8_t { kFloat = 0, kLog8 = 1 };
 
@@ -53,6 +53,7 @@ std::string RouteIndex::Serialize() const {
     } else {
       w.Bytes(m.variances.data() + i * sd, sd * sizeof(float));
     }
+    w.String(m.scan_contexts[i]);
   }
   const SearchStructureOptions& so = m.search->options();
   w.Put(static_cast<uint8_t>(so.kind));
@@ -74,8 +75,8 @@ absl::StatusOr<RouteIndex> RouteIndex::Deserialize(std::string_view bytes,
   uint64_t n = 0;
   uint8_t encoding = 0;
   if (auto s = r.Get(&version, "version"); !s.ok()) return s;
-  if (version != 1 && version != kVersion) {
-    return absl::DataLossError(absl::StrCat("route index: version expected 1 or ", kVersion,
+  if (version < 1 || version > kVersion) {
+    return absl::DataLossError(absl::StrCat("route index: version expected 1 to ", kVersion,
                                             ", got ", version));
   }
   if (auto s = r.Get(&dim, "dim"); !s.ok()) return s;
@@ -113,7 +114,8 @@ absl::StatusOr<RouteIndex> RouteIndex::Deserialize(std::string_view bytes,
   const size_t variance_bytes = compact ? stored_dim : stored_dim * sizeof(float);
   // Each place needs at least its fixed fields and family: reject impossible counts
   // before allocating for them.
-  if (n > r.remaining() / (variance_bytes + stored_dim * sizeof(float) + 36 + (version >= 2 ? 4 : 0))) {
+  if (n > r.remaining() / (variance_bytes + stored_dim * sizeof(float) + 36 + (version >= 2 ? 4 : 0) +
+                          (version >= 3 ? 4 : 0))) {
     return absl::DataLossError(absl::StrCat("route index: ", n, " places cannot fit in ",
                                             r.remaining(), " bytes"));
   }
@@ -168,6 +170,13 @@ absl::StatusOr<RouteIndex> RouteIndex::Deserialize(std::string_view bytes,
                                absl::StrCat("route index: place ", i, ": "));
           !s.ok()) {
         return s;
+      }
+    }
+    if (version >= 3) {
+      if (auto s = r.String(&info.scan_context, "scan context"); !s.ok()) return s;
+      if (info.scan_context.size() > kMaxScanContextBytes) {
+        return absl::DataLossError(absl::StrCat("route index: place ", i, ": scan context of ",
+                                                info.scan_context.size(), " bytes"));
       }
     }
     if (version >= 2) {

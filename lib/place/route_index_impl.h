@@ -52,6 +52,7 @@ struct RouteIndex::Impl {
   std::vector<int64_t> timestamps;
   std::vector<radar::Pose2D> poses;
   std::vector<std::string> runs;
+  std::vector<std::string> scan_contexts;  // Place::scan_context, "" where none
   mutable std::shared_mutex mutex;
 
   bool compact() const { return options.projection != nullptr; }
@@ -63,6 +64,11 @@ struct RouteIndex::Impl {
       return absl::InvalidArgumentError(absl::StrCat(where(), "expected mean and variance of ",
                                                      dim, " floats, got ", p.mean.size(),
                                                      " and ", p.variance.size()));
+    }
+    if (p.scan_context.size() > kMaxScanContextBytes) {
+      return absl::InvalidArgumentError(absl::StrCat(where(), "scan_context of ",
+                                                     p.scan_context.size(), " bytes, at most ",
+                                                     kMaxScanContextBytes));
     }
     return CheckFamily(p.mean.data(), p.variance.data(), dim, where());
   }
@@ -134,6 +140,7 @@ struct RouteIndex::Impl {
     timestamps.push_back(info.timestamp_us);
     poses.push_back(info.pose);
     runs.push_back(info.run);
+    scan_contexts.push_back(info.scan_context);
   }
 
   void AppendStored(const float* mean, const float* variance, const PlaceInfo& info,
@@ -148,7 +155,7 @@ struct RouteIndex::Impl {
     std::vector<float> units;
     units.reserve(places.size() * stored_dim);
     for (const Place& p : places) {
-      const PlaceInfo info{p.timestamp_us, p.pose, p.run};
+      const PlaceInfo info{p.timestamp_us, p.pose, p.run, p.scan_context};
       if (compact()) {
         StoredQuery q = ToStored(p.mean.data(), p.variance.data());
         AppendStored(q.mean.data(), q.variance.data(), info, &units);

@@ -84,7 +84,7 @@ TEST(ClientCliTest, TeachLocalizeManageAndLoadTest) {
   std::ifstream csv(out);
   std::string line, header;
   std::getline(csv, header);
-  EXPECT_TRUE(Contains(header, ",query_quarter_turns,query_lateral_offset_m")) << header;
+  EXPECT_TRUE(Contains(header, ",query_quarter_turns,query_lateral_offset_m,scan_context_distance")) << header;
   const auto fields = [](const std::string& s) { return std::count(s.begin(), s.end(), ',') + 1; };
   int rows = 0;
   while (std::getline(csv, line)) {

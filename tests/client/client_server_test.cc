@@ -33,7 +33,11 @@ absl::StatusOr<v1::UploadTeachRunResponse> Teach(const RadarplaceClient& client,
 }
 
 TEST(ClientServerTest, UploadsThenLocalizesAStreamInOrder) {
-  auto server = StartTestServer();
+  // The recall bar below is the fake embedder's own on this street; Scan Context over
+  // the fake model's 22 m reaches 0.77 here, and its effect is measured on real worlds.
+  ServerSpec spec;
+  spec.scan_context_rerank = 0;
+  auto server = StartTestServer(spec);
   auto client = ClientFor({server->target()}, kOperatorToken);
   size_t last_sent = 0;
   auto info = client->GetModelInfo();
@@ -86,8 +90,13 @@ TEST(ClientServerTest, UploadsThenLocalizesAStreamInOrder) {
   EXPECT_EQ(recall.rev.eligible, 0u);
 }
 
-TEST(ClientServerTest, PreparedScansMatchLikeWholeScansWithFewerBytes) {
-  auto server = StartTestServer();
+// With Scan Context re-ranking off, all three preparations find the same places; with
+// it on (the default), polar and cropped scans still do (their descriptors are identical),
+// while Cartesian images carry none and are ranked by the families alone.
+void CheckPreparations(bool rerank) {
+  ServerSpec spec;
+  if (!rerank) spec.scan_context_rerank = 0;
+  auto server = StartTestServer(spec);
   auto client = ClientFor({server->target()}, kOperatorToken);
   ASSERT_TRUE(Teach(*client, "street", Preparation::kPolar, 2).ok());
   auto info = client->GetModelInfo();
@@ -100,6 +109,7 @@ TEST(ClientServerTest, PreparedScansMatchLikeWholeScansWithFewerBytes) {
     auto scan = query->ReadScan(k);
     ASSERT_TRUE(scan.ok());
     uint64_t best[3];
+    bool compared[3];
     for (int m = 0; m < 3; ++m) {
       ScanPreparer preparer(kinds[m], *info);
       v1::LocalizeRequest request;
@@ -110,13 +120,24 @@ TEST(ClientServerTest, PreparedScansMatchLikeWholeScansWithFewerBytes) {
       ASSERT_TRUE(response.ok()) << response.status();
       ASSERT_GT(response->candidates_size(), 0);
       best[m] = response->candidates(0).place_index();
+      compared[m] = response->candidates(0).scan_context_compared();
       bytes[m] = sent;
     }
     EXPECT_EQ(best[0], best[1]) << "scan " << k;  // cropping drops only unread bins
-    EXPECT_EQ(best[0], best[2]) << "scan " << k;  // 8-bit images: same match
+    EXPECT_EQ(compared[0], rerank) << "scan " << k;
+    EXPECT_EQ(compared[1], rerank) << "scan " << k;
+    EXPECT_FALSE(compared[2]) << "scan " << k;
+    if (!rerank) {
+      EXPECT_EQ(best[0], best[2]) << "scan " << k;  // 8-bit images: same match
+    }
   }
   EXPECT_LT(bytes[1], bytes[0]);
   EXPECT_LT(bytes[2] * 10, bytes[1]);
+}
+
+TEST(ClientServerTest, PreparedScansMatchLikeWholeScansWithFewerBytes) {
+  CheckPreparations(/*rerank=*/false);
+  CheckPreparations(/*rerank=*/true);
 }
 
 TEST(ClientServerTest, EmbedSplitsScansIntoRequestsAndKeepsTheirOrder) {

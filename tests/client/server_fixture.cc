@@ -54,6 +54,7 @@ std::unique_ptr<server::Server> StartTestServer(const ServerSpec& spec) {
     options.embedding_target_token = kOperatorToken;
   }
   if (spec.map) options.data_dir = MakeTempDir("routes");
+  options.scan_context_rerank.candidates = spec.scan_context_rerank;
   options.threads = 16;  // a sync server refuses calls (RESOURCE_EXHAUSTED) beyond its threads
   auto server = server::StartServer(options);
   EXPECT_TRUE(server.ok()) << server.status();

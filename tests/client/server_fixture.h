@@ -33,6 +33,9 @@ struct ServerSpec {
   std::string embedding_target;  // map-only servers
   int port = 0;
   bool tokens = true;
+  // Places the map service re-ranks with Scan Context (ServerOptions::scan_context_rerank;
+  // 0 = off).
+  int scan_context_rerank = server::ServerOptions().scan_context_rerank.candidates;
 };
 
 // Starts a server; asserts on failure. Its routes live in a fresh directory.

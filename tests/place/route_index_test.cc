@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "gtest/gtest.h"
+#include "lib/place/byte_image.h"
 #include "tests/common/scratch_dir.h"
 #include "tests/place/place_fixtures.h"
 
@@ -58,8 +59,8 @@ TEST(RouteIndex, KlReRankingUsesStoredVariances) {
   // Two places equally close in cosine to the query; the one whose family is wide
   // explains the offset better, so KL(q‖p) prefers it while cosine ties.
   RouteIndex index(2);
-  Place narrow{{0.995f, 0.0998f}, {1e-4f, 1e-4f}, 1, {}, "a"};
-  Place wide{{0.995f, -0.0998f}, {1e-1f, 1e-1f}, 2, {}, "a"};
+  Place narrow{{0.995f, 0.0998f}, {1e-4f, 1e-4f}, 1, {}, "a", ""};
+  Place wide{{0.995f, -0.0998f}, {1e-1f, 1e-1f}, 2, {}, "a", ""};
   ASSERT_TRUE(index.Add(narrow).ok());
   ASSERT_TRUE(index.Add(wide).ok());
   const float qm[] = {1.0f, 0.0f}, qv[] = {1e-4f, 1e-4f};
@@ -75,17 +76,17 @@ TEST(RouteIndex, KlReRankingUsesStoredVariances) {
 
 TEST(RouteIndex, RejectsBadPlacesAndQueries) {
   RouteIndex index(3);
-  EXPECT_FALSE(index.Add({{1, 0}, {1, 1}, 0, {}, ""}).ok());               // short mean
-  EXPECT_FALSE(index.Add({{1, 0, 0}, {1, -1, 1}, 0, {}, ""}).ok());        // negative variance
-  EXPECT_FALSE(index.Add({{0, 0, 0}, {1, 1, 1}, 0, {}, ""}).ok());         // zero mean
-  EXPECT_FALSE(index.Add({{NAN, 0, 1}, {1, 1, 1}, 0, {}, ""}).ok());       // NaN
+  EXPECT_FALSE(index.Add({{1, 0}, {1, 1}, 0, {}, "", ""}).ok());               // short mean
+  EXPECT_FALSE(index.Add({{1, 0, 0}, {1, -1, 1}, 0, {}, "", ""}).ok());        // negative variance
+  EXPECT_FALSE(index.Add({{0, 0, 0}, {1, 1, 1}, 0, {}, "", ""}).ok());         // zero mean
+  EXPECT_FALSE(index.Add({{NAN, 0, 1}, {1, 1, 1}, 0, {}, "", ""}).ok());       // NaN
   // Finite but impossible for a mean of unit vectors (family_bounds.h): these once
   // gave KL = inf or NaN at search time.
-  EXPECT_FALSE(index.Add({{3e38f, 3e38f, 3e38f}, {1, 1, 1}, 0, {}, ""}).ok());
-  EXPECT_FALSE(index.Add({{0.8f, 0.8f, 0.8f}, {1, 1, 1}, 0, {}, ""}).ok());  // norm 1.39
-  EXPECT_FALSE(index.Add({{1, 0, 0}, {1, 3, 1}, 0, {}, ""}).ok());          // variance > 2
-  EXPECT_FALSE(index.Add({{1e-4f, 0, 0}, {1, 1, 1}, 0, {}, ""}).ok());      // norm < 1e-3
-  EXPECT_TRUE(index.Add({{0.6f, 0.8f, 0}, {2, 0, 1}, 0, {}, ""}).ok());     // at the bounds
+  EXPECT_FALSE(index.Add({{3e38f, 3e38f, 3e38f}, {1, 1, 1}, 0, {}, "", ""}).ok());
+  EXPECT_FALSE(index.Add({{0.8f, 0.8f, 0.8f}, {1, 1, 1}, 0, {}, "", ""}).ok());  // norm 1.39
+  EXPECT_FALSE(index.Add({{1, 0, 0}, {1, 3, 1}, 0, {}, "", ""}).ok());          // variance > 2
+  EXPECT_FALSE(index.Add({{1e-4f, 0, 0}, {1, 1, 1}, 0, {}, "", ""}).ok());      // norm < 1e-3
+  EXPECT_TRUE(index.Add({{0.6f, 0.8f, 0}, {2, 0, 1}, 0, {}, "", ""}).ok());     // at the bounds
   const float huge[] = {1e18f, 0, 0}, unit[] = {1, 1, 1};
   EXPECT_EQ(index.Search(huge, unit).status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(index.Search(unit, unit).status().code(), absl::StatusCode::kInvalidArgument);
@@ -98,7 +99,7 @@ TEST(RouteIndex, RejectsBadPlacesAndQueries) {
   EXPECT_GT((*extreme)[0].kl, 1e5f);
   index = RouteIndex(3);
   // AddBatch is all-or-none.
-  EXPECT_FALSE(index.AddBatch({{{1, 0, 0}, {1, 1, 1}, 0, {}, ""}, {{1, 0}, {1}, 0, {}, ""}}).ok());
+  EXPECT_FALSE(index.AddBatch({{{1, 0, 0}, {1, 1, 1}, 0, {}, "", ""}, {{1, 0}, {1}, 0, {}, "", ""}}).ok());
   EXPECT_EQ(index.size(), 0u);
   const float q[] = {1, 0, 0}, v[] = {1, 1, 1};
   auto empty = index.Search(q, v);
@@ -141,6 +142,72 @@ TEST(RouteIndex, SerializeRoundTripAndCorruptionDetected) {
   ASSERT_TRUE(loaded.ok()) << loaded.status();
   EXPECT_EQ(loaded->size(), 20u);
   EXPECT_FALSE(RouteIndex::Load(path + ".missing").ok());
+}
+
+TEST(RouteIndex, ScanContextsTravelWithTheirPlaces) {
+  std::mt19937 rng(5);
+  RouteIndex index(8);
+  for (int i = 0; i < 4; ++i) {
+    Place p = MakePlace(8, &rng, i);
+    if (i != 2) p.scan_context = std::string(100 + i, static_cast<char>('a' + i));  // 2: none
+    ASSERT_TRUE(index.Add(std::move(p)).ok());
+  }
+  Place huge = MakePlace(8, &rng, 9);
+  huge.scan_context.assign(kMaxScanContextBytes + 1, 'x');
+  const absl::Status refused = index.Add(huge);
+  EXPECT_EQ(refused.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.message().find("scan_context of 65537 bytes"), std::string::npos)
+      << refused.message();
+  EXPECT_EQ(index.size(), 4u);
+
+  auto back = RouteIndex::Deserialize(index.Serialize());
+  ASSERT_TRUE(back.ok()) << back.status();
+  std::vector<std::string> got;
+  ASSERT_TRUE(back->ScanContexts({3, 2, 0}, &got).ok());
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[0], std::string(103, 'd'));
+  EXPECT_EQ(got[1], "");
+  EXPECT_EQ(got[2], std::string(100, 'a'));
+  EXPECT_EQ(back->GetPlace(1)->scan_context, std::string(101, 'b'));
+  EXPECT_EQ(back->GetPlaceInfo(1)->scan_context, std::string(101, 'b'));
+  EXPECT_EQ(back->ScanContexts({4}, &got).code(), absl::StatusCode::kOutOfRange);
+}
+
+// A version-2 image (before descriptors), written field by field as that version did:
+// it still loads, its places without descriptors.
+TEST(RouteIndex, VersionTwoImagesStillLoad) {
+  std::mt19937 rng(6);
+  std::vector<Place> places = {MakePlace(4, &rng, 1), MakePlace(4, &rng, 2)};
+  ByteWriter w;
+  const char magic[8] = {'R', 'P', 'R', 'O', 'U', 'T', 'E', '1'};
+  w.Bytes(magic, sizeof(magic));
+  w.Put(uint32_t{2});
+  w.Put(uint32_t{4});
+  w.Put(uint64_t{places.size()});
+  w.Put(uint32_t{4});
+  w.Put(uint8_t{0});  // float variances
+  w.String("");       // no projection
+  for (const Place& p : places) {
+    w.Put(p.timestamp_us);
+    w.Put(p.pose.x);
+    w.Put(p.pose.y);
+    w.Put(p.pose.yaw);
+    w.String(p.run);
+    w.Put(1.0f);  // norm: MakePlace's means are unit vectors
+    w.Floats(p.mean);
+    w.Floats(p.variance);
+  }
+  w.Put(uint8_t{0});  // flat
+  for (int k = 0; k < 5; ++k) w.Put(int32_t{0});
+  w.String("");
+  auto index = RouteIndex::Deserialize(w.Finish());
+  ASSERT_TRUE(index.ok()) << index.status();
+  ASSERT_EQ(index->size(), 2u);
+  EXPECT_EQ(index->GetPlace(1)->run, places[1].run);
+  EXPECT_EQ(index->GetPlace(1)->scan_context, "");
+  auto found = index->Search(places[1].mean.data(), places[1].variance.data());
+  ASSERT_TRUE(found.ok());
+  EXPECT_EQ(found->front().place_id, 1);
 }
 
 TEST(RouteIndex, ConcurrentSearchesWhileAdding) {

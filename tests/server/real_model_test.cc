@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <optional>
 #include <thread>
@@ -149,7 +150,9 @@ TEST(RealModelTest, EmbedsPreparedScansAlikeAndLocalizes) {
     EXPECT_EQ(answer.candidates(0).timestamp_us(), scans[i].timestamp_us);
   }
 
-  // Raw scans: embedded in the server with fresh dropout masks, ranked by KL.
+  // Raw scans: embedded in the server with fresh dropout masks, ranked by KL; the
+  // nearest places are then re-ranked with Scan Context, KL · exp(W · sc), and the rest
+  // follow in KL order.
   ASSERT_TRUE(Upload(*map, scans).ok());
   v1::LocalizeRequest localize;
   localize.set_route_id("sim");
@@ -158,9 +161,23 @@ TEST(RealModelTest, EmbedsPreparedScansAlikeAndLocalizes) {
   v1::LocalizeResponse answer;
   ASSERT_TRUE(map->LocalizeScan(Context().get(), localize, &answer).ok());
   ASSERT_EQ(answer.candidates_size(), 12);
-  for (int r = 1; r < 12; ++r) {
+  const ScanContextRerank rerank = ServerOptions().scan_context_rerank;
+  ASSERT_EQ(rerank.candidates, 10);
+  auto reranked = [&](int r) {
+    const v1::Candidate& c = answer.candidates(r);
+    return c.kl_divergence() * std::exp(rerank.weight * c.scan_context_distance());
+  };
+  for (int r = 0; r < 12; ++r) {
+    EXPECT_EQ(answer.candidates(r).scan_context_compared(), r < rerank.candidates) << r;
+  }
+  for (int r = 1; r < rerank.candidates; ++r) {
+    EXPECT_LE(reranked(r - 1), reranked(r) * (1 + 1e-5)) << r;
+  }
+  for (int r = rerank.candidates + 1; r < 12; ++r) {
     EXPECT_LE(answer.candidates(r - 1).kl_divergence(), answer.candidates(r).kl_divergence());
   }
+  EXPECT_EQ(answer.candidates(0).place_index(), 5u);  // the scan itself
+  EXPECT_NEAR(answer.candidates(0).scan_context_distance(), 0.0, 1e-6);
   EXPECT_GT(answer.query_uncertainty(), 0.0);  // MC dropout spreads the family
   (*server)->Shutdown();
 }

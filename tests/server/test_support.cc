@@ -108,6 +108,7 @@ std::unique_ptr<TestServer> TestServer::Start(const TestServerOptions& options) 
   o.tokens_file = options.tokens_file;
   o.batching = options.batching;
   o.metrics_address = options.metrics_address;
+  o.scan_context_rerank = options.scan_context_rerank;
   o.calibration_exclusion_us = options.calibration_exclusion_us;
   o.default_thresholds = options.thresholds;
   auto server = StartServer(std::move(o));

@@ -53,6 +53,7 @@ struct TestServerOptions {
   std::string metrics_address;
   int64_t calibration_exclusion_us = 2'500'000;
   DefaultThresholds thresholds;
+  ScanContextRerank scan_context_rerank = ServerOptions().scan_context_rerank;
 };
 
 // An in-process server plus stubs to it.

@@ -1,0 +1,84 @@
+#include "server/scan_context_descriptor.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "lib/radar/cartesian.h"
+
+namespace radarplace::server {
+
+double ScanContextRangeM(int width, double metres_per_pixel) {
+  radar::CartesianGeometry geometry;
+  geometry.width = width;
+  geometry.metres_per_pixel = metres_per_pixel;
+  return geometry.HalfExtentM() * std::sqrt(2.0);
+}
+
+absl::StatusOr<v1::ScanContextDescriptor> DescribePolarScan(const v1::PolarScan& scan,
+                                                            double max_range_m) {
+  const int azimuths = static_cast<int>(scan.num_azimuths());
+  const int bins = static_cast<int>(scan.num_bins());
+  const std::string& power = scan.power();
+  if (power.size() != static_cast<size_t>(azimuths) * static_cast<size_t>(bins)) {
+    return absl::InvalidArgumentError(absl::StrCat("power: expected ", azimuths, " × ", bins,
+                                                   " bytes, got ", power.size()));
+  }
+  const auto* bytes = reinterpret_cast<const uint8_t*>(power.data());
+  std::string cleared;  // a copy only when some row is flagged invalid
+  if (static_cast<int>(scan.valid().size()) == azimuths) {
+    for (int a = 0; a < azimuths; ++a) {
+      if (scan.valid()[a] != 0) continue;
+      if (cleared.empty()) cleared = power;
+      std::fill(cleared.begin() + static_cast<size_t>(a) * bins,
+                cleared.begin() + static_cast<size_t>(a + 1) * bins, '\0');
+    }
+    if (!cleared.empty()) bytes = reinterpret_cast<const uint8_t*>(cleared.data());
+  }
+  baseline::ScanContextOptions options;
+  options.rings = kScanContextRings;
+  options.sectors = kScanContextSectors;
+  options.max_range_m = max_range_m;
+  auto sc = baseline::MakeScanContext(
+      baseline::PolarPower{bytes, azimuths, bins, scan.range_resolution_m()}, options);
+  if (!sc.ok()) return sc.status();
+  v1::ScanContextDescriptor out;
+  out.set_rings(kScanContextRings);
+  out.set_sectors(kScanContextSectors);
+  out.set_max_range_m(max_range_m);
+  out.set_cells(baseline::ScanContextCellBytes(*sc));
+  return out;
+}
+
+absl::Status CheckScanContext(const v1::ScanContextDescriptor& d, const std::string& field) {
+  if (d.rings() < 1 || d.rings() > 1024 || d.sectors() < 1 || d.sectors() > 1024) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ".rings/sectors: expected 1..1024, got ",
+                                                   d.rings(), " × ", d.sectors()));
+  }
+  if (static_cast<size_t>(d.rings()) * d.sectors() > kMaxScanContextCells) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ".rings/sectors: ", d.rings(), " × ",
+                                                   d.sectors(), " cells, at most ",
+                                                   kMaxScanContextCells));
+  }
+  if (d.cells().size() != static_cast<size_t>(d.rings()) * d.sectors()) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ".cells: expected ", d.rings(), " × ",
+                                                   d.sectors(), " bytes, got ", d.cells().size()));
+  }
+  if (!std::isfinite(d.max_range_m()) || !(d.max_range_m() > 0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".max_range_m: expected metres > 0, got ", d.max_range_m()));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<baseline::ScanContext> DecodeScanContext(const v1::ScanContextDescriptor& d) {
+  return baseline::ScanContextFromCellBytes(static_cast<int>(d.rings()),
+                                            static_cast<int>(d.sectors()), d.cells());
+}
+
+bool ComparableScanContexts(const v1::ScanContextDescriptor& a,
+                            const v1::ScanContextDescriptor& b) {
+  return a.rings() == b.rings() && a.sectors() == b.sectors() &&
+         std::abs(a.max_range_m() - b.max_range_m()) <= 1e-6 * std::max(1.0, a.max_range_m());
+}
+
+}  // namespace radarplace::server
