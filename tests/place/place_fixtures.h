@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "lib/place/byte_image.h"
 #include "lib/place/route_index.h"
 
 namespace radarplace::place {
@@ -35,6 +36,24 @@ inline Place Revisit(const Place& p, float noise, std::mt19937* rng) {
   for (float& v : q.mean) nn += std::pow(v += g(*rng), 2);
   for (float& v : q.mean) v /= std::sqrt(nn);
   return q;
+}
+
+// Hand-written images of earlier route-index versions, for tests that they still load:
+// magic, version, dim and count, as every version starts ...
+inline void PutOldImageStart(ByteWriter* w, uint32_t version, uint32_t dim, uint64_t count) {
+  const char magic[8] = {'R', 'P', 'R', 'O', 'U', 'T', 'E', '1'};
+  w->Bytes(magic, sizeof(magic));
+  w->Put(version);
+  w->Put(dim);
+  w->Put(count);
+}
+// ... and a place's timestamp, pose and run, as every version writes them first.
+inline void PutOldPlaceInfo(ByteWriter* w, const Place& p) {
+  w->Put(p.timestamp_us);
+  w->Put(p.pose.x);
+  w->Put(p.pose.y);
+  w->Put(p.pose.yaw);
+  w->String(p.run);
 }
 
 }  // namespace radarplace::place

@@ -5,7 +5,6 @@
 #include <thread>
 
 #include "gtest/gtest.h"
-#include "lib/place/byte_image.h"
 #include "tests/common/scratch_dir.h"
 #include "tests/place/place_fixtures.h"
 
@@ -179,20 +178,12 @@ TEST(RouteIndex, VersionTwoImagesStillLoad) {
   std::mt19937 rng(6);
   std::vector<Place> places = {MakePlace(4, &rng, 1), MakePlace(4, &rng, 2)};
   ByteWriter w;
-  const char magic[8] = {'R', 'P', 'R', 'O', 'U', 'T', 'E', '1'};
-  w.Bytes(magic, sizeof(magic));
-  w.Put(uint32_t{2});
-  w.Put(uint32_t{4});
-  w.Put(uint64_t{places.size()});
-  w.Put(uint32_t{4});
-  w.Put(uint8_t{0});  // float variances
-  w.String("");       // no projection
+  PutOldImageStart(&w, 2, 4, places.size());
+  w.Put(uint32_t{4});  // stored dim
+  w.Put(uint8_t{0});   // float variances
+  w.String("");        // no projection
   for (const Place& p : places) {
-    w.Put(p.timestamp_us);
-    w.Put(p.pose.x);
-    w.Put(p.pose.y);
-    w.Put(p.pose.yaw);
-    w.String(p.run);
+    PutOldPlaceInfo(&w, p);
     w.Put(1.0f);  // norm: MakePlace's means are unit vectors
     w.Floats(p.mean);
     w.Floats(p.variance);

@@ -125,17 +125,9 @@ TEST(SearchStructure, ReadsVersionOneImages) {
   // The first image format: exact families, flat search, no structure section.
   const auto places = Places(20, 10);
   ByteWriter w;
-  const char magic[8] = {'R', 'P', 'R', 'O', 'U', 'T', 'E', '1'};
-  w.Bytes(magic, 8);
-  w.Put(uint32_t{1});
-  w.Put(uint32_t{kDim});
-  w.Put(uint64_t{places.size()});
+  PutOldImageStart(&w, 1, kDim, places.size());
   for (const Place& p : places) {
-    w.Put(p.timestamp_us);
-    w.Put(p.pose.x);
-    w.Put(p.pose.y);
-    w.Put(p.pose.yaw);
-    w.String(p.run);
+    PutOldPlaceInfo(&w, p);
     w.Floats(p.mean);
     w.Floats(p.variance);
   }
