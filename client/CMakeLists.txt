@@ -4,7 +4,7 @@ radarplace_library(radarplace_client
   SOURCES connection.cc shard_map.cc scan_preparation.cc localize_session.cc
           radarplace_client.cc foray_places.cc latency_recorder.cc recall_summary.cc
           load_test.cc process_usage.cc
-  DEPS PUBLIC radarplace_proto radarplace_radar absl::status absl::statusor absl::strings
+  DEPS PUBLIC radarplace_proto radarplace_radar radarplace_baseline absl::status absl::statusor absl::strings
               absl::str_format
        PRIVATE nlohmann_json::nlohmann_json)
 

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "lib/baseline/scan_context.h"
 #include "lib/radar/cartesian.h"
 
 namespace radarplace::client {
@@ -96,6 +97,21 @@ absl::StatusOr<v1::Scan> ScanPreparer::Prepare(const radar::PolarScan& scan) con
       for (size_t i = 0; i < image.size(); ++i) {
         const float v = std::clamp(image[i], 0.0f, 1.0f);
         (*pixels)[i] = static_cast<char>(static_cast<uint8_t>(std::lround(v * 255.0f)));
+      }
+      // The polar scan's Scan Context, which the image no longer holds, for the map
+      // service's re-ranking; a scan too coarse for it goes without.
+      const baseline::ScanContextOptions sc_options =
+          baseline::ServiceScanContextOptions(w, model_.metres_per_pixel());
+      auto sc = baseline::MakeScanContext(
+          baseline::PolarPower{scan.power.data(), scan.num_azimuths(), scan.num_bins,
+                               scan.range_resolution_m, scan.valid.data()},
+          sc_options);
+      if (sc.ok()) {
+        v1::ScanContextDescriptor* d = cart->mutable_scan_context();
+        d->set_rings(static_cast<uint32_t>(sc_options.rings));
+        d->set_sectors(static_cast<uint32_t>(sc_options.sectors));
+        d->set_max_range_m(sc_options.max_range_m);
+        d->set_cells(baseline::ScanContextCellBytes(*sc));
       }
       return out;
     }

@@ -4,7 +4,9 @@
 //   kCropped    the polar sweep cut to ModelInfo.bins_needed (the bins the model's
 //               Cartesian conversion reads; beyond them nothing is sampled);
 //   kCartesian  the model's W×W input image, 8-bit (W=128: 16 kB), converted here
-//               exactly as the server would (lib/radar PolarToCartesian).
+//               exactly as the server would (lib/radar PolarToCartesian), with the
+//               scan's Scan Context descriptor (4.8 kB) for the map service's
+//               re-ranking, which the image alone cannot give.
 // kCropped and kCartesian give the same embedding as kPolar up to the uint8
 // quantisation of the Cartesian pixels.
 //

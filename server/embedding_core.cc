@@ -31,7 +31,8 @@ EmbeddingCore::EmbeddingCore(std::shared_ptr<model::Embedder> embedder,
       max_scans_per_request_(max_scans_per_request),
       batcher_(std::make_unique<EmbedBatcher>(embedder_, batching, metrics)) {
   info_ = ToProto(embedder_->info(), decoder_.BinsNeeded(radar::kOxfordRangeResolutionM));
-  scan_context_range_m_ = ScanContextRangeM(embedder_->info().width, embedder_->info().metres_per_pixel);
+  scan_context_ = baseline::ServiceScanContextOptions(embedder_->info().width,
+                                                      embedder_->info().metres_per_pixel);
   info_.set_max_scans_per_request(static_cast<uint32_t>(std::max(0, max_scans_per_request)));
   info_.set_max_message_bytes(static_cast<uint64_t>(std::max<int64_t>(0, max_message_bytes)));
 }
@@ -68,6 +69,11 @@ absl::StatusOr<v1::EmbedResponse> EmbeddingCore::Embed(const v1::EmbedRequest& r
     float* as_driven = images.data() + pixels * i * v_count;
     absl::Status s = decoder_.Decode(request.scans(i), absl::StrCat("scans[", i, "]"), as_driven);
     if (!s.ok()) return s;
+    if (request.scans(i).cartesian().has_scan_context()) {
+      s = CheckScanContext(request.scans(i).cartesian().scan_context(),
+                           absl::StrCat("scans[", i, "].cartesian.scan_context"));
+      if (!s.ok()) return s;
+    }
     radar::RenderQueryViews(as_driven, w, views, as_driven);
   }
   model::EmbedOptions options;
@@ -89,12 +95,17 @@ absl::StatusOr<v1::EmbedResponse> EmbeddingCore::Embed(const v1::EmbedRequest& r
     e->set_timestamp_us(ScanDecoder::Timestamp(request.scans(i)));
     e->set_quarter_turns(static_cast<uint32_t>(view.quarter_turns));
     e->set_lateral_offset_m(view.lateral_offset_m);
-    if (k % v_count == 0 && request.scans(i).has_polar()) {
-      // Decode accepted the scan's shape; the descriptor goes on the as-driven family. A
-      // scan too coarse for it (under 120 azimuths or 40 bins in range) goes without, and
-      // is then not re-ranked.
-      auto sc = DescribePolarScan(request.scans(i).polar(), scan_context_range_m_);
-      if (sc.ok()) *e->mutable_scan_context() = std::move(*sc);
+    if (k % v_count == 0) {
+      // The descriptor goes on the as-driven family: made from a polar scan whose shape
+      // Decode accepted (one too coarse for it, under 120 azimuths or 40 bins in range,
+      // goes without and is then not re-ranked), or passed on from an image.
+      const v1::Scan& scan = request.scans(i);
+      if (scan.has_polar()) {
+        auto sc = DescribePolarScan(scan.polar(), scan_context_);
+        if (sc.ok()) *e->mutable_scan_context() = std::move(*sc);
+      } else if (scan.cartesian().has_scan_context()) {
+        *e->mutable_scan_context() = scan.cartesian().scan_context();
+      }
     }
   }
   return response;

@@ -9,6 +9,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
+#include "lib/baseline/scan_context.h"
 #include "lib/model/embedder.h"
 #include "radarplace/v1/embedding.pb.h"
 #include "server/embed_batcher.h"
@@ -36,7 +37,7 @@ class EmbeddingCore {
   std::shared_ptr<model::Embedder> embedder_;
   v1::ModelInfo info_;
   ScanDecoder decoder_;
-  double scan_context_range_m_ = 0;  // ScanContextRangeM of the model's image
+  baseline::ScanContextOptions scan_context_;  // the model's (ServiceScanContextOptions)
   int max_scans_per_request_;
   std::unique_ptr<EmbedBatcher> batcher_;
 };

@@ -3,48 +3,31 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
-#include "lib/radar/cartesian.h"
 
 namespace radarplace::server {
 
-double ScanContextRangeM(int width, double metres_per_pixel) {
-  radar::CartesianGeometry geometry;
-  geometry.width = width;
-  geometry.metres_per_pixel = metres_per_pixel;
-  return geometry.HalfExtentM() * std::sqrt(2.0);
-}
-
-absl::StatusOr<v1::ScanContextDescriptor> DescribePolarScan(const v1::PolarScan& scan,
-                                                            double max_range_m) {
+absl::StatusOr<v1::ScanContextDescriptor> DescribePolarScan(
+    const v1::PolarScan& scan, const baseline::ScanContextOptions& options) {
   const int azimuths = static_cast<int>(scan.num_azimuths());
   const int bins = static_cast<int>(scan.num_bins());
-  const std::string& power = scan.power();
-  if (power.size() != static_cast<size_t>(azimuths) * static_cast<size_t>(bins)) {
+  if (scan.power().size() != static_cast<size_t>(azimuths) * static_cast<size_t>(bins)) {
     return absl::InvalidArgumentError(absl::StrCat("power: expected ", azimuths, " × ", bins,
-                                                   " bytes, got ", power.size()));
+                                                   " bytes, got ", scan.power().size()));
   }
-  const auto* bytes = reinterpret_cast<const uint8_t*>(power.data());
-  std::string cleared;  // a copy only when some row is flagged invalid
+  baseline::PolarPower grid;
+  grid.power = reinterpret_cast<const uint8_t*>(scan.power().data());
+  grid.azimuths = azimuths;
+  grid.bins = bins;
+  grid.range_resolution_m = scan.range_resolution_m();
   if (static_cast<int>(scan.valid().size()) == azimuths) {
-    for (int a = 0; a < azimuths; ++a) {
-      if (scan.valid()[a] != 0) continue;
-      if (cleared.empty()) cleared = power;
-      std::fill(cleared.begin() + static_cast<size_t>(a) * bins,
-                cleared.begin() + static_cast<size_t>(a + 1) * bins, '\0');
-    }
-    if (!cleared.empty()) bytes = reinterpret_cast<const uint8_t*>(cleared.data());
+    grid.valid = reinterpret_cast<const uint8_t*>(scan.valid().data());
   }
-  baseline::ScanContextOptions options;
-  options.rings = kScanContextRings;
-  options.sectors = kScanContextSectors;
-  options.max_range_m = max_range_m;
-  auto sc = baseline::MakeScanContext(
-      baseline::PolarPower{bytes, azimuths, bins, scan.range_resolution_m()}, options);
+  auto sc = baseline::MakeScanContext(grid, options);
   if (!sc.ok()) return sc.status();
   v1::ScanContextDescriptor out;
-  out.set_rings(kScanContextRings);
-  out.set_sectors(kScanContextSectors);
-  out.set_max_range_m(max_range_m);
+  out.set_rings(static_cast<uint32_t>(options.rings));
+  out.set_sectors(static_cast<uint32_t>(options.sectors));
+  out.set_max_range_m(options.max_range_m);
   out.set_cells(baseline::ScanContextCellBytes(*sc));
   return out;
 }

@@ -17,24 +17,19 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "lib/baseline/scan_context.h"
-#include "radarplace/v1/embedding.pb.h"
 #include "radarplace/v1/scan.pb.h"
 
 namespace radarplace::server {
 
-inline constexpr int kScanContextRings = 40;
-inline constexpr int kScanContextSectors = 120;
 // What a place may store (place::kMaxScanContextBytes, less the descriptor's own fields).
 inline constexpr size_t kMaxScanContextCells = 60000;
 
-// The range the services describe to: the corner radius of the model's W × W image.
-double ScanContextRangeM(int width, double metres_per_pixel);
-
-// The descriptor of a polar scan whose shape ScanDecoder has accepted. Rows flagged
-// invalid count as rows without returns, as the network sees them. Errors: a scan
-// with fewer azimuths than sectors or bins than rings inside the range.
-absl::StatusOr<v1::ScanContextDescriptor> DescribePolarScan(const v1::PolarScan& scan,
-                                                            double max_range_m);
+// The descriptor of a polar scan whose shape ScanDecoder has accepted, made with
+// `options` (baseline::ServiceScanContextOptions of the model). Rows flagged invalid
+// count as rows without returns, as the network sees them. Errors: a scan with fewer
+// azimuths than sectors or bins than rings inside the range.
+absl::StatusOr<v1::ScanContextDescriptor> DescribePolarScan(
+    const v1::PolarScan& scan, const baseline::ScanContextOptions& options);
 
 // A descriptor that came with a family (an upload or a query): rings and sectors
 // 1..1024 and at most kMaxScanContextCells cells, cells rings × sectors bytes, a finite

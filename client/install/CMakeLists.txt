@@ -1,5 +1,6 @@
 # The installable client: `cmake --install build --component client` puts one shared
-# library (libradarplace_client: the client, the wire messages and lib/radar), the
+# library (libradarplace_client: the client, the wire messages, lib/radar and the Scan
+# Context of lib/baseline), the
 # headers it exposes, radarplace-client, a CMake package (find_package(radarplace_client)
 # -> radarplace::client) and radarplace_client.pc under the prefix.
 #
@@ -14,7 +15,8 @@ include(CMakePackageConfigHelpers)
 # so their objects link straight into the shared one without a second compilation.
 add_library(radarplace_client_shared SHARED
   $<TARGET_OBJECTS:radarplace_client> $<TARGET_OBJECTS:radarplace_proto>
-  $<TARGET_OBJECTS:radarplace_radar> $<TARGET_OBJECTS:radarplace_common>)
+  $<TARGET_OBJECTS:radarplace_radar> $<TARGET_OBJECTS:radarplace_baseline>
+  $<TARGET_OBJECTS:radarplace_common>)
 set_target_properties(radarplace_client_shared PROPERTIES
   OUTPUT_NAME radarplace_client
   EXPORT_NAME client

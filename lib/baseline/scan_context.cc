@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "lib/radar/cartesian.h"
 
 namespace radarplace::baseline {
 
@@ -83,6 +84,7 @@ absl::StatusOr<ScanContext> MakeScanContext(const PolarPower& scan,
   for (int a = 0; a < A; ++a) {
     const int s = static_cast<int>(int64_t(a) * S / A);
     ++rows[s];
+    if (scan.valid != nullptr && scan.valid[a] == 0) continue;  // no returns
     const uint8_t* row = scan.power + static_cast<size_t>(a) * scan.bins;
     for (int r = 0; r < R; ++r) {
       uint32_t ring_sum = 0;  // ≤ 255 × bins per ring: no overflow below 16 M bins
@@ -100,6 +102,17 @@ absl::StatusOr<ScanContext> MakeScanContext(const PolarPower& scan,
   }
   DeriveFromCells(&sc);
   return sc;
+}
+
+ScanContextOptions ServiceScanContextOptions(int width, double metres_per_pixel) {
+  radar::CartesianGeometry geometry;
+  geometry.width = width;
+  geometry.metres_per_pixel = metres_per_pixel;
+  ScanContextOptions options;
+  options.rings = 40;
+  options.sectors = 120;
+  options.max_range_m = geometry.HalfExtentM() * std::sqrt(2.0);
+  return options;
 }
 
 std::string ScanContextCellBytes(const ScanContext& sc) {

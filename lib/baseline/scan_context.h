@@ -61,11 +61,20 @@ struct PolarPower {
   int azimuths = 0;
   int bins = 0;
   double range_resolution_m = 0;
+  // Per-row flags as the wire has them: 0 = an invalid row, described as a row without
+  // returns (as the network sees it). Null: every row valid.
+  const uint8_t* valid = nullptr;
 };
 // The same descriptor from a bare grid. Errors: an empty grid, rings/sectors < 1, or
 // fewer azimuths than sectors / bins than rings inside max_range_m.
 absl::StatusOr<ScanContext> MakeScanContext(const PolarPower& scan,
                                             const ScanContextOptions& options = {});
+
+// The descriptor the services re-rank with (server/scan_context_descriptor.h): 40 × 120
+// cells over the returns out to the corner of the model's W × W image at
+// `metres_per_pixel`, so a scan cropped to the bins that image reads describes exactly
+// as the whole one. The client makes it on board for scans it sends as images.
+ScanContextOptions ServiceScanContextOptions(int width, double metres_per_pixel);
 
 // The stored form: one byte per cell, round(255 · cell), ring-major. Cells are mean
 // power / 255, so the byte is the cell's mean power to the nearest unit; the aligned

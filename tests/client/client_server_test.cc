@@ -90,9 +90,9 @@ TEST(ClientServerTest, UploadsThenLocalizesAStreamInOrder) {
   EXPECT_EQ(recall.rev.eligible, 0u);
 }
 
-// With Scan Context re-ranking off, all three preparations find the same places; with
-// it on (the default), polar and cropped scans still do (their descriptors are identical),
-// while Cartesian images carry none and are ranked by the families alone.
+// All three preparations find the same places, with Scan Context re-ranking off and on
+// (the default): cropped scans describe as whole ones, and Cartesian images carry the
+// descriptor the client made from the polar scan before converting it.
 void CheckPreparations(bool rerank) {
   ServerSpec spec;
   if (!rerank) spec.scan_context_rerank = 0;
@@ -126,10 +126,8 @@ void CheckPreparations(bool rerank) {
     EXPECT_EQ(best[0], best[1]) << "scan " << k;  // cropping drops only unread bins
     EXPECT_EQ(compared[0], rerank) << "scan " << k;
     EXPECT_EQ(compared[1], rerank) << "scan " << k;
-    EXPECT_FALSE(compared[2]) << "scan " << k;
-    if (!rerank) {
-      EXPECT_EQ(best[0], best[2]) << "scan " << k;  // 8-bit images: same match
-    }
+    EXPECT_EQ(compared[2], rerank) << "scan " << k;
+    EXPECT_EQ(best[0], best[2]) << "scan " << k;  // 8-bit images: same match
   }
   EXPECT_LT(bytes[1], bytes[0]);
   EXPECT_LT(bytes[2] * 10, bytes[1]);
@@ -138,6 +136,30 @@ void CheckPreparations(bool rerank) {
 TEST(ClientServerTest, PreparedScansMatchLikeWholeScansWithFewerBytes) {
   CheckPreparations(/*rerank=*/false);
   CheckPreparations(/*rerank=*/true);
+}
+
+// The descriptor a Cartesian image carries is the one the embedding service makes from
+// the same scan sent polar, cropped or whole.
+TEST(ClientServerTest, CartesianImagesCarryThePolarScansDescriptor) {
+  auto server = StartTestServer();
+  auto client = ClientFor({server->target()}, kOperatorToken);
+  auto info = client->GetModelInfo();
+  ASSERT_TRUE(info.ok());
+  auto query = radar::Foray::Open(World().query);
+  ASSERT_TRUE(query.ok());
+  auto scan = query->ReadScan(3);
+  ASSERT_TRUE(scan.ok());
+  for (Preparation polar : {Preparation::kPolar, Preparation::kCropped}) {
+    auto embedded = client->Embed({*ScanPreparer(polar, *info).Prepare(*scan)});
+    ASSERT_TRUE(embedded.ok()) << embedded.status();
+    ASSERT_FALSE(embedded->empty());
+    ASSERT_TRUE(embedded->front().has_scan_context());
+    const auto image = ScanPreparer(Preparation::kCartesian, *info).Prepare(*scan);
+    ASSERT_TRUE(image.ok() && image->cartesian().has_scan_context());
+    EXPECT_EQ(image->cartesian().scan_context().SerializeAsString(),
+              embedded->front().scan_context().SerializeAsString())
+        << PreparationName(polar);
+  }
 }
 
 TEST(ClientServerTest, EmbedSplitsScansIntoRequestsAndKeepsTheirOrder) {

@@ -22,7 +22,7 @@ queries = len([l for l in open(os.path.join(out, "world", "query", "radar.timest
 assert s["localized"] == queries == s["scans"], (s["localized"], queries)
 assert s["stream"] and s["prepare"] == "cartesian", s
 assert 0.0 <= s["recall_at_1"]["all"] <= 1.0 and s["eligible"]["all"] > 0, s
-assert s["bytes_per_scan"]["sent"] < 20000, s  # 128x128 8-bit image, not a polar sweep
+assert s["bytes_per_scan"]["sent"] < 30000, s  # 128x128 8-bit image + Scan Context, not a polar sweep
 rows = open(os.path.join(out, "matches.csv")).read().splitlines()
 assert len(rows) == queries + 1, len(rows)
 assert os.path.exists(os.path.join(out, "model", "model.json"))

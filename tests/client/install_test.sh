@@ -128,13 +128,14 @@ index=2
   >"$WORK/vehicle.txt" 2>&1 || { cat "$WORK/vehicle.txt"; fail "the example failed against the server"; }
 cat "$WORK/vehicle.txt"
 # The server answered this scan (its timestamp, echoed), from this route's teach run, with
-# a place the route has, as a Cartesian image (a few kB, not a polar sweep).
+# a place the route has, as a Cartesian image (16 kB and its 4.8 kB Scan Context, not a
+# polar sweep).
 timestamp=$(awk -v n=$((index + 1)) 'NR == n { print $1 }' "$FIXTURE/sim/query/radar.timestamps")
 places=$(grep -c . "$FIXTURE/sim/map/radar.timestamps")
 grep -qE "^scan $index at $timestamp us, sent [0-9]+ bytes \(cartesian\) to $TARGET" "$WORK/vehicle.txt" ||
   fail "the answer is not for scan $index ($timestamp)"
 sent=$(sed -nE 's/.* sent ([0-9]+) bytes.*/\1/p' "$WORK/vehicle.txt")
-[ "$sent" -lt 20000 ] || fail "sent $sent bytes: not a prepared Cartesian image"
+[ "$sent" -lt 30000 ] || fail "sent $sent bytes: not a prepared Cartesian image"
 place=$(sed -nE 's/^route vehicle-test: place ([0-9]+) of run map .*/\1/p' "$WORK/vehicle.txt")
 [ -n "$place" ] && [ "$place" -lt "$places" ] || fail "no place of route vehicle-test (of $places) in the answer"
 echo "install_test: ok (prefix $PREFIX, $(wc -l <"$WORK/files.txt") files)"

@@ -37,8 +37,15 @@ v1::PolarScan Scene(uint32_t seed, int roll = 0, int bins = 400) {
   return scan;
 }
 
+// The services' descriptor shape, to 80 m.
+baseline::ScanContextOptions To80m() {
+  baseline::ScanContextOptions o = baseline::ServiceScanContextOptions(64, 2.0);
+  o.max_range_m = 80.0;
+  return o;
+}
+
 v1::ScanContextDescriptor Describe(const v1::PolarScan& scan) {
-  auto d = DescribePolarScan(scan, 80.0);
+  auto d = DescribePolarScan(scan, To80m());
   EXPECT_TRUE(d.ok()) << d.status();
   return *d;
 }
@@ -95,7 +102,7 @@ TEST(ScanContextDescriptorTest, ChecksNameTheFieldAndWhatIsWrong) {
   EXPECT_NE(CheckScanContext(bad_range, "q").message().find("q.max_range_m"), std::string::npos);
   // Too coarse a scan has no descriptor (and is then not re-ranked).
   v1::PolarScan coarse = MakePolarScan(0, 1);  // 64 azimuths
-  EXPECT_FALSE(DescribePolarScan(coarse, 80.0).ok());
+  EXPECT_FALSE(DescribePolarScan(coarse, To80m()).ok());
 }
 
 TEST(ScanContextDescriptorTest, StoredBytesKeepTheDistance) {
