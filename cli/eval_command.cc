@@ -18,6 +18,7 @@
 #include "absl/strings/numbers.h"
 #include "cli/command.h"
 #include "cli/experiment_inputs.h"
+#include "lib/baseline/scan_context.h"
 #include "lib/common/arg_parser.h"
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
@@ -278,8 +279,10 @@ int RunEval(const std::vector<std::string>& args) {
   }
   if (!result.ok()) return Fail(result.status());
   if (rerank.candidates > 0) {
-    rerank.descriptor.max_range_m =
-        rerank_range ? *rerank_range : model_geometry.HalfExtentM() * std::sqrt(2.0);
+    // The services' descriptor for this model, unless told another range.
+    rerank.descriptor = baseline::ServiceScanContextOptions(model_geometry.width,
+                                                            model_geometry.metres_per_pixel);
+    if (rerank_range) rerank.descriptor.max_range_m = *rerank_range;
     if (auto s = eval::RerankWithScanContext(*map, *query, rerank, options, &*result, !quiet);
         !s.ok()) {
       return Fail(s);

@@ -124,7 +124,10 @@ TEST(EmbedderTest, ContentSeededFamilyIsAFunctionOfItsScan) {
   // sizes (the BLAS kernels block differently); the same call repeats bit for bit.
   for (int k = 0; k < 16; ++k) {
     EXPECT_NEAR((*alone)[0].mean[k], (*batch)[1].mean[k], 1e-6);
-    EXPECT_NEAR((*alone)[0].variance[k], (*batch)[1].variance[k], 1e-5 * (*batch)[1].variance[k]);
+    // Relative 1e-5, plus an absolute 1e-9 for the smallest variances (~1e-6), where a
+    // rounding of 1e-7 in the samples is already a relative 1e-5 (once seen: 6.5e-11).
+    EXPECT_NEAR((*alone)[0].variance[k], (*batch)[1].variance[k],
+                1e-5 * (*batch)[1].variance[k] + 1e-9);
   }
   for (int i = 0; i < 3; ++i) EXPECT_EQ((*again)[i].variance, (*batch)[i].variance);
   // A different scan draws different masks (its spread differs).
