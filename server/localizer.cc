@@ -31,8 +31,15 @@ absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& m
         absl::StrCat(field, ".variance: expected ", dim, " floats, got ",
                      embedding.variance_size(), " (a family is needed for KL ranking)"));
   }
-  return place::CheckFamily(embedding.mean().data(), embedding.variance().data(), dim,
-                            field + ".");
+  if (absl::Status s = place::CheckFamily(embedding.mean().data(), embedding.variance().data(),
+                                         dim, field + ".");
+      !s.ok()) {
+    return s;
+  }
+  if (embedding.has_scan_context()) {
+    return CheckScanContext(embedding.scan_context(), field + ".scan_context");
+  }
+  return absl::OkStatus();
 }
 
 float RankDistance(const place::Candidate& c, place::Rerank rank_by) {

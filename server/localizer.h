@@ -25,7 +25,8 @@ inline constexpr uint32_t kDefaultTopK = 5;
 inline constexpr uint32_t kMaxTopK = 100;
 
 // INVALID_ARGUMENT naming `field` for a family that cannot be searched against a
-// route of `dim` (wrong length, NaN/Inf, negative variance, missing variance);
+// route of `dim` (wrong length, NaN/Inf, negative variance, missing variance) or whose
+// Scan Context descriptor is malformed (CheckScanContext);
 // FAILED_PRECONDITION when model_id differs from `model_id`.
 absl::Status ValidateFamily(const v1::Embedding& embedding, const std::string& model_id, int dim,
                             const std::string& field);

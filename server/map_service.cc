@@ -6,7 +6,6 @@
 #include "absl/strings/str_cat.h"
 #include "server/embedding_core.h"
 #include "server/embedding_source.h"
-#include "server/scan_context_descriptor.h"
 #include "server/grpc_status.h"
 #include "server/localizer.h"
 #include "server/metrics.h"
@@ -133,13 +132,6 @@ absl::StatusOr<v1::LocalizeResponse> MapServiceImpl::Localize(
   for (const v1::Embedding& query : views) {
     if (absl::Status s = ValidateFamily(query, route->info.model_id(),
                                         static_cast<int>(route->info.dim()), field + "embedding");
-        !s.ok()) {
-      return s;
-    }
-  }
-  if (views.front().has_scan_context()) {
-    if (absl::Status s = CheckScanContext(views.front().scan_context(),
-                                          field + "embedding.scan_context");
         !s.ok()) {
       return s;
     }
@@ -281,12 +273,6 @@ grpc::Status MapServiceImpl::UploadTeachRun(grpc::ServerContext* context,
     }
     if (absl::Status s = ValidateFamily(embedding, model_id, dim, field + ".embedding"); !s.ok()) {
       return s;
-    }
-    if (embedding.has_scan_context()) {
-      if (absl::Status s = CheckScanContext(embedding.scan_context(), field + ".embedding.scan_context");
-          !s.ok()) {
-        return s;
-      }
     }
     if (embedding.timestamp_us() < last_timestamp) {
       return absl::InvalidArgumentError(absl::StrCat(field, ".timestamp_us: ",
