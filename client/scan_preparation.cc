@@ -104,7 +104,7 @@ absl::StatusOr<v1::Scan> ScanPreparer::Prepare(const radar::PolarScan& scan) con
           baseline::ServiceScanContextOptions(w, model_.metres_per_pixel());
       auto sc = baseline::MakeScanContext(
           baseline::PolarPower{scan.power.data(), scan.num_azimuths(), scan.num_bins,
-                               scan.range_resolution_m, scan.valid.data()},
+                               scan.range_resolution_m},
           sc_options);
       if (sc.ok()) {
         v1::ScanContextDescriptor* d = cart->mutable_scan_context();

@@ -19,9 +19,6 @@ absl::StatusOr<v1::ScanContextDescriptor> DescribePolarScan(
   grid.azimuths = azimuths;
   grid.bins = bins;
   grid.range_resolution_m = scan.range_resolution_m();
-  if (static_cast<int>(scan.valid().size()) == azimuths) {
-    grid.valid = reinterpret_cast<const uint8_t*>(scan.valid().data());
-  }
   auto sc = baseline::MakeScanContext(grid, options);
   if (!sc.ok()) return sc.status();
   v1::ScanContextDescriptor out;

@@ -26,7 +26,7 @@ inline constexpr size_t kMaxScanContextCells = 60000;
 
 // The descriptor of a polar scan whose shape ScanDecoder has accepted, made with
 // `options` (baseline::ServiceScanContextOptions of the model). Rows flagged invalid
-// count as rows without returns, as the network sees them. Errors: a scan with fewer
+// are described as recorded, as the network sees them. Errors: a scan with fewer
 // azimuths than sectors or bins than rings inside the range.
 absl::StatusOr<v1::ScanContextDescriptor> DescribePolarScan(
     const v1::PolarScan& scan, const baseline::ScanContextOptions& options);

@@ -100,20 +100,14 @@ absl::Status ScanDecoder::DecodePolar(const v1::PolarScan& scan, const std::stri
     return Bad(field,
                absl::StrCat("valid: expected ", a, " bytes (or none), got ", scan.valid().size()));
   }
-  // Rows flagged invalid carry no returns: they are converted as zero power.
-  const uint8_t* power = reinterpret_cast<const uint8_t*>(scan.power().data());
-  std::string masked;
-  if (!scan.valid().empty()) {
-    const int64_t invalid = std::count(scan.valid().begin(), scan.valid().end(), '\0');
-    if (invalid == a) return Bad(field, "valid: every azimuth row is flagged invalid");
-    if (invalid > 0) {
-      masked = scan.power();
-      for (int64_t i = 0; i < a; ++i) {
-        if (scan.valid()[i] == '\0') std::fill_n(masked.begin() + i * b, b, '\0');
-      }
-      power = reinterpret_cast<const uint8_t*>(masked.data());
-    }
+  // Rows flagged invalid hold the sensor's interpolation and are converted as recorded,
+  // as offline tools and the client's own conversion read them; a scan of nothing but
+  // interpolation has no reading in it.
+  if (!scan.valid().empty() &&
+      std::count(scan.valid().begin(), scan.valid().end(), '\0') == a) {
+    return Bad(field, "valid: every azimuth row is flagged invalid");
   }
+  const uint8_t* power = reinterpret_cast<const uint8_t*>(scan.power().data());
   const radar::PolarLayout layout{static_cast<int>(a), static_cast<int>(b), res, first, step};
   tables_.Tables(layout)->Convert(power, static_cast<int>(b), out);
   return absl::OkStatus();

@@ -84,7 +84,6 @@ absl::StatusOr<ScanContext> MakeScanContext(const PolarPower& scan,
   for (int a = 0; a < A; ++a) {
     const int s = static_cast<int>(int64_t(a) * S / A);
     ++rows[s];
-    if (scan.valid != nullptr && scan.valid[a] == 0) continue;  // no returns
     const uint8_t* row = scan.power + static_cast<size_t>(a) * scan.bins;
     for (int r = 0; r < R; ++r) {
       uint32_t ring_sum = 0;  // ≤ 255 × bins per ring: no overflow below 16 M bins

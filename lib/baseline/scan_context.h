@@ -61,9 +61,6 @@ struct PolarPower {
   int azimuths = 0;
   int bins = 0;
   double range_resolution_m = 0;
-  // Per-row flags as the wire has them: 0 = an invalid row, described as a row without
-  // returns (as the network sees it). Null: every row valid.
-  const uint8_t* valid = nullptr;
 };
 // The same descriptor from a bare grid. Errors: an empty grid, rings/sectors < 1, or
 // fewer azimuths than sectors / bins than rings inside max_range_m.

@@ -139,7 +139,8 @@ TEST(ClientServerTest, PreparedScansMatchLikeWholeScansWithFewerBytes) {
 }
 
 // The descriptor a Cartesian image carries is the one the embedding service makes from
-// the same scan sent polar, cropped or whole.
+// the same scan sent polar, cropped or whole; with rows flagged invalid too, which every
+// path reads as recorded (the flags change neither the family nor the descriptor).
 TEST(ClientServerTest, CartesianImagesCarryThePolarScansDescriptor) {
   auto server = StartTestServer();
   auto client = ClientFor({server->target()}, kOperatorToken);
@@ -149,16 +150,28 @@ TEST(ClientServerTest, CartesianImagesCarryThePolarScansDescriptor) {
   ASSERT_TRUE(query.ok());
   auto scan = query->ReadScan(3);
   ASSERT_TRUE(scan.ok());
-  for (Preparation polar : {Preparation::kPolar, Preparation::kCropped}) {
-    auto embedded = client->Embed({*ScanPreparer(polar, *info).Prepare(*scan)});
-    ASSERT_TRUE(embedded.ok()) << embedded.status();
-    ASSERT_FALSE(embedded->empty());
-    ASSERT_TRUE(embedded->front().has_scan_context());
-    const auto image = ScanPreparer(Preparation::kCartesian, *info).Prepare(*scan);
-    ASSERT_TRUE(image.ok() && image->cartesian().has_scan_context());
-    EXPECT_EQ(image->cartesian().scan_context().SerializeAsString(),
-              embedded->front().scan_context().SerializeAsString())
-        << PreparationName(polar);
+  radar::PolarScan flagged = *scan;
+  for (int a = 0; a < flagged.num_azimuths(); a += 7) flagged.valid[a] = 0;
+  auto unflagged = client->Embed({*ScanPreparer(Preparation::kPolar, *info).Prepare(*scan)});
+  ASSERT_TRUE(unflagged.ok() && !unflagged->empty()) << unflagged.status();
+  for (const radar::PolarScan* s : {&*scan, &flagged}) {
+    for (Preparation polar : {Preparation::kPolar, Preparation::kCropped}) {
+      auto embedded = client->Embed({*ScanPreparer(polar, *info).Prepare(*s)});
+      ASSERT_TRUE(embedded.ok()) << embedded.status();
+      ASSERT_FALSE(embedded->empty());
+      ASSERT_TRUE(embedded->front().has_scan_context());
+      const auto image = ScanPreparer(Preparation::kCartesian, *info).Prepare(*s);
+      ASSERT_TRUE(image.ok() && image->cartesian().has_scan_context());
+      EXPECT_EQ(image->cartesian().scan_context().SerializeAsString(),
+                embedded->front().scan_context().SerializeAsString())
+          << PreparationName(polar);
+      if (polar == Preparation::kPolar) {
+        ASSERT_EQ(embedded->front().mean_size(), unflagged->front().mean_size());
+        for (int k = 0; k < embedded->front().mean_size(); ++k) {
+          ASSERT_EQ(embedded->front().mean(k), unflagged->front().mean(k)) << k;
+        }
+      }
+    }
   }
 }
 

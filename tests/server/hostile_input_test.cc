@@ -187,7 +187,8 @@ TEST(HostileInputTest, ScanGeometryIsChecked) {
   }
   EXPECT_TRUE(embed(jitter, &response).ok());
 
-  // Validity flags: all invalid is refused; invalid rows embed as rows without returns.
+  // Validity flags: all invalid is refused; rows flagged invalid embed as recorded, as
+  // the offline tools and the client's Cartesian conversion read them.
   v1::Scan none = MakeScan(1, 1);
   none.mutable_polar()->set_valid(std::string(kTestAzimuths, '\0'));
   ExpectError(embed(none, &response), grpc::StatusCode::INVALID_ARGUMENT,
@@ -208,10 +209,11 @@ TEST(HostileInputTest, ScanGeometryIsChecked) {
   ASSERT_TRUE(embed(MakeScan(1, 1), &from_all).ok());
   double differs = 0;
   for (int k = 0; k < from_flagged.embeddings(0).mean_size(); ++k) {
-    EXPECT_FLOAT_EQ(from_flagged.embeddings(0).mean(k), from_zeroed.embeddings(0).mean(k)) << k;
-    differs += std::fabs(from_flagged.embeddings(0).mean(k) - from_all.embeddings(0).mean(k));
+    EXPECT_FLOAT_EQ(from_flagged.embeddings(0).mean(k), from_all.embeddings(0).mean(k)) << k;
+    differs += std::fabs(from_flagged.embeddings(0).mean(k) - from_zeroed.embeddings(0).mean(k));
   }
-  EXPECT_GT(differs, 1e-3) << "the flags were ignored";
+  // The zeroed scan is another scan: this is what tells "as recorded" from "blanked".
+  EXPECT_GT(differs, 1e-3);
 }
 
 }  // namespace

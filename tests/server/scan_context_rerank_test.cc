@@ -66,7 +66,8 @@ TEST(ScanContextDescriptorTest, ACroppedScanDescribesAsTheWholeOne) {
   EXPECT_EQ(a.cells(), b.cells());
 }
 
-TEST(ScanContextDescriptorTest, InvalidRowsAreDescribedWithoutReturns) {
+// As the network reads them: the flags do not blank the rows.
+TEST(ScanContextDescriptorTest, InvalidRowsAreDescribedAsRecorded) {
   v1::PolarScan scan = Scene(2);
   v1::PolarScan blanked = scan;
   std::string valid(kAzimuths, char(255));
@@ -75,9 +76,11 @@ TEST(ScanContextDescriptorTest, InvalidRowsAreDescribedWithoutReturns) {
     valid[a] = 0;
     std::fill(power.begin() + a * 400, power.begin() + (a + 1) * 400, '\0');
   }
-  scan.set_valid(valid);
+  v1::PolarScan flagged = scan;
+  flagged.set_valid(valid);
   blanked.set_power(power);
-  EXPECT_EQ(Describe(scan).cells(), Describe(blanked).cells());
+  EXPECT_EQ(Describe(flagged).cells(), Describe(scan).cells());
+  EXPECT_NE(Describe(flagged).cells(), Describe(blanked).cells());
 }
 
 TEST(ScanContextDescriptorTest, ChecksNameTheFieldAndWhatIsWrong) {
