@@ -52,6 +52,14 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("val-map", "FORAY", "held-out map foray of a city not trained on (with --val-query)")
       .Option("val-query", "FORAY", "held-out query foray: Recall@1 logged, best weights kept")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
+      .Option("init-from", "MODEL_DIR",
+              "start from this model's weights (fine-tuning); its network must be this run's")
+      .Option("look-alike-share", "P",
+              "share of each batch drawn as look-alikes: scans the starting weights embed near "
+              "an instance although they lie far from it (needs ground-truth poses; 0: off)",
+              "0")
+      .Option("look-alike-separation", "METRES", "nearest a look-alike may lie", "100")
+      .Option("look-alikes-per-scan", "K", "look-alikes kept per scan", "8")
       .Flag("resume", "continue from DIR/checkpoint if it exists")
       .Flag("quiet", "no progress output");
   AddRecipeOptions(parser, /*with_strategy=*/true);
@@ -67,6 +75,7 @@ int RunTrain(const std::vector<std::string>& args) {
       !s.ok()) {
     return Usage(parser, std::string(s.message()));
   }
+  o.init_from = parser.Get("init-from");
   o.val_map = parser.Get("val-map");
   o.val_query = parser.Get("val-query");
   o.resume = parser.GetBool("resume");
@@ -80,7 +89,8 @@ int RunTrain(const std::vector<std::string>& args) {
                      IntOpt{"batch", &o.batch}, IntOpt{"threads", &o.threads},
                      IntOpt{"loader-threads", &o.loader_threads}, IntOpt{"width", &o.width},
                      IntOpt{"dim", &o.dim}, IntOpt{"validate-every", &o.validate_every},
-                     IntOpt{"cache-mb", &o.cache_mb}}) {
+                     IntOpt{"cache-mb", &o.cache_mb},
+                     IntOpt{"look-alikes-per-scan", &o.look_alikes.per_scan}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetInt(opt.name);
     if (!v.ok()) return Usage(parser, std::string(v.status().message()));
@@ -88,7 +98,9 @@ int RunTrain(const std::vector<std::string>& args) {
   }
   for (RealOpt opt : {RealOpt{"lr", &o.learning_rate}, RealOpt{"temperature", &o.temperature},
                       RealOpt{"d-min", &o.d_min_s}, RealOpt{"d-max", &o.d_max_s},
-                      RealOpt{"dropout", &o.dropout}, RealOpt{"resolution", &o.metres_per_pixel}}) {
+                      RealOpt{"dropout", &o.dropout}, RealOpt{"resolution", &o.metres_per_pixel},
+                      RealOpt{"look-alike-share", &o.look_alikes.share},
+                      RealOpt{"look-alike-separation", &o.look_alikes.min_separation_m}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetDouble(opt.name);
     if (!v.ok()) return Usage(parser, std::string(v.status().message()));

@@ -3,7 +3,7 @@
 # instance_loss.h and checkpoint.h are internal (torch). Torch TUs: instance_loss.cc,
 # checkpoint.cc, trainer.cc.
 radarplace_library(radarplace_train
-  SOURCES batch_sampler.cc batch_loader.cc condition_augment.cc loss_curve.cc instance_loss.cc validation.cc training_log.cc checkpoint.cc trainer.cc training_recipe.cc
+  SOURCES batch_sampler.cc batch_loader.cc condition_augment.cc loss_curve.cc instance_loss.cc validation.cc training_log.cc checkpoint.cc trainer.cc training_recipe.cc look_alikes.cc
   DEPS PUBLIC radarplace_model radarplace_eval radarplace_radar radarplace_common absl::status absl::statusor
        absl::strings absl::str_format
        PRIVATE opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)

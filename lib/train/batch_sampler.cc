@@ -241,6 +241,34 @@ std::vector<ImageSpec> BatchSampler::CrossDriveCandidates(int foray, int scan) c
   return out;
 }
 
+absl::Status BatchSampler::SetLookAlikes(std::vector<std::vector<int>> per_anchor, double share) {
+  if (!(share >= 0 && share < 1)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("look-alike share: expected 0 (off) to below 1, got ", share));
+  }
+  if (share > 0 && !cross_.enabled()) {
+    return absl::InvalidArgumentError(
+        "look-alike negatives need the forays' ground-truth poses (cross-drive positives on), "
+        "so that a batch's instances are kept apart in space");
+  }
+  if (per_anchor.size() != anchors_.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("look-alikes: expected a list for each of the ",
+                                                   anchors_.size(), " anchors, got ",
+                                                   per_anchor.size()));
+  }
+  for (size_t a = 0; a < per_anchor.size(); ++a) {
+    for (int b : per_anchor[a]) {
+      if (b < 0 || b >= static_cast<int>(anchors_.size()) || b == static_cast<int>(a)) {
+        return absl::InvalidArgumentError(absl::StrCat("look-alikes of anchor ", a,
+                                                       ": index ", b, " is not another anchor"));
+      }
+    }
+  }
+  look_alikes_ = std::move(per_anchor);
+  look_alike_share_ = share;
+  return absl::OkStatus();
+}
+
 bool BatchSampler::TooClose(const ImageSpec& a, const ImageSpec& b) const {
   if (a.foray == b.foray &&
       std::llabs(timestamps_us_[a.foray][a.scan] - timestamps_us_[b.foray][b.scan]) <
@@ -266,20 +294,23 @@ BatchPlan BatchSampler::Sample(uint64_t seed) const {
   }
   // A random instance, kept ≥ d_min from those already chosen in its foray and, with
   // cross-drive positives, apart in space from every chosen one (32 tries).
-  auto draw_instance = [&]() {
-    std::pair<int, int> pick = anchors_[lo + uniform(hi - lo)];
-    for (int attempt = 0; attempt < 32; ++attempt) {
-      const ImageSpec candidate{pick.first, pick.second, 0};
-      bool clash = false;
-      for (const auto& c : chosen) {
-        if (TooClose(c, candidate)) {
-          clash = true;
-          break;
-        }
-      }
-      if (!clash) break;
-      pick = anchors_[lo + uniform(hi - lo)];
+  auto clashes = [&](const ImageSpec& candidate) {
+    for (const auto& c : chosen) {
+      if (TooClose(c, candidate)) return true;
     }
+    return false;
+  };
+  // Returns the anchor index drawn.
+  auto draw_anchor = [&]() {
+    int pick = lo + uniform(hi - lo);
+    for (int attempt = 0; attempt < 32; ++attempt) {
+      if (!clashes(ImageSpec{anchors_[pick].first, anchors_[pick].second, 0})) break;
+      pick = lo + uniform(hi - lo);
+    }
+    return pick;
+  };
+  auto draw_instance = [&]() {
+    const auto& pick = anchors_[draw_anchor()];
     return ImageSpec{pick.first, pick.second, 0};
   };
   // The positive of an instance under the strategy (vTR2 uses vTR's).
@@ -314,7 +345,32 @@ BatchPlan BatchSampler::Sample(uint64_t seed) const {
       add(ImageSpec{x.foray, partners[uniform(static_cast<int>(partners.size()))], 0});
     }
   }
-  while (static_cast<int>(plan.anchors.size()) < batch_) add(draw_instance());
+  // Look-alikes ride along with random instances until their share of the batch is
+  // drawn; a look-alike that would sit too near a chosen instance is skipped.
+  int look_alike_quota =
+      look_alikes_.empty() ? 0 : static_cast<int>(std::lround(look_alike_share_ * batch_));
+  while (static_cast<int>(plan.anchors.size()) < batch_) {
+    if (look_alike_quota == 0) {
+      add(draw_instance());
+      continue;
+    }
+    const int a = draw_anchor();
+    add(ImageSpec{anchors_[a].first, anchors_[a].second, 0});
+    std::vector<int> alike = look_alikes_[a];
+    std::shuffle(alike.begin(), alike.end(), rng);
+    int taken = 0;
+    for (int b : alike) {
+      if (look_alike_quota == 0 || taken == kLookAlikesPerInstance ||
+          static_cast<int>(plan.anchors.size()) == batch_) {
+        break;
+      }
+      const ImageSpec y{anchors_[b].first, anchors_[b].second, 0};
+      if (clashes(y)) continue;
+      add(y);
+      ++taken;
+      --look_alike_quota;
+    }
+  }
   return plan;
 }
 

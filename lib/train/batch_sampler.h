@@ -33,6 +33,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "lib/radar/foray.h"
 #include "lib/radar/ground_truth.h"
@@ -123,6 +124,19 @@ class BatchSampler {
   std::vector<ImageSpec> CrossDriveCandidates(int foray, int scan) const;
   // Anchors with at least one cross-drive candidate.
   size_t cross_drive_anchor_count() const { return cross_anchor_count_; }
+  const CrossDrivePositives& cross_drive() const { return cross_; }
+  // Every (foray, scan) that may start an instance, in the order look-alikes index.
+  const std::vector<std::pair<int, int>>& anchors() const { return anchors_; }
+
+  // Look-alike negatives (look_alikes.h): `per_anchor[a]` lists anchors that embed near
+  // anchor a although they lie far from it. A share of every batch's instances is then
+  // drawn from them: after a random instance, up to kLookAlikesPerInstance of its
+  // look-alikes that keep the batch's separations. Needs cross-drive poses (instances
+  // must be kept apart in space). Errors: a list per anchor missing, an index out of
+  // range, share outside [0, 1), no poses. Call before sampling (not thread-safe).
+  static constexpr int kLookAlikesPerInstance = 3;
+  absl::Status SetLookAlikes(std::vector<std::vector<int>> per_anchor, double share);
+  double look_alike_share() const { return look_alike_share_; }
 
  private:
   BatchSampler() = default;
@@ -142,6 +156,8 @@ class BatchSampler {
   // Cross-drive grid: (area, cell x, cell y) → (foray, scan), cells of the radius' side.
   std::map<std::tuple<int, int64_t, int64_t>, std::vector<std::pair<int, int>>> cells_;
   size_t cross_anchor_count_ = 0;
+  std::vector<std::vector<int>> look_alikes_;  // per anchor, anchor indices
+  double look_alike_share_ = 0;
   int64_t CrossDriveCell(double v) const;
   void IndexCrossDrive();
   bool TooClose(const ImageSpec& a, const ImageSpec& b) const;

@@ -17,6 +17,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "lib/train/condition_augment.h"
+#include "lib/train/look_alikes.h"
 
 namespace radarplace::train {
 
@@ -68,6 +69,15 @@ struct TrainOptions {
   // Drive-to-drive variation (gain, contrast, occluders) added to every training image on
   // its own (condition_augment.h; an addition to the paper); all zero = the paper's.
   ConditionAugmentOptions augment;
+  // Start from the weights of this model folder (fine-tuning) instead of the seed's random
+  // ones. Its network (backbone, head, W, resolution, d, dropout) must be this run's;
+  // errors name the field that differs. "" = random initial weights.
+  std::string init_from;
+  // Look-alike negatives (look_alikes.h; an addition to the paper that needs the forays'
+  // ground-truth poses, as cross-drive positives do). Mined once, before the first step,
+  // with the starting weights (init_from's, else the random ones), so a resumed run
+  // draws the batches an uninterrupted one would. share 0 = off.
+  LookAlikeOptions look_alikes;
   // ModelInfo::query_headings of the model (1, 2 or 4): the headings its queries are
   // searched at, by validation here and by the map service and eval afterwards.
   int query_headings = 1;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <set>
 
 #include <gmock/gmock.h>
@@ -287,6 +288,79 @@ TEST(BatchSamplerTest, CrossDriveNeedsAPosePerScan) {
   d.cross.share = 1.5;
   s = BatchSampler::Create(Strategy::kVT, {2.0, 6.0}, d.times, 400, 8, 0, false, d.cross);
   EXPECT_THAT(std::string(s.status().message()), testing::HasSubstr("share"));
+}
+
+
+// Look-alikes: anchor a's list names anchors 60 scans (120 m) further along foray 0, so
+// every batch that draws one of them as a look-alike holds both, and plans without
+// look-alikes are those of a sampler never given any.
+TEST(BatchSamplerTest, LookAlikesJoinTheirInstanceInABatch) {
+  auto d = MakeThreeDrives();
+  d.cross.negative_separation_m = 25;
+  auto plain = BatchSampler::Create(Strategy::kVT, {2.0, 6.0}, d.times, 400, 8, 0, true, d.cross);
+  auto s = BatchSampler::Create(Strategy::kVT, {2.0, 6.0}, d.times, 400, 8, 0, true, d.cross);
+  ASSERT_TRUE(s.ok() && plain.ok());
+  const auto& anchors = s->anchors();
+  std::map<std::pair<int, int>, int> index;
+  for (size_t a = 0; a < anchors.size(); ++a) index[anchors[a]] = static_cast<int>(a);
+  std::vector<std::vector<int>> lists(anchors.size());
+  for (size_t a = 0; a < anchors.size(); ++a) {
+    const auto [f, i] = anchors[a];
+    for (int step : {60, 61}) {
+      auto it = index.find({f, i + step});
+      if (it != index.end()) lists[a].push_back(it->second);
+    }
+  }
+  ASSERT_TRUE(s->SetLookAlikes(lists, 0.0).ok());
+  for (uint64_t seed = 0; seed < 5; ++seed) {
+    EXPECT_EQ(s->Sample(seed).anchors, plain->Sample(seed).anchors) << "share 0 is off";
+  }
+  ASSERT_TRUE(s->SetLookAlikes(lists, 0.5).ok());
+  int paired = 0, batches_with_pairs = 0;
+  for (uint64_t seed = 0; seed < 50; ++seed) {
+    const auto plan = s->Sample(seed);
+    ASSERT_EQ(plan.anchors.size(), 8u);
+    int here = 0;
+    for (size_t i = 0; i < plan.anchors.size(); ++i) {
+      for (size_t j = 0; j < plan.anchors.size(); ++j) {
+        const auto& a = plan.anchors[i];
+        const auto& b = plan.anchors[j];
+        here += a.foray == b.foray && (b.scan - a.scan == 60 || b.scan - a.scan == 61);
+        // Look-alikes keep the batch's separation in space too.
+        if (i < j && d.cross.area[a.foray] == d.cross.area[b.foray] && a.foray == b.foray) {
+          EXPECT_GE(std::abs(d.cross.poses[a.foray][a.scan].x - d.cross.poses[b.foray][b.scan].x),
+                    25 - 1e-9);
+        }
+      }
+    }
+    paired += here;
+    batches_with_pairs += here > 0;
+  }
+  // A share of 0.5 of 8 is at most 4 look-alikes per batch. An instance in the road's
+  // last 120 m has none, and an instance's two look-alikes are 0.25 s apart, so only one
+  // of them joins: about 2.8 per batch expected; a random pair 60 scans apart is rare.
+  EXPECT_GE(batches_with_pairs, 45);
+  EXPECT_GE(paired, 100);
+  EXPECT_LE(paired, 4 * 50 + 10);
+}
+
+TEST(BatchSamplerTest, LookAlikesAreCheckedAndNeedPoses) {
+  auto d = MakeThreeDrives();
+  auto s = BatchSampler::Create(Strategy::kVT, {2.0, 6.0}, d.times, 400, 8, 0, false, d.cross);
+  ASSERT_TRUE(s.ok());
+  const size_t n = s->anchors().size();
+  EXPECT_THAT(std::string(s->SetLookAlikes(std::vector<std::vector<int>>(n - 1), 0.5).message()),
+              testing::HasSubstr("a list for each of the"));
+  std::vector<std::vector<int>> self(n);
+  self[3] = {3};
+  EXPECT_THAT(std::string(s->SetLookAlikes(self, 0.5).message()),
+              testing::HasSubstr("anchor 3: index 3 is not another anchor"));
+  EXPECT_THAT(std::string(s->SetLookAlikes(std::vector<std::vector<int>>(n), 1.0).message()),
+              testing::HasSubstr("look-alike share"));
+  auto no_poses = Make(Strategy::kVT, d.times, 8);
+  EXPECT_THAT(std::string(no_poses.SetLookAlikes(
+                  std::vector<std::vector<int>>(no_poses.anchors().size()), 0.5).message()),
+              testing::HasSubstr("ground-truth poses"));
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 // The trainer through its torch-free API, on tiny hand-made forays.
 #include "lib/train/trainer.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -208,6 +210,80 @@ TEST(TrainerTest, OptionalCrossDrivePositivesAreOffForForaysWithoutPoses) {
   text << manifest.rdbuf();
   EXPECT_THAT(text.str(), testing::HasSubstr("\"strategy\""));
   EXPECT_THAT(text.str(), testing::Not(testing::HasSubstr("cross_drive")));
+}
+
+
+// Deterministic embedding of one fixed 32 × 32 image.
+std::vector<float> EmbedProbe(const std::string& model_dir) {
+  auto embedder = model::LoadEmbedder(model_dir, {.threads = 1});
+  EXPECT_TRUE(embedder.ok()) << embedder.status();
+  std::vector<float> image(32 * 32);
+  for (size_t i = 0; i < image.size(); ++i) image[i] = static_cast<float>((i * 37 % 101) / 100.0);
+  auto families = (*embedder)->Embed(image.data(), 1, {.deterministic_only = true});
+  EXPECT_TRUE(families.ok()) << families.status();
+  return families->front().deterministic;
+}
+
+double MaxDifference(const std::vector<float>& a, const std::vector<float>& b) {
+  double worst = 0;
+  for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(double{a[i]} - b[i]));
+  return worst;
+}
+
+// A run from --init-from starts at that model's weights: with a vanishing learning rate
+// it embeds as the model does, while a run from random weights does not. The model it
+// starts from is recorded, and a different network is refused naming the field.
+TEST(TrainerTest, InitFromStartsFromAModelsWeightsAndChecksItsNetwork) {
+  auto base = Tiny(Fresh("init_base"), "vT");
+  base.epochs = 1;
+  base.steps_per_epoch = 2;
+  auto a = Train(base);
+  ASSERT_TRUE(a.ok()) << a.status();
+
+  const std::string out = Fresh("init_tuned");
+  auto tuned = Tiny(out, "vT");
+  tuned.epochs = 1;
+  tuned.steps_per_epoch = 1;
+  tuned.learning_rate = 1e-30;
+  tuned.seed = 9;
+  tuned.init_from = a->model_dir;
+  ASSERT_TRUE(Train(tuned).ok());
+  auto fresh = tuned;
+  fresh.out_dir = Fresh("init_none");
+  fresh.init_from.clear();
+  ASSERT_TRUE(Train(fresh).ok());
+  const auto reference = EmbedProbe(a->model_dir);
+  EXPECT_LT(MaxDifference(EmbedProbe(out), reference), 1e-5);
+  EXPECT_GT(MaxDifference(EmbedProbe(fresh.out_dir), reference), 1e-2);
+  std::ifstream manifest(out + "/model.json");
+  std::stringstream text;
+  text << manifest.rdbuf();
+  EXPECT_THAT(text.str(), testing::HasSubstr(a->model_id));
+
+  auto other = tuned;
+  other.out_dir = Fresh("init_other");
+  other.dim = 8;
+  EXPECT_THAT(std::string(ValidateTrainOptions(other).message()),
+              testing::AllOf(testing::HasSubstr("init-from"),
+                             testing::HasSubstr("dim is 16, this run trains 8")));
+  other.dim = 0;
+  other.init_from = Fresh("no_such_model");
+  EXPECT_FALSE(ValidateTrainOptions(other).ok());
+}
+
+// Look-alikes need poses to keep a batch's instances apart; the tiny foray has none.
+TEST(TrainerTest, LookAlikeNegativesNeedPosesAndValidOptions) {
+  auto o = Tiny(Fresh("look_alikes"), "vT");
+  o.look_alikes.share = 0.5;
+  EXPECT_THAT(std::string(ValidateTrainOptions(o).message()),
+              testing::HasSubstr("look-alike negatives need the forays' ground-truth poses"));
+  o.cross_drive_radius_m = 5;
+  o.cross_drive_optional = true;
+  EXPECT_THAT(std::string(ValidateTrainOptions(o).message()),
+              testing::HasSubstr("has no ground-truth poses"));
+  o.look_alikes.share = 1.5;
+  EXPECT_THAT(std::string(ValidateTrainOptions(o).message()),
+              testing::HasSubstr("look-alike share"));
 }
 
 }  // namespace
