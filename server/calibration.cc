@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "lib/common/quantile.h"
+#include "server/localizer.h"
 
 namespace radarplace::server {
 
@@ -33,12 +34,25 @@ absl::StatusOr<Calibration> CalibrateFromRun(const std::vector<place::Place>& pl
     const place::Place& p = places[i];
     auto found = index.Search(p.mean.data(), p.variance.data(), search);
     if (!found.ok()) return found.status();
+    // The other places, in the localization order, as a query of this scan would meet
+    // them with its own place and its temporal neighbours taken out.
+    std::vector<ViewCandidate> others;
     for (const place::Candidate& c : *found) {
       if (c.place_id == i) continue;
       if (std::llabs(c.timestamp_us - p.timestamp_us) <= options.exclusion_us) continue;
-      nearest_other.push_back(c.kl);
-      break;
+      others.push_back(ViewCandidate{c});
+      if (options.scan_context.candidates <= 0 || p.scan_context.empty()) break;
     }
+    if (others.empty()) continue;
+    v1::ScanContextDescriptor descriptor;
+    if (others.size() > 1 && descriptor.ParseFromString(p.scan_context)) {
+      if (absl::Status s = RerankWithScanContext(index, descriptor, options.scan_context,
+                                                 options.rank_by, &others);
+          !s.ok()) {
+        return s;
+      }
+    }
+    nearest_other.push_back(others.front().candidate.kl);
   }
   if (nearest_other.size() < 3) {
     return absl::FailedPreconditionError(absl::StrCat(

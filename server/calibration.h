@@ -6,6 +6,9 @@
 // DIFFERENT places of this route look; max_kl is the `kl_quantile` quantile of those
 // values, so a match is accepted only when it is closer than (1 − q) of distinct-place
 // pairs are.
+// With Scan Context re-ranking on (as localization has it), the best remaining place is
+// the first of the re-ranked non-neighbours, since that is the candidate acceptance
+// judges: a re-ranked first place can have a larger KL than the KL-nearest one.
 // max_uncertainty: the `uncertainty_quantile` quantile of the places' mean variance,
 // times `uncertainty_margin`: a query more spread out than nearly every teach scan is
 // not trusted.
@@ -18,6 +21,7 @@
 
 #include "absl/status/statusor.h"
 #include "lib/place/route_index.h"
+#include "server/scan_context_descriptor.h"
 
 namespace radarplace::server {
 
@@ -30,6 +34,9 @@ struct CalibrationOptions {
   int candidates = 256;     // FAISS candidates per held-out place
   // The order localization uses; the nearest other place is the first of this order.
   place::Rerank rank_by = place::Rerank::kKl;
+  // The re-ranking localization applies after that order (off by default); places
+  // without a descriptor are held out unre-ranked.
+  ScanContextRerank scan_context;
 };
 
 struct Calibration {

@@ -21,6 +21,17 @@
 
 namespace radarplace::server {
 
+// Re-ranking a query's nearest places with Scan Context (the descriptors above):
+// each of the first `candidates` places' ranking distance d becomes d · exp(weight · sc),
+// sc the aligned Scan Context distance of the query and teach scans in [0, 2]; a
+// shortlisted place without a comparable descriptor counts as sc = 2, the largest, as
+// does every place beyond the shortlist, which therefore stays behind it. A query without
+// a descriptor (Cartesian input, a family sent without one) is not re-ranked.
+struct ScanContextRerank {
+  int candidates = 0;  // shortlist per query; 0 = off
+  double weight = 8;
+};
+
 // What a place may store (place::kMaxScanContextBytes, less the descriptor's own fields).
 inline constexpr size_t kMaxScanContextCells = 60000;
 

@@ -297,6 +297,7 @@ absl::StatusOr<std::unique_ptr<Server>> StartServer(ServerOptions options) {
     RouteStoreOptions store_options;
     store_options.calibration.exclusion_us = options.calibration_exclusion_us;
     store_options.calibration.rank_by = options.rank_by;
+    store_options.calibration.scan_context = options.scan_context_rerank;
     store_options.index = options.route_index;
     if (options.compact_families) {
       std::string path = options.projection_file;

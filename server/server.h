@@ -17,6 +17,7 @@
 #include "absl/time/time.h"
 #include "lib/place/route_index.h"
 #include "server/route_index_policy.h"
+#include "server/scan_context_descriptor.h"
 
 namespace radarplace::model {
 class Embedder;
@@ -37,17 +38,6 @@ struct BatchingOptions {
 struct DefaultThresholds {
   double max_kl = 0.0;
   double max_uncertainty = 0.0;
-};
-
-// Re-ranking a query's nearest places with Scan Context (server/scan_context_descriptor.h):
-// each of the first `candidates` places' ranking distance d becomes d · exp(weight · sc),
-// sc the aligned Scan Context distance of the query and teach scans in [0, 2]; a
-// shortlisted place without a comparable descriptor counts as sc = 2, the largest, as
-// does every place beyond the shortlist, which therefore stays behind it. A query without
-// a descriptor (Cartesian input, a family sent without one) is not re-ranked.
-struct ScanContextRerank {
-  int candidates = 0;  // shortlist per query; 0 = off
-  double weight = 8;
 };
 
 struct ServerOptions {

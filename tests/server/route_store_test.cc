@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -264,6 +266,54 @@ TEST(CalibrationTest, FollowsTheLocalizationOrder) {
     }
     EXPECT_DOUBLE_EQ(by_cosine->max_uncertainty, by_kl->max_uncertainty);
   }
+}
+
+
+// With re-ranking, the value held out is the KL of the first re-ranked non-neighbour,
+// the candidate acceptance would judge. Four places 20 s apart, unit means at 0°, 10°,
+// 30° and 60°, variances 0.5 (so KL = |Δμ|² = 2 − 2 cos Δ). Places 0 and 2 share one
+// Scan Context, 1 and 3 another whose columns are orthogonal to it (distance 1, so
+// exp(8 · 1) demotes a place by ~3000×). Nearest others by KL: 0→1, 1→0, 2→1, 3→2; after
+// re-ranking: 0→2, 1→3, 2→0, 3→1.
+TEST(CalibrationTest, WithRerankingHoldsOutTheRerankedFirstPlace) {
+  auto descriptor = [](int ring) {
+    v1::ScanContextDescriptor d;
+    d.set_rings(4);
+    d.set_sectors(8);
+    d.set_max_range_m(50);
+    std::string cells(32, '\0');
+    for (int s = 0; s < 8; ++s) cells[ring * 8 + s] = char(255);
+    d.set_cells(cells);
+    return d.SerializeAsString();
+  };
+  std::vector<place::Place> places(4);
+  const double degrees[] = {0, 10, 30, 60};
+  for (int i = 0; i < 4; ++i) {
+    const double a = degrees[i] * M_PI / 180;
+    places[i].mean = {static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a))};
+    places[i].variance = {0.5f, 0.5f};
+    places[i].timestamp_us = int64_t{20'000'000} * i;
+    places[i].scan_context = descriptor(i % 2 == 0 ? 0 : 3);
+  }
+  auto kl = [&](int a, int b) { return 2 - 2 * std::cos((degrees[a] - degrees[b]) * M_PI / 180); };
+  CalibrationOptions options;
+  options.kl_quantile = 0;  // the smallest held-out value
+  auto plain = CalibrateFromRun(places, 2, options);
+  options.scan_context = {10, 8};
+  auto reranked = CalibrateFromRun(places, 2, options);
+  ASSERT_TRUE(plain.ok() && reranked.ok()) << plain.status() << reranked.status();
+  EXPECT_NEAR(plain->max_kl, kl(0, 1), 1e-4);
+  EXPECT_NEAR(reranked->max_kl, std::min({kl(0, 2), kl(1, 3), kl(2, 0), kl(3, 1)}), 1e-4);
+  options.kl_quantile = 1;  // the largest
+  auto largest = CalibrateFromRun(places, 2, options);
+  ASSERT_TRUE(largest.ok());
+  EXPECT_NEAR(largest->max_kl, kl(1, 3), 1e-4);
+  // Places without descriptors are held out as the plain order has them.
+  for (auto& p : places) p.scan_context.clear();
+  auto bare = CalibrateFromRun(places, 2, options);
+  ASSERT_TRUE(bare.ok());
+  options.scan_context = {};
+  EXPECT_DOUBLE_EQ(bare->max_kl, CalibrateFromRun(places, 2, options)->max_kl);
 }
 
 }  // namespace
