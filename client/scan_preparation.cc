@@ -47,9 +47,10 @@ v1::PolarScan ToWirePolar(const radar::PolarScan& scan, int max_bins) {
   return out;
 }
 
-ScanPreparer::ScanPreparer(Preparation preparation, v1::ModelInfo model)
+ScanPreparer::ScanPreparer(Preparation preparation, v1::ModelInfo model, bool scan_context)
     : preparation_(preparation),
       model_(std::move(model)),
+      scan_context_(scan_context),
       tables_(radar::CartesianGeometry{static_cast<int>(model_.width()), model_.metres_per_pixel()},
               /*max_tables=*/4) {}
 
@@ -100,6 +101,7 @@ absl::StatusOr<v1::Scan> ScanPreparer::Prepare(const radar::PolarScan& scan) con
       }
       // The polar scan's Scan Context, which the image no longer holds, for the map
       // service's re-ranking; a scan too coarse for it goes without.
+      if (!scan_context_) return out;
       const baseline::ScanContextOptions sc_options =
           baseline::ServiceScanContextOptions(w, model_.metres_per_pixel());
       auto sc = baseline::MakeScanContext(

@@ -35,7 +35,10 @@ v1::PolarScan ToWirePolar(const radar::PolarScan& scan, int max_bins = 0);
 class ScanPreparer {
  public:
   // kCropped and kCartesian need the model's geometry (GetModelInfo); kPolar ignores it.
-  ScanPreparer(Preparation preparation, v1::ModelInfo model);
+  // `scan_context` false: Cartesian images go without their Scan Context descriptor,
+  // 4.8 kB less per scan, for a map service run without re-ranking or a link that
+  // cannot spare it (the map service then ranks those queries by the network alone).
+  ScanPreparer(Preparation preparation, v1::ModelInfo model, bool scan_context = true);
   ~ScanPreparer();
 
   Preparation preparation() const { return preparation_; }
@@ -46,6 +49,7 @@ class ScanPreparer {
  private:
   Preparation preparation_;
   v1::ModelInfo model_;
+  bool scan_context_ = true;
   // A vehicle has one sensor or a few, so a few tables.
   mutable radar::PolarToCartesianCache tables_;
 };

@@ -41,7 +41,10 @@ void AddPreparationFlag(ArgParser& parser, const std::string& default_value) {
   parser.Option("prepare", "MODE",
                 "what a scan is sent as: polar (whole sweep), crop (polar cut to the bins the "
                 "model reads), cartesian (the model's input image, 8-bit)",
-                default_value);
+                default_value)
+      .Flag("no-scan-context",
+            "with --prepare cartesian: leave the Scan Context descriptor off each image "
+            "(4.8 kB less per scan; the map service then ranks by the network alone)");
 }
 
 absl::StatusOr<ClientOptions> ClientOptionsFromFlags(const ArgParser& parser) {
@@ -118,6 +121,11 @@ absl::StatusOr<std::unique_ptr<ScanPreparer>> PreparerFromFlags(const ArgParser&
                                                                 const RadarplaceClient& client) {
   auto preparation = ParsePreparation(parser.Get("prepare"));
   if (!preparation.ok()) return preparation.status();
+  if (parser.GetBool("no-scan-context") && *preparation != Preparation::kCartesian) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--no-scan-context: only with --prepare cartesian (got --prepare ", parser.Get("prepare"),
+        "; the embedding service describes polar scans itself)"));
+  }
   if (*preparation == Preparation::kPolar) {
     return std::make_unique<ScanPreparer>(Preparation::kPolar, v1::ModelInfo());
   }
@@ -133,7 +141,7 @@ absl::StatusOr<std::unique_ptr<ScanPreparer>> PreparerFromFlags(const ArgParser&
     }
     return info.status();
   }
-  return std::make_unique<ScanPreparer>(*preparation, *info);
+  return std::make_unique<ScanPreparer>(*preparation, *info, !parser.GetBool("no-scan-context"));
 }
 
 std::string Explain(const absl::Status& status) {

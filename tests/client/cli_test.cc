@@ -186,6 +186,15 @@ TEST(ClientCliTest, ClearErrorsForCommonMistakes) {
                         server->target() + " --token " + kOperatorToken);
   EXPECT_EQ(no_foray.exit_code, 1);
   EXPECT_TRUE(Contains(no_foray.output, "/nonexistent/foray")) << no_foray.output;
+
+  // Polar scans are described by the embedding service; leaving the descriptor off
+  // applies to the client's own images only.
+  CliRun polar_bare = Client("teach --route r --foray " + World().teach +
+                             " --prepare crop --no-scan-context --target " + server->target() +
+                             " --token " + kOperatorToken);
+  EXPECT_NE(polar_bare.exit_code, 0);
+  EXPECT_TRUE(Contains(polar_bare.output, "--no-scan-context: only with --prepare cartesian"))
+      << polar_bare.output;
 }
 
 }  // namespace

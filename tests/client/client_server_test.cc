@@ -165,6 +165,13 @@ TEST(ClientServerTest, CartesianImagesCarryThePolarScansDescriptor) {
       EXPECT_EQ(image->cartesian().scan_context().SerializeAsString(),
                 embedded->front().scan_context().SerializeAsString())
           << PreparationName(polar);
+      // Without the descriptor: the same image, 4.8 kB lighter.
+      const auto bare = ScanPreparer(Preparation::kCartesian, *info, false).Prepare(*s);
+      ASSERT_TRUE(bare.ok());
+      EXPECT_FALSE(bare->cartesian().has_scan_context());
+      EXPECT_EQ(bare->cartesian().pixels(), image->cartesian().pixels());
+      EXPECT_GE(image->ByteSizeLong() - bare->ByteSizeLong(), 40u * 120u);
+      EXPECT_LE(image->ByteSizeLong() - bare->ByteSizeLong(), 40u * 120u + 32u);
       if (polar == Preparation::kPolar) {
         ASSERT_EQ(embedded->front().mean_size(), unflagged->front().mean_size());
         for (int k = 0; k < embedded->front().mean_size(); ++k) {
