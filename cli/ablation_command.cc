@@ -49,8 +49,10 @@ int RunAblation(const std::vector<std::string>& args) {
       .Option("data-root", "DIR", "folder holding the recipe's forays")
       .List("strategies", "NAME", "strategies to train (default vR vT vTR vTR2)")
       .Option("preset", "NAME", "model preset: ring, lite or paper", "lite")
-      .Option("val-map", "FORAY", "validation map foray of a city not trained on (with --val-query)")
-      .Option("val-query", "FORAY", "validation query foray: each model keeps its best weights")
+      .List("val-map", "FORAY",
+            "validation map forays of cities not trained on, one per --val-query foray")
+      .List("val-query", "FORAY",
+            "validation query forays, paired with --val-map: each model keeps its best weights")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
       .Option("epochs", "N", "epochs per strategy", "10")
       .Option("steps", "N", "steps per epoch (0: scans / batch)", "0")
@@ -123,8 +125,8 @@ int RunAblation(const std::vector<std::string>& args) {
     o.steps_per_epoch = static_cast<int>(*steps);
     o.batch = static_cast<int>(*batch);
     o.learning_rate = *lr;
-    o.val_map = parser.Get("val-map");
-    o.val_query = parser.Get("val-query");
+    o.val_maps = parser.GetList("val-map");
+    o.val_queries = parser.GetList("val-query");
     o.validate_every = static_cast<int>(*validate_every);
     o.seed = static_cast<uint64_t>(*seed);
     o.device = parser.Get("device");

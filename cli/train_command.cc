@@ -49,8 +49,11 @@ int RunTrain(const std::vector<std::string>& args) {
               "this machine's memory; 0: decode every use)",
               "-1")
       .Option("seed", "N", "random seed (weights, batches, dropout)", "1")
-      .Option("val-map", "FORAY", "held-out map foray of a city not trained on (with --val-query)")
-      .Option("val-query", "FORAY", "held-out query foray: Recall@1 logged, best weights kept")
+      .List("val-map", "FORAY",
+            "held-out map forays of cities not trained on, one per --val-query foray")
+      .List("val-query", "FORAY",
+            "held-out query forays, paired with --val-map in order: Recall@1 pooled over the "
+            "pairs, logged, best weights kept")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
       .Option("init-from", "MODEL_DIR",
               "start from this model's weights (fine-tuning); its network must be this run's")
@@ -76,8 +79,8 @@ int RunTrain(const std::vector<std::string>& args) {
     return Usage(parser, std::string(s.message()));
   }
   o.init_from = parser.Get("init-from");
-  o.val_map = parser.Get("val-map");
-  o.val_query = parser.Get("val-query");
+  o.val_maps = parser.GetList("val-map");
+  o.val_queries = parser.GetList("val-query");
   o.resume = parser.GetBool("resume");
   o.show_progress = !parser.GetBool("quiet");
   o.device = parser.Get("device");

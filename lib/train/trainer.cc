@@ -231,15 +231,17 @@ absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
         absl::StrCat("cache_mb: expected -1 (automatic), 0 (off) or a size in MiB, got ", o.cache_mb));
   }
   if (auto s = CheckDevice(o.device); !s.ok()) return s;
-  if (o.val_map.empty() != o.val_query.empty()) {
-    return absl::InvalidArgumentError("validation: give both a map and a query foray, or neither");
+  if (o.val_maps.size() != o.val_queries.size()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "validation: give both a map and a query foray for each pair, or neither; got ",
+        o.val_maps.size(), " map and ", o.val_queries.size(), " query forays"));
   }
   if (o.validate_every < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("validate_every: expected >= 0 steps, got ", o.validate_every));
   }
-  if (!o.val_map.empty()) {
-    auto validator = Validator::Open(o.val_map, o.val_query, o.train_forays);
+  if (!o.val_maps.empty()) {
+    auto validator = Validator::Open(o.val_maps, o.val_queries, o.train_forays);
     if (!validator.ok()) return validator.status();
     setup.validator = std::make_unique<Validator>(*std::move(validator));
   }
@@ -555,8 +557,14 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   if (best != nullptr) {
     json& validation = training["validation"];
     validation = ScoreJson(best->validation);
-    validation["map"] = o.val_map;
-    validation["query"] = o.val_query;
+    // One pair is recorded as before (strings); several as lists.
+    if (o.val_maps.size() == 1) {
+      validation["map"] = o.val_maps.front();
+      validation["query"] = o.val_queries.front();
+    } else {
+      validation["map"] = o.val_maps;
+      validation["query"] = o.val_queries;
+    }
     validation["best_step"] = best->step;
     if (initial_score) validation["initial"] = ScoreJson(*initial_score);
   }

@@ -96,11 +96,12 @@ struct TrainOptions {
   // from the network (on 2 cores, decoding every use halves the training rate).
   int cache_mb = -1;
   bool resume = false;             // continue from out_dir/checkpoint if present
-  // Held-out validation pair (both or neither; see validation.h): scored every
-  // `validate_every` steps and after the last, logged in train_log.csv and the loss curve;
-  // the model folder then keeps the weights that scored best (ties: the earlier step).
-  std::string val_map;
-  std::string val_query;
+  // Held-out validation pairs val_maps[i] / val_queries[i] (as many of each, or none;
+  // see validation.h), pooled: scored every `validate_every` steps and after the last,
+  // logged in train_log.csv and the loss curve; the model folder then keeps the weights
+  // that scored best (ties: the earlier step).
+  std::vector<std::string> val_maps;
+  std::vector<std::string> val_queries;
   int validate_every = 0;          // steps; 0 = at the end of every epoch
   bool show_progress = true;       // progress bar / periodic lines on stderr
 

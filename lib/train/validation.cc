@@ -16,27 +16,55 @@ bool SameFolder(const std::string& a, const std::string& b) {
 
 }  // namespace
 
-absl::StatusOr<Validator> Validator::Open(const std::string& map_dir, const std::string& query_dir,
+ValidationScore PoolScores(const std::vector<ValidationScore>& scores) {
+  ValidationScore pooled;
+  double correct_all = 0, correct_rpt = 0, correct_rev = 0;
+  for (const auto& s : scores) {
+    correct_all += s.recall1_all * s.queries_all;
+    correct_rpt += s.recall1_rpt * s.queries_rpt;
+    correct_rev += s.recall1_rev * s.queries_rev;
+    pooled.queries_all += s.queries_all;
+    pooled.queries_rpt += s.queries_rpt;
+    pooled.queries_rev += s.queries_rev;
+  }
+  auto ratio = [](double correct, int64_t n) { return n > 0 ? correct / n : 0.0; };
+  pooled.recall1_all = ratio(correct_all, pooled.queries_all);
+  pooled.recall1_rpt = ratio(correct_rpt, pooled.queries_rpt);
+  pooled.recall1_rev = ratio(correct_rev, pooled.queries_rev);
+  return pooled;
+}
+
+absl::StatusOr<Validator> Validator::Open(const std::vector<std::string>& map_dirs,
+                                          const std::vector<std::string>& query_dirs,
                                           const std::vector<std::string>& train_forays) {
-  for (const auto& dir : {map_dir, query_dir}) {
-    for (const auto& train : train_forays) {
-      if (SameFolder(dir, train)) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "validation: ", dir, " is also a training foray; validate on a city the model does "
-            "not train on"));
+  if (map_dirs.empty() || map_dirs.size() != query_dirs.size()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "validation: expected map and query forays in pairs, got ", map_dirs.size(),
+        " map and ", query_dirs.size(), " query forays"));
+  }
+  std::vector<Pair> pairs;
+  for (size_t i = 0; i < map_dirs.size(); ++i) {
+    for (const auto& dir : {map_dirs[i], query_dirs[i]}) {
+      for (const auto& train : train_forays) {
+        if (SameFolder(dir, train)) {
+          return absl::InvalidArgumentError(absl::StrCat(
+              "validation: ", dir, " is also a training foray; validate on a city the model "
+              "does not train on"));
+        }
       }
     }
-  }
-  auto map = radar::Foray::Open(map_dir);
-  if (!map.ok()) return map.status();
-  auto query = radar::Foray::Open(query_dir);
-  if (!query.ok()) return query.status();
-  for (const auto* f : {&*map, &*query}) {
-    if (auto s = eval::RequireGroundTruth(*f); !s.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat("validation: ", s.message()));
+    auto map = radar::Foray::Open(map_dirs[i]);
+    if (!map.ok()) return map.status();
+    auto query = radar::Foray::Open(query_dirs[i]);
+    if (!query.ok()) return query.status();
+    for (const auto* f : {&*map, &*query}) {
+      if (auto s = eval::RequireGroundTruth(*f); !s.ok()) {
+        return absl::InvalidArgumentError(absl::StrCat("validation: ", s.message()));
+      }
     }
+    pairs.push_back(Pair{*std::move(map), *std::move(query)});
   }
-  return Validator(*std::move(map), *std::move(query));
+  return Validator(std::move(pairs));
 }
 
 absl::StatusOr<ValidationScore> Validator::Score(const std::string& model_dir, int threads) const {
@@ -51,19 +79,25 @@ absl::StatusOr<ValidationScore> Validator::Score(const std::string& model_dir, i
   embed.threads = 1;  // decoding overlaps the network; the trainer's loaders are idle now
   eval::EvalOptions options;
   options.max_n = 1;
-  auto results = eval::EvaluateModel(map_, query_, **embedder, {{place::Metric::kCosine, "val"}},
-                                     embed, options);
-  if (!results.ok()) return results.status();
-  const eval::Evaluation& e = results->front().evaluation;
-  ValidationScore score;
-  const auto recall1 = [&](eval::Category c) {
-    const auto* r = e.RecallN(c);
-    return (r == nullptr || r->recall.empty()) ? 0.0 : r->recall[0];
-  };
-  score.recall1_all = recall1(eval::Category::kAll);
-  score.recall1_rpt = recall1(eval::Category::kRpt);
-  score.recall1_rev = recall1(eval::Category::kRev);
-  return score;
+  std::vector<ValidationScore> scores;
+  for (const Pair& pair : pairs_) {
+    auto results = eval::EvaluateModel(pair.map, pair.query, **embedder,
+                                       {{place::Metric::kCosine, "val"}}, embed, options);
+    if (!results.ok()) return results.status();
+    const eval::Evaluation& e = results->front().evaluation;
+    ValidationScore score;
+    const auto read = [&](eval::Category c, double* recall, int64_t* queries) {
+      const auto* r = e.RecallN(c);
+      *recall = (r == nullptr || r->recall.empty()) ? 0.0 : r->recall[0];
+      *queries = r == nullptr ? 0 : r->num_queries;
+    };
+    read(eval::Category::kAll, &score.recall1_all, &score.queries_all);
+    read(eval::Category::kRpt, &score.recall1_rpt, &score.queries_rpt);
+    read(eval::Category::kRev, &score.recall1_rev, &score.queries_rev);
+    scores.push_back(score);
+  }
+  // One pair is returned as scored, not through the pooling's arithmetic.
+  return scores.size() == 1 ? scores.front() : PoolScores(scores);
 }
 
 }  // namespace radarplace::train

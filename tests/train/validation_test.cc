@@ -82,8 +82,8 @@ TrainOptions ValidatedRun(const std::string& out, const std::string& root) {
   o.threads = 1;
   o.seed = 3;
   o.show_progress = false;
-  o.val_map = root + "/map";
-  o.val_query = root + "/query";
+  o.val_maps = {root + "/map"};
+  o.val_queries = {root + "/query"};
   o.validate_every = 2;
   return o;
 }
@@ -175,12 +175,51 @@ TEST(ValidationTest, RefusesTrainingForaysAndHalfPairs) {
   ASSERT_FALSE(same.ok());
   EXPECT_NE(same.status().message().find("also a training foray"), std::string::npos);
   auto o = ValidatedRun(radarplace::testing_util::ScratchPath("half"), root);
-  o.val_query.clear();
+  o.val_queries.clear();
   const auto half = ValidateTrainOptions(o);
   EXPECT_NE(half.message().find("both a map and a query"), std::string::npos) << half;
   o = ValidatedRun(radarplace::testing_util::ScratchPath("no_gt"), root);
-  o.val_map = o.train_forays[0] + "_missing";
+  o.val_maps = {o.train_forays[0] + "_missing"};
   EXPECT_FALSE(ValidateTrainOptions(o).ok());
+  auto unpaired = Validator::Open({root + "/map", root + "/query"}, {root + "/query"}, {});
+  EXPECT_NE(unpaired.status().message().find("in pairs, got 2 map and 1 query"), std::string::npos)
+      << unpaired.status();
+}
+
+// Two pairs pool their queries: each category's Recall@1 over both pairs is the sum of
+// the pairs' correct queries over the sum of their queries. The second pair is the first
+// driven the other way round (the query foray as map), another query set.
+TEST(ValidationTest, SeveralPairsPoolTheirQueries) {
+  const std::string& root = eval::testing::CachedMapAndQuery();
+  const std::string out = radarplace::testing_util::ScratchPath("pooled_model");
+  auto o = ValidatedRun(out, root);
+  o.epochs = 1;
+  o.steps_per_epoch = 1;
+  o.val_maps.clear();
+  o.val_queries.clear();
+  ASSERT_TRUE(Train(o).ok());
+  auto forward = Validator::Open(root + "/map", root + "/query", {});
+  auto backward = Validator::Open(root + "/query", root + "/map", {});
+  auto both = Validator::Open({root + "/map", root + "/query"}, {root + "/query", root + "/map"}, {});
+  ASSERT_TRUE(forward.ok() && backward.ok() && both.ok()) << both.status();
+  EXPECT_EQ(both->pairs(), 2u);
+  auto a = forward->Score(out, 1), b = backward->Score(out, 1), ab = both->Score(out, 1);
+  ASSERT_TRUE(a.ok() && b.ok() && ab.ok());
+  ASSERT_GT(a->queries_all, 0);
+  ASSERT_GT(b->queries_all, 0);
+  EXPECT_EQ(ab->queries_all, a->queries_all + b->queries_all);
+  EXPECT_EQ(ab->queries_rev, a->queries_rev + b->queries_rev);
+  const double correct_a = std::round(a->recall1_all * a->queries_all);
+  const double correct_b = std::round(b->recall1_all * b->queries_all);
+  EXPECT_NEAR(ab->recall1_all, (correct_a + correct_b) / (a->queries_all + b->queries_all), 1e-12);
+  const double rpt = (std::round(a->recall1_rpt * a->queries_rpt) +
+                      std::round(b->recall1_rpt * b->queries_rpt)) /
+                     (a->queries_rpt + b->queries_rpt);
+  EXPECT_NEAR(ab->recall1_rpt, rpt, 1e-12);
+  // By hand, a pooled rev with no rev queries anywhere is 0, not a division by zero.
+  ValidationScore none_rev{0.5, 0.5, 0, 4, 4, 0};
+  EXPECT_EQ(PoolScores({none_rev, none_rev}).recall1_rev, 0);
+  EXPECT_DOUBLE_EQ(PoolScores({{1.0, 1.0, 0, 2, 2, 0}, {0.25, 0.25, 0, 4, 4, 0}}).recall1_all, 0.5);
 }
 
 }  // namespace
