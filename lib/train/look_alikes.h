@@ -32,6 +32,8 @@ absl::Status ValidateLookAlikeOptions(const LookAlikeOptions& options);
 // `per_scan` other rows of the same `area` whose pose lies at least `min_separation_m`
 // away, by decreasing inner product (ties: the lower index first). Rows of an area with
 // no such scan get an empty list. Errors: sizes that disagree with n and dim.
+// Exhaustive: n² inner products (10,562 scans of d = 256: a few seconds on 2 cores, where
+// decoding the scans to embed them takes over two minutes).
 absl::StatusOr<std::vector<std::vector<int>>> FindLookAlikes(
     const std::vector<float>& unit_embeddings, int dim, const std::vector<radar::Pose2D>& poses,
     const std::vector<int>& area, double min_separation_m, int per_scan, int threads);

@@ -71,7 +71,8 @@ struct TrainOptions {
   ConditionAugmentOptions augment;
   // Start from the weights of this model folder (fine-tuning) instead of the seed's random
   // ones. Its network (backbone, head, W, resolution, d, dropout) must be this run's;
-  // errors name the field that differs. "" = random initial weights.
+  // errors name the field that differs. "" = random initial weights. Validation's
+  // "initial weights" score is then that model's.
   std::string init_from;
   // Look-alike negatives (look_alikes.h; an addition to the paper that needs the forays'
   // ground-truth poses, as cross-drive positives do). Mined once, before the first step,
