@@ -132,7 +132,9 @@ class BatchSampler {
   // anchor a although they lie far from it. A share of every batch's instances is then
   // drawn from them: after a random instance, up to kLookAlikesPerInstance of its
   // look-alikes that keep the batch's separations. Needs cross-drive poses (instances
-  // must be kept apart in space). Errors: a list per anchor missing, an index out of
+  // must be kept apart in space). A look-alike may come from another foray of the area
+  // even with one-foray batches: the separation in space, not the foray, is what keeps
+  // a place from being its own negative. Errors: a list per anchor missing, an index out of
   // range, share outside [0, 1), no poses. Call before sampling (not thread-safe).
   static constexpr int kLookAlikesPerInstance = 3;
   absl::Status SetLookAlikes(std::vector<std::vector<int>> per_anchor, double share);
