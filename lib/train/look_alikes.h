@@ -32,8 +32,9 @@ absl::Status ValidateLookAlikeOptions(const LookAlikeOptions& options);
 // `per_scan` other rows of the same `area` whose pose lies at least `min_separation_m`
 // away, by decreasing inner product (ties: the lower index first). Rows of an area with
 // no such scan get an empty list. Errors: sizes that disagree with n and dim.
-// Exhaustive: n² inner products (10,562 scans of d = 256: a few seconds on 2 cores, where
-// decoding the scans to embed them takes over two minutes).
+// Exhaustive within each area: 10,562 scans of d = 256 in two cities take 0.7 s on 2
+// threads (bench/train/look_alikes_bench), where decoding the scans to embed them takes
+// over two minutes.
 absl::StatusOr<std::vector<std::vector<int>>> FindLookAlikes(
     const std::vector<float>& unit_embeddings, int dim, const std::vector<radar::Pose2D>& poses,
     const std::vector<int>& area, double min_separation_m, int per_scan, int threads);
