@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -20,7 +19,6 @@
 #include "lib/common/lateral_pixels.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "lib/common/parallel_for.h"
 #include "lib/common/progress.h"
 #include "lib/common/system_memory.h"
 #include "lib/model/model_folder.h"
@@ -30,7 +28,9 @@
 #include "lib/train/batch_loader.h"
 #include "lib/train/batch_sampler.h"
 #include "lib/train/checkpoint.h"
+#include "lib/train/init_model.h"
 #include "lib/train/instance_loss.h"
+#include "lib/train/look_alike_mining.h"
 #include "lib/train/loss_curve.h"
 #include "lib/train/training_log.h"
 #include "lib/train/validation.h"
@@ -94,95 +94,6 @@ absl::Status CheckDevice(const std::string& device) {
     return absl::OkStatus();
   }
   return absl::InvalidArgumentError(absl::StrCat("device: expected cpu or cuda, got '", device, "'"));
-}
-
-// The model folder a run starts from, checked against the run's network.
-absl::StatusOr<model::ModelManifest> ReadInitModel(const std::string& dir,
-                                                   const model::NetworkConfig& run) {
-  auto manifest = model::ReadManifest(dir);
-  if (!manifest.ok()) return manifest.status();
-  const std::string where = absl::StrCat("init-from ", dir, ": ");
-  if (manifest->runtime != "native") {
-    return absl::InvalidArgumentError(absl::StrCat(
-        where, "expected a native model (weights.pt), got runtime '", manifest->runtime, "'"));
-  }
-  const model::NetworkConfig has = model::ConfigFromInfo(manifest->info);
-  auto differs = [&](const char* field, const std::string& got, const std::string& want) {
-    return absl::InvalidArgumentError(absl::StrCat(where, field, " is ", got,
-                                                   ", this run trains ", want));
-  };
-  if (has.backbone != run.backbone) return differs("backbone", has.backbone, run.backbone);
-  if (has.head != run.head) return differs("head", has.head, run.head);
-  if (has.width != run.width) return differs("width", absl::StrCat(has.width), absl::StrCat(run.width));
-  if (has.dim != run.dim) return differs("dim", absl::StrCat(has.dim), absl::StrCat(run.dim));
-  if (std::abs(has.metres_per_pixel - run.metres_per_pixel) > 1e-9) {
-    return differs("metres_per_pixel", absl::StrCat(has.metres_per_pixel),
-                   absl::StrCat(run.metres_per_pixel));
-  }
-  if (std::abs(has.dropout - run.dropout) > 1e-9) {
-    return differs("dropout", absl::StrCat(has.dropout), absl::StrCat(run.dropout));
-  }
-  return manifest;
-}
-
-// Embeds every anchor of the sampler as driven (no roll, no offset, deterministic head,
-// unit length) with `net`, finds each one's look-alikes and hands them to the sampler.
-absl::Status MineLookAlikes(model::EmbeddingNet& net, Setup& setup, const TrainOptions& o,
-                            int threads) {
-  const auto start = std::chrono::steady_clock::now();
-  const auto& anchors = setup.sampler->anchors();
-  const auto& cross = setup.sampler->cross_drive();
-  const int w = setup.config.width;
-  const int dim = setup.config.dim;
-  const size_t n = anchors.size();
-  ImageRenderer renderer({w, setup.config.metres_per_pixel});
-  std::vector<float> unit(n * dim);
-  std::vector<radar::Pose2D> poses(n);
-  std::vector<int> area(n);
-  constexpr int kChunk = 64;
-  std::vector<float> images(static_cast<size_t>(kChunk) * w * w);
-  net->eval();
-  torch::NoGradGuard no_grad;
-  for (size_t first = 0; first < n; first += kChunk) {
-    const int count = static_cast<int>(std::min<size_t>(kChunk, n - first));
-    auto rendered = ParallelFor(count, threads, [&](int64_t k) -> absl::Status {
-      const auto [f, i] = anchors[first + k];
-      auto scan = setup.forays[f].ReadScan(i);
-      if (!scan.ok()) return scan.status();
-      return renderer.Render(*scan, 0, images.data() + static_cast<size_t>(k) * w * w);
-    });
-    if (!rendered.ok()) return rendered;
-    auto x = torch::from_blob(images.data(), {count, 1, w, w}, torch::kFloat32);
-    auto e = torch::nn::functional::normalize(
-                 net->forward(x, /*stochastic=*/false),
-                 torch::nn::functional::NormalizeFuncOptions().dim(1))
-                 .contiguous();
-    std::memcpy(unit.data() + first * dim, e.data_ptr<float>(), sizeof(float) * count * dim);
-  }
-  net->train();
-  for (size_t a = 0; a < n; ++a) {
-    poses[a] = cross.poses[anchors[a].first][anchors[a].second];
-    area[a] = cross.area[anchors[a].first];
-  }
-  auto lists = FindLookAlikes(unit, dim, poses, area, o.look_alikes.min_separation_m,
-                              o.look_alikes.per_scan, threads);
-  if (!lists.ok()) return lists.status();
-  size_t found = 0;
-  double nearest_m = 0;
-  for (size_t a = 0; a < n; ++a) {
-    if ((*lists)[a].empty()) continue;
-    ++found;
-    const auto& b = poses[(*lists)[a].front()];
-    nearest_m += std::hypot(b.x - poses[a].x, b.y - poses[a].y);
-  }
-  if (o.show_progress) {
-    std::fprintf(stderr,
-                 "look-alikes: %zu of %zu scans have some; the most alike lies %.0f m away on "
-                 "average (%.1f s)\n",
-                 found, n, found ? nearest_m / found : 0.0,
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  return setup.sampler->SetLookAlikes(*std::move(lists), o.look_alikes.share);
 }
 
 absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
@@ -369,7 +280,12 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   }
   // Look-alikes come from the starting weights, before a checkpoint replaces them.
   if (o.look_alikes.enabled()) {
-    if (auto s = MineLookAlikes(net, setup, o, threads); !s.ok()) return s;
+    auto lists = MineLookAlikes(*net, setup.forays, *setup.sampler, setup.config, o.look_alikes,
+                                threads, o.show_progress);
+    if (!lists.ok()) return lists.status();
+    if (auto s = setup.sampler->SetLookAlikes(*std::move(lists), o.look_alikes.share); !s.ok()) {
+      return s;
+    }
   }
   net->to(device);
   net->train();
