@@ -84,6 +84,9 @@ int RunEval(const std::vector<std::string>& args) {
               "KL: shrink each family's variances toward its mean variance by NU "
               "pseudo-samples before the floor (0: raw variances)",
               "0")
+      .Flag("normalize-variance-scale",
+            "KL: bring every family's variances to one overall scale (the map's "
+            "geometric-mean variance), keeping their shape across dimensions")
       .Option("batch", "N", "scans per model call", "16")
       .Option("headings", "H", "heading search: each query tried as driven (1), also turned "
                                "180° (2) or at every quarter turn (4); nearest counts (0: the model's "
@@ -158,6 +161,10 @@ int RunEval(const std::vector<std::string>& args) {
   const bool quiet = parser.GetBool("quiet");
   const bool seqslam = parser.Get("method") == "seqslam";
   const bool sequence = parser.GetBool("sequence");
+  if (sequence && parser.GetBool("normalize-variance-scale")) {
+    return usage("--normalize-variance-scale: the sequence filter scores the raw families; "
+                 "leave out one of the two");
+  }
   const std::string method = seqslam ? parser.Get("base") : parser.Get("method");
   if (seqslam && sequence) return usage("--sequence and --method seqslam are two methods; pick one");
   if (seqslam && method == "seqslam") return usage("--base: expected the method SeqSLAM searches, got seqslam");
@@ -269,6 +276,8 @@ int RunEval(const std::vector<std::string>& args) {
     eval::NamedMetric named{*metric, parser.Has("name") ? parser.Get("name") : method,
                             static_cast<float>(*floor)};
     named.variance_prior_samples = *prior;
+    named.normalize_variance_scale = parser.GetBool("normalize-variance-scale");
+
     auto results = eval::EvaluateModel(*map, *query, **embedder, {named}, eo, options,
                                        sequence ? &map_embeddings : nullptr);
     if (!results.ok()) return Fail(results.status());

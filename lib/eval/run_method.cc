@@ -44,7 +44,8 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
                                                 place::Metric metric, const std::string& name,
                                                 const EvalOptions& options,
                                                 float variance_floor,
-                                                double variance_prior_samples) {
+                                                double variance_prior_samples,
+                                                bool normalize_variance_scale) {
   if (auto s = RequireGroundTruth(map); !s.ok()) return s;
   if (auto s = RequireGroundTruth(query); !s.ok()) return s;
   if (map_embeddings.rows != static_cast<int64_t>(map.size()) ||
@@ -63,11 +64,16 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
   dm.variance_floor = variance_floor;
   place::EmbeddingView query_view = query_embeddings.View(metric);
   place::EmbeddingView map_view = map_embeddings.View(metric);
-  std::vector<float> query_shrunk, map_shrunk;  // only with variance_prior_samples > 0
+  // Copies of the variances, only where they are shrunk or rescaled.
+  std::vector<float> query_shrunk, map_shrunk;
   if (place::MetricUsesVariance(metric)) {
-    if (variance_prior_samples != 0) {
+    if (variance_prior_samples != 0 || normalize_variance_scale) {
       query_shrunk = query_embeddings.variance;
       map_shrunk = map_embeddings.variance;
+      query_view.variance = query_shrunk.data();
+      map_view.variance = map_shrunk.data();
+    }
+    if (variance_prior_samples != 0) {
       for (auto [shrunk, e] : {std::pair{&query_shrunk, &query_embeddings},
                                std::pair{&map_shrunk, &map_embeddings}}) {
         if (auto s = place::ShrinkFamilyVariances(shrunk->data(), e->rows, e->dim, e->samples,
@@ -76,11 +82,23 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
           return s;
         }
       }
-      query_view.variance = query_shrunk.data();
-      map_view.variance = map_shrunk.data();
       r.notes.push_back(absl::StrCat("variances shrunk toward each family's mean by ",
                                      variance_prior_samples, " pseudo-samples (T = ",
                                      map_embeddings.samples, ")"));
+    }
+    if (normalize_variance_scale) {
+      const double target = place::GeometricMeanVariance(map_shrunk.data(), map_embeddings.rows,
+                                                         map_embeddings.dim, variance_floor);
+      for (auto [v, e] : {std::pair{&query_shrunk, &query_embeddings},
+                          std::pair{&map_shrunk, &map_embeddings}}) {
+        if (auto s = place::NormalizeFamilyVarianceScale(v->data(), e->rows, e->dim,
+                                                         variance_floor, target);
+            !s.ok()) {
+          return s;
+        }
+      }
+      r.notes.push_back(absl::StrCat("every family's variances scaled to the map's geometric-mean "
+                                     "variance ", target));
     }
     r.notes.push_back(absl::StrCat("variance floor ", variance_floor));
     r.notes.push_back("map " + DescribeVariances(map_embeddings, variance_floor));
@@ -153,7 +171,8 @@ absl::StatusOr<std::vector<MethodResult>> EvaluateModel(const radar::Foray& map,
   std::vector<MethodResult> out;
   for (const NamedMetric& m : metrics) {
     auto r = EvaluateEmbeddings(map, query, *me, *qe, m.metric, m.name, options,
-                                m.variance_floor, m.variance_prior_samples);
+                                m.variance_floor, m.variance_prior_samples,
+                                m.normalize_variance_scale);
     if (!r.ok()) return r.status();
     r->seconds += embed_seconds;
     out.push_back(std::move(*r));

@@ -31,7 +31,8 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
                                                 place::Metric metric, const std::string& name,
                                                 const EvalOptions& options,
                                                 float variance_floor = place::kDefaultVarianceFloor,
-                                                double variance_prior_samples = 0);
+                                                double variance_prior_samples = 0,
+                                                bool normalize_variance_scale = false);
 
 // "family variance: median …, 10th/90th percentile …, share below the floor …": the scale
 // a variance floor must be judged against. Empty without families.
@@ -44,6 +45,9 @@ struct NamedMetric {
   // KL metrics only: pseudo-samples shrinking each family's variances toward its mean
   // variance before the floor (place::ShrinkFamilyVariances); 0 = the raw variances.
   double variance_prior_samples = 0;
+  // KL metrics only: bring every family's variances to one overall scale, the map's
+  // geometric-mean variance (place::NormalizeFamilyVarianceScale), after the shrinkage.
+  bool normalize_variance_scale = false;
 };
 // Embeds both forays once with `embedder` (families only when a metric needs them) and
 // scores every metric on those embeddings. `map_embeddings`, when given, receives the

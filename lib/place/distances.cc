@@ -260,4 +260,41 @@ absl::Status ShrinkFamilyVariances(float* variance, int64_t rows, int dim, int s
   return absl::OkStatus();
 }
 
+namespace {
+
+double MeanLogVariance(const float* v, int dim, float floor) {
+  double sum = 0;
+  for (int k = 0; k < dim; ++k) sum += std::log(std::max(v[k], floor));
+  return sum / dim;
+}
+
+}  // namespace
+
+double GeometricMeanVariance(const float* variance, int64_t rows, int dim, float floor) {
+  if (rows <= 0 || dim <= 0) return 0;
+  double sum = 0;
+  for (int64_t r = 0; r < rows; ++r) sum += MeanLogVariance(variance + r * dim, dim, floor);
+  return std::exp(sum / rows);
+}
+
+absl::Status NormalizeFamilyVarianceScale(float* variance, int64_t rows, int dim, float floor,
+                                          double target) {
+  if (!(target > 0) || !std::isfinite(target)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("variance scale: the target must be a finite number > 0, got ", target));
+  }
+  if (!(floor > 0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("variance scale: the floor must be > 0, got ", floor));
+  }
+  if (rows <= 0 || dim <= 0) return absl::OkStatus();
+  const double log_target = std::log(target);
+  for (int64_t r = 0; r < rows; ++r) {
+    float* v = variance + r * dim;
+    const double factor = std::exp(log_target - MeanLogVariance(v, dim, floor));
+    for (int k = 0; k < dim; ++k) v[k] = static_cast<float>(std::max(v[k], floor) * factor);
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace radarplace::place

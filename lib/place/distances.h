@@ -87,6 +87,19 @@ absl::Status DistanceMatrix(Metric metric, const EmbeddingView& queries,
 absl::Status ShrinkFamilyVariances(float* variance, int64_t rows, int dim, int samples,
                                    double prior_samples);
 
+// Removes each family's overall variance scale, keeping its shape across dimensions:
+// every row's variances (clamped at `floor` first) are multiplied so that their geometric
+// mean becomes `target`. KL(q‖p) divides by the map family's variances, so a place whose
+// family is wide overall draws every query closer, right match or wrong; after this only
+// how the spread differs between dimensions weighs the mean difference.
+// Errors: target not finite or not > 0, floor not > 0.
+absl::Status NormalizeFamilyVarianceScale(float* variance, int64_t rows, int dim, float floor,
+                                          double target);
+// The geometric mean over rows of each row's geometric-mean variance (clamped at
+// `floor`): the common scale NormalizeFamilyVarianceScale can bring a route's families to.
+// 0 for no rows.
+double GeometricMeanVariance(const float* variance, int64_t rows, int dim, float floor);
+
 // The reference: every pair through PairDistance, no BLAS. For tests and benchmarks.
 absl::Status NaiveDistanceMatrix(Metric metric, const EmbeddingView& queries,
                                  const EmbeddingView& map, std::vector<float>* out,

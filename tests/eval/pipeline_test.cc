@@ -85,6 +85,30 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
                                           options, place::kDefaultVarianceFloor, 4.0);
   ASSERT_TRUE(raw_uneven.ok() && shrunk_uneven.ok());
   EXPECT_NE(shrunk_uneven->distances, raw_uneven->distances);
+  // Removing the variance scale: map places widened ×2 and narrowed ×0.5 in turn (so the
+  // map's geometric-mean variance, the common scale, stays) change raw KL but not the
+  // normalized one, which keeps only each family's shape.
+  ForayEmbeddings widened = *me;
+  for (int64_t r = 0; r + 1 < widened.rows; r += 2) {
+    for (int k = 0; k < widened.dim; ++k) {
+      widened.variance[r * widened.dim + k] *= 2.0f;
+      widened.variance[(r + 1) * widened.dim + k] *= 0.5f;
+    }
+  }
+  auto raw_widened = EvaluateEmbeddings(*map, *query, widened, *qe, place::Metric::kKl, "raw",
+                                        options);
+  auto norm = EvaluateEmbeddings(*map, *query, *me, *qe, place::Metric::kKl, "n", options,
+                                 place::kDefaultVarianceFloor, 0.0, true);
+  auto norm_widened = EvaluateEmbeddings(*map, *query, widened, *qe, place::Metric::kKl, "nw",
+                                         options, place::kDefaultVarianceFloor, 0.0, true);
+  ASSERT_TRUE(raw_widened.ok() && norm.ok() && norm_widened.ok());
+  EXPECT_NE(raw_widened->distances, kl->distances);
+  ASSERT_EQ(norm->distances.size(), norm_widened->distances.size());
+  for (size_t k = 0; k < norm->distances.size(); ++k) {
+    ASSERT_NEAR(norm->distances[k], norm_widened->distances[k],
+                1e-4 * std::max(1.0f, norm->distances[k])) << k;
+  }
+  EXPECT_NE(absl::StrJoin(norm->notes, "\n").find("geometric-mean variance"), std::string::npos);
   ForayEmbeddings no_samples = *me;
   no_samples.samples = 0;
   EXPECT_FALSE(EvaluateEmbeddings(*map, *query, no_samples, *qe, place::Metric::kKl, "x", options,

@@ -106,6 +106,13 @@ TEST(Recipe, OxfordRecipeRunsOnFoldersWithTheDatasetNames) {
   while (size_t n = fread(buf, 1, sizeof buf, bad)) bad_text.append(buf, n);
   EXPECT_EQ(WEXITSTATUS(pclose(bad)), 2) << bad_text;
   EXPECT_NE(bad_text.find("--headings"), std::string::npos) << bad_text;
+  FILE* norm_seq = popen((cli + " eval --method kl --map a --query b --out c --sequence "
+                                "--normalize-variance-scale 2>&1").c_str(), "r");
+  ASSERT_NE(norm_seq, nullptr);
+  std::string norm_seq_text;
+  while (size_t n = fread(buf, 1, sizeof buf, norm_seq)) norm_seq_text.append(buf, n);
+  EXPECT_EQ(WEXITSTATUS(pclose(norm_seq)), 2) << norm_seq_text;
+  EXPECT_NE(norm_seq_text.find("--normalize-variance-scale"), std::string::npos) << norm_seq_text;
   // A missing foray is named.
   FILE* missing = popen((cli + " eval --method kl --map a --query b --out c 2>&1").c_str(), "r");
   ASSERT_NE(missing, nullptr);

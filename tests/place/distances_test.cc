@@ -55,6 +55,43 @@ TEST(Distances, ShrinkageMovesVariancesTowardTheFamilysMean) {
   EXPECT_FALSE(ShrinkFamilyVariances(raw.data(), 1, 2, 4, std::nan("")).ok());
 }
 
+TEST(Distances, VarianceScaleNormalizationKeepsShapeAndSetsTheGeometricMean) {
+  // Two families: one twice as wide overall as the other in every dimension, with the
+  // same shape (1 : 4 : 16). The floor 1e-3 lifts the second family's 0 before scaling.
+  std::vector<float> v = {0.01f, 0.04f, 0.16f,  0.02f, 0.08f, 0.32f,  0.0f, 0.004f, 0.016f};
+  const float floor = 1e-3f;
+  // Row geometric means: 0.04, 0.08 and (1e-3 · 4e-3 · 1.6e-2)^(1/3) = 4e-3.
+  EXPECT_NEAR(GeometricMeanVariance(v.data(), 3, 3, floor), std::cbrt(0.04 * 0.08 * 0.004), 1e-6);
+  ASSERT_TRUE(NormalizeFamilyVarianceScale(v.data(), 3, 3, floor, 0.05).ok());
+  for (int r = 0; r < 3; ++r) {
+    EXPECT_NEAR(std::cbrt(double(v[r * 3]) * v[r * 3 + 1] * v[r * 3 + 2]), 0.05, 1e-6) << r;
+    EXPECT_NEAR(v[r * 3 + 1] / v[r * 3], 4.0, 1e-4) << r;  // shape kept
+    EXPECT_NEAR(v[r * 3 + 2] / v[r * 3 + 1], 4.0, 1e-4) << r;
+  }
+  // The first two rows differed only in scale: now they are the same family.
+  EXPECT_NEAR(v[0], v[3], 1e-7);
+  EXPECT_NEAR(v[2], v[5], 1e-7);
+  EXPECT_TRUE(NormalizeFamilyVarianceScale(v.data(), 0, 3, floor, 0.05).ok());
+  EXPECT_FALSE(NormalizeFamilyVarianceScale(v.data(), 3, 3, floor, 0.0).ok());
+  EXPECT_FALSE(NormalizeFamilyVarianceScale(v.data(), 3, 3, floor, std::nan("")).ok());
+  EXPECT_FALSE(NormalizeFamilyVarianceScale(v.data(), 3, 3, 0.0f, 0.05).ok());
+  EXPECT_EQ(GeometricMeanVariance(v.data(), 0, 3, floor), 0.0);
+}
+
+TEST(Distances, AfterNormalizationKlNoLongerFavoursTheWiderPlace) {
+  // A query equidistant from two places whose families have one shape but different
+  // overall widths: raw KL prefers the wider place; with the scale removed they tie.
+  const std::vector<float> q = {0.0f, 0.0f}, qv = {0.01f, 0.01f};
+  const std::vector<float> p = {0.3f, 0.0f};
+  std::vector<float> narrow = {0.01f, 0.02f}, wide = {0.04f, 0.08f};
+  EXPECT_LT(KlDivergence(q.data(), qv.data(), p.data(), wide.data(), 2),
+            KlDivergence(q.data(), qv.data(), p.data(), narrow.data(), 2));
+  ASSERT_TRUE(NormalizeFamilyVarianceScale(narrow.data(), 1, 2, 1e-6f, 0.02).ok());
+  ASSERT_TRUE(NormalizeFamilyVarianceScale(wide.data(), 1, 2, 1e-6f, 0.02).ok());
+  EXPECT_NEAR(KlDivergence(q.data(), qv.data(), p.data(), wide.data(), 2),
+              KlDivergence(q.data(), qv.data(), p.data(), narrow.data(), 2), 1e-3);
+}
+
 TEST(Distances, ParseMetric) {
   EXPECT_EQ(*ParseMetric("kl"), Metric::kKl);
   EXPECT_EQ(*ParseMetric("l2"), Metric::kEuclidean);
