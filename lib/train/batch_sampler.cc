@@ -12,6 +12,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "lib/common/unit_interval.h"
+#include "lib/train/look_alikes.h"
 
 namespace radarplace::train {
 
@@ -242,10 +243,7 @@ std::vector<ImageSpec> BatchSampler::CrossDriveCandidates(int foray, int scan) c
 }
 
 absl::Status BatchSampler::SetLookAlikes(std::vector<std::vector<int>> per_anchor, double share) {
-  if (!(share >= 0 && share < 1)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("look-alike share: expected 0 (off) to below 1, got ", share));
-  }
+  if (auto s = CheckLookAlikeShare(share); !s.ok()) return s;
   if (share > 0 && !cross_.enabled()) {
     return absl::InvalidArgumentError(
         "look-alike negatives need the forays' ground-truth poses (cross-drive positives on), "

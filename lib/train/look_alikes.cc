@@ -25,11 +25,16 @@ float Dot(const float* a, const float* b, int dim) {
 
 }  // namespace
 
-absl::Status ValidateLookAlikeOptions(const LookAlikeOptions& o) {
-  if (!(o.share >= 0 && o.share < 1)) {
+absl::Status CheckLookAlikeShare(double share) {
+  if (!(share >= 0 && share < 1)) {
     return absl::InvalidArgumentError(
-        absl::StrCat("look-alike share: expected 0 (off) to below 1, got ", o.share));
+        absl::StrCat("look-alike share: expected 0 (off) to below 1, got ", share));
   }
+  return absl::OkStatus();
+}
+
+absl::Status ValidateLookAlikeOptions(const LookAlikeOptions& o) {
+  if (auto s = CheckLookAlikeShare(o.share); !s.ok()) return s;
   if (!(o.min_separation_m > 0)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "look-alike separation: expected > 0 metres, got ", o.min_separation_m));

@@ -27,6 +27,8 @@ struct LookAlikeOptions {
 
 // Checks share in [0, 1), separation > 0 and per_scan in 1..256; errors name the option.
 absl::Status ValidateLookAlikeOptions(const LookAlikeOptions& options);
+// The share alone (BatchSampler::SetLookAlikes checks it too): 0 (off) to below 1.
+absl::Status CheckLookAlikeShare(double share);
 
 // For each of the n rows of `unit_embeddings` (n × dim, row-major, unit length), up to
 // `per_scan` other rows of the same `area` whose pose lies at least `min_separation_m`

@@ -16,11 +16,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "lib/common/env.h"
-#include "lib/common/lateral_pixels.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_join.h"
 #include "lib/common/progress.h"
-#include "lib/common/system_memory.h"
 #include "lib/model/model_folder.h"
 #include "lib/model/networks.h"
 #include "lib/model/tensor_memory_pool.h"
@@ -28,11 +25,11 @@
 #include "lib/train/batch_loader.h"
 #include "lib/train/batch_sampler.h"
 #include "lib/train/checkpoint.h"
-#include "lib/train/init_model.h"
 #include "lib/train/instance_loss.h"
 #include "lib/train/look_alike_mining.h"
 #include "lib/train/loss_curve.h"
 #include "lib/train/training_log.h"
+#include "lib/train/training_setup.h"
 #include "lib/train/validation.h"
 
 namespace radarplace::train {
@@ -40,49 +37,6 @@ namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
-
-struct Setup {
-  model::NetworkConfig config;
-  Strategy strategy = Strategy::kVTR2;
-  std::vector<radar::Foray> forays;
-  std::unique_ptr<BatchSampler> sampler;
-  std::unique_ptr<Validator> validator;  // null without a validation pair
-  int steps_per_epoch = 0;
-  size_t total_scans = 0;
-  size_t cropped_scan_bytes = 0;  // one scan in the cache (the first scan's shape)
-  double cross_drive_radius_m = 0;  // as run: 0 when optional and a foray has no poses
-  std::string cross_drive_note;     // why cross-drive positives were turned off, if they were
-  std::optional<model::ModelManifest> init;  // the model whose weights the run starts from
-};
-
-// The scan cache's budget: the option, or with -1 room for every scan (plus the
-// cache's per-entry bookkeeping) up to half the memory this process may use. Misses
-// cost a PNG decode each, which takes a core from the network on a small machine: two
-// benchmark cities (10,600 scans of 0.84 MB cropped for the lite geometry) need 8.9 GB,
-// and a quarter of 24 GiB held two thirds of them (66 % hits over a 2,500-step run).
-size_t ScanCacheBudget(const TrainOptions& o, const Setup& setup) {
-  if (o.cache_mb >= 0) return static_cast<size_t>(o.cache_mb) << 20;
-  constexpr size_t kEntryOverhead = 256;
-  // Sized from the first scan: forays of one sensor share a shape. A larger sensor's
-  // forays would fill it sooner (LRU then evicts; results do not change).
-  const size_t everything = setup.total_scans * (setup.cropped_scan_bytes + kEntryOverhead);
-  const size_t usable = UsableMemoryBytes();
-  constexpr size_t kUnknownMachineBudget = size_t{1} << 30;  // memory size unreadable
-  return std::min(everything, usable > 0 ? usable / 2 : kUnknownMachineBudget);
-}
-
-absl::StatusOr<model::NetworkConfig> ResolveConfig(const TrainOptions& o) {
-  auto config = model::PresetConfig(o.preset);
-  if (!config.ok()) return config.status();
-  if (!o.backbone.empty()) config->backbone = o.backbone;
-  if (!o.head.empty()) config->head = o.head;
-  if (o.width > 0) config->width = o.width;
-  if (o.metres_per_pixel > 0) config->metres_per_pixel = o.metres_per_pixel;
-  if (o.dim > 0) config->dim = o.dim;
-  if (o.dropout >= 0) config->dropout = o.dropout;
-  if (auto s = config->Validate(); !s.ok()) return s;
-  return config;
-}
 
 absl::Status CheckDevice(const std::string& device) {
   if (device == "cpu") return absl::OkStatus();
@@ -96,151 +50,6 @@ absl::Status CheckDevice(const std::string& device) {
   return absl::InvalidArgumentError(absl::StrCat("device: expected cpu or cuda, got '", device, "'"));
 }
 
-absl::StatusOr<Setup> PrepareSetup(const TrainOptions& o) {
-  Setup setup;
-  auto strategy = ParseStrategy(o.strategy);
-  if (!strategy.ok()) return strategy.status();
-  setup.strategy = *strategy;
-  auto config = ResolveConfig(o);
-  if (!config.ok()) return config.status();
-  setup.config = *config;
-  if (!o.init_from.empty()) {
-    auto init = ReadInitModel(o.init_from, setup.config);
-    if (!init.ok()) return init.status();
-    setup.init = *std::move(init);
-  }
-  if (auto s = ValidateLookAlikeOptions(o.look_alikes); !s.ok()) return s;
-  if (o.out_dir.empty()) return absl::InvalidArgumentError("out: an output folder is required");
-  if (o.train_forays.empty()) return absl::InvalidArgumentError("train: at least one foray is required");
-  if (o.epochs < 1) return absl::InvalidArgumentError(absl::StrCat("epochs: expected >= 1, got ", o.epochs));
-  if (o.steps_per_epoch < 0) {
-    return absl::InvalidArgumentError(absl::StrCat("steps: expected >= 0, got ", o.steps_per_epoch));
-  }
-  if (o.batch < 2) return absl::InvalidArgumentError(absl::StrCat("batch: expected >= 2, got ", o.batch));
-  if (!model::ValidQueryHeadings(o.query_headings)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("query-headings: expected 1, 2 or 4, got ", o.query_headings));
-  }
-  if (!ValidLateralDistance(o.query_lateral_m, config->width, config->metres_per_pixel)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "query-lateral: ",
-        LateralDistanceError(o.query_lateral_m, config->width, config->metres_per_pixel)));
-  }
-  if (!(o.learning_rate > 0)) {
-    return absl::InvalidArgumentError(absl::StrCat("lr: expected > 0, got ", o.learning_rate));
-  }
-  if (!(o.temperature > 0)) {
-    return absl::InvalidArgumentError(absl::StrCat("temperature: expected > 0, got ", o.temperature));
-  }
-  if (o.threads < 0 || o.loader_threads < 1 || o.prefetch_batches < 1) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "threads >= 0, loader_threads >= 1 and prefetch_batches >= 1 expected, got ", o.threads,
-        ", ", o.loader_threads, ", ", o.prefetch_batches));
-  }
-  if (o.cache_mb < -1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("cache_mb: expected -1 (automatic), 0 (off) or a size in MiB, got ", o.cache_mb));
-  }
-  if (auto s = CheckDevice(o.device); !s.ok()) return s;
-  if (o.val_maps.size() != o.val_queries.size()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "validation: give both a map and a query foray for each pair, or neither; got ",
-        o.val_maps.size(), " map and ", o.val_queries.size(), " query forays"));
-  }
-  if (o.validate_every < 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("validate_every: expected >= 0 steps, got ", o.validate_every));
-  }
-  if (!o.val_maps.empty()) {
-    auto validator = Validator::Open(o.val_maps, o.val_queries, o.train_forays);
-    if (!validator.ok()) return validator.status();
-    setup.validator = std::make_unique<Validator>(*std::move(validator));
-  }
-  std::vector<std::vector<int64_t>> timestamps;
-  int num_azimuths = 0;
-  for (const auto& dir : o.train_forays) {
-    auto foray = radar::Foray::Open(dir);
-    if (!foray.ok()) return foray.status();
-    if (foray->size() == 0) return absl::InvalidArgumentError(absl::StrCat(dir, ": foray has no scans"));
-    if (num_azimuths == 0) {
-      // Decode one scan now: an unreadable foray fails before training starts.
-      auto scan = foray->ReadScan(0);
-      if (!scan.ok()) return scan.status();
-      num_azimuths = scan->num_azimuths();
-      const radar::CartesianGeometry geometry{setup.config.width, setup.config.metres_per_pixel};
-      setup.cropped_scan_bytes = radar::CroppedScanCache::ScanBytes(
-          radar::CropBins(*scan, geometry.BinsNeeded(scan->range_resolution_m)));
-    }
-    setup.total_scans += foray->size();
-    timestamps.push_back(foray->timestamps_us());
-    setup.forays.push_back(*std::move(foray));
-  }
-  if (auto s = o.augment.Validate(); !s.ok()) return s;
-  if (!(o.offset_m >= 0)) {
-    return absl::InvalidArgumentError(absl::StrCat("offset: expected >= 0 metres, got ", o.offset_m));
-  }
-  const int offset_px = static_cast<int>(std::lround(o.offset_m / setup.config.metres_per_pixel));
-  if (!(o.cross_drive_radius_m >= 0)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "cross-drive radius: expected >= 0 metres (0: off), got ", o.cross_drive_radius_m));
-  }
-  auto cross = CrossDriveFromForays(setup.forays, o.train_forays, o.cross_drive_radius_m,
-                                    o.cross_drive_share, o.cross_drive_optional,
-                                    &setup.cross_drive_note);
-  if (!cross.ok()) return cross.status();
-  setup.cross_drive_radius_m = cross->radius_m;  // the sampler keeps `cross` itself
-  if (o.look_alikes.enabled() && !cross->enabled()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "look-alike negatives need the forays' ground-truth poses and cross-drive positives "
-        "(--cross-drive-radius > 0)",
-        setup.cross_drive_note.empty() ? "" : absl::StrCat("; ", setup.cross_drive_note)));
-  }
-  auto sampler = BatchSampler::Create(setup.strategy, {o.d_min_s, o.d_max_s}, std::move(timestamps),
-                                      num_azimuths, o.batch, offset_px, o.one_foray_per_batch,
-                                      *std::move(cross));
-  if (!sampler.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        sampler.status().message(), " (forays: ", absl::StrJoin(o.train_forays, ", "), ")"));
-  }
-  setup.sampler = std::make_unique<BatchSampler>(*std::move(sampler));
-  setup.steps_per_epoch = o.steps_per_epoch > 0
-                              ? o.steps_per_epoch
-                              : static_cast<int>((setup.total_scans + o.batch - 1) / o.batch);
-  return setup;
-}
-
-json ConfigJson(const TrainOptions& o, const Setup& s) {
-  json j = {{"backbone", s.config.backbone},   {"head", s.config.head},
-          {"width", s.config.width},
-          {"metres_per_pixel", s.config.metres_per_pixel}, {"dim", s.config.dim},
-          {"dropout", s.config.dropout},     {"strategy", StrategyName(s.strategy)},
-          {"batch", o.batch},                {"steps_per_epoch", s.steps_per_epoch},
-          {"learning_rate", o.learning_rate}, {"temperature", o.temperature},
-          {"d_min_s", o.d_min_s},            {"d_max_s", o.d_max_s},
-          {"offset_m", o.offset_m},          {"one_foray_per_batch", o.one_foray_per_batch},
-          {"seed", o.seed},                  {"forays", o.train_forays}};
-  // Additions to the paper appear only when used, so older checkpoints still resume.
-  if (s.cross_drive_radius_m > 0) {
-    j["cross_drive"] = {{"radius_m", s.cross_drive_radius_m}, {"share", o.cross_drive_share}};
-  }
-  if (s.init) {
-    j["init_from"] = {{"dir", o.init_from}, {"model_id", s.init->info.model_id}};
-  }
-  if (o.look_alikes.enabled()) {
-    j["look_alikes"] = {{"share", o.look_alikes.share},
-                        {"min_separation_m", o.look_alikes.min_separation_m},
-                        {"per_scan", o.look_alikes.per_scan},
-                        {"per_instance", BatchSampler::kLookAlikesPerInstance}};
-  }
-  if (o.augment.enabled()) {
-    j["augment"] = {{"gain_db", o.augment.gain_db},
-                    {"contrast", o.augment.contrast},
-                    {"occluders", o.augment.occluders},
-                    {"occluder_m", {o.augment.occluder_min_m, o.augment.occluder_max_m}}};
-  }
-  return j;
-}
-
 absl::Status WriteText(const std::string& path, const std::string& text) {
   return Env::Default()->WriteFileAtomically(path, text);
 }
@@ -248,14 +57,16 @@ absl::Status WriteText(const std::string& path, const std::string& text) {
 }  // namespace
 
 absl::Status ValidateTrainOptions(const TrainOptions& options) {
-  return PrepareSetup(options).status();
+  if (auto s = CheckDevice(options.device); !s.ok()) return s;
+  return PrepareTrainingSetup(options).status();
 }
 
 absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   const auto wall_start = std::chrono::steady_clock::now();
-  auto setup_or = PrepareSetup(o);
+  if (auto s = CheckDevice(o.device); !s.ok()) return s;
+  auto setup_or = PrepareTrainingSetup(o);
   if (!setup_or.ok()) return setup_or.status();
-  Setup& setup = *setup_or;
+  TrainingSetup& setup = *setup_or;
   // A change to what was asked for is said whether or not progress is shown.
   if (!setup.cross_drive_note.empty()) {
     std::fprintf(stderr, "train: %s\n", setup.cross_drive_note.c_str());
@@ -291,7 +102,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   net->train();
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate));
 
-  const json config = ConfigJson(o, setup);
+  const json config = TrainingConfigJson(o, setup);
   Checkpoint checkpoint(o.out_dir);
   int epochs_done = 0;
   std::vector<double> epoch_losses;

@@ -39,7 +39,8 @@ absl::StatusOr<Validator> Validator::Open(const std::vector<std::string>& map_di
                                           const std::vector<std::string>& train_forays) {
   if (map_dirs.empty() || map_dirs.size() != query_dirs.size()) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "validation: expected map and query forays in pairs, got ", map_dirs.size(),
+        "validation: give both a map and a query foray for each pair, or neither; expected "
+        "forays in pairs, got ", map_dirs.size(),
         " map and ", query_dirs.size(), " query forays"));
   }
   std::vector<Pair> pairs;
