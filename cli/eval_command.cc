@@ -20,6 +20,7 @@
 #include "cli/experiment_inputs.h"
 #include "lib/baseline/scan_context.h"
 #include "lib/common/arg_parser.h"
+#include "lib/eval/miss_breakdown.h"
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
 #include "lib/eval/scan_context_rerank.h"
@@ -49,6 +50,14 @@ void PrintSummary(const eval::MethodResult& r) {
     std::printf("  %-3s Recall@1 %6.2f%%  Recall@25 %6.2f%%  (%lld queries)  F1 %.3f  AUC %.3f\n",
                 eval::CategoryName(c), 100 * rn->recall.front(), 100 * rn->recall.back(),
                 static_cast<long long>(rn->num_queries), pr->f1, pr->auc);
+    const eval::MissBreakdown m = eval::BreakDownMisses(r.input(), c, e.options);
+    if (m.misses == 0) continue;
+    std::printf("      %lld misses: %lld answered by a pass of the other category, %lld within "
+                "%g m, %lld farther\n",
+                static_cast<long long>(m.misses),
+                static_cast<long long>(m.answered_by_other_category),
+                static_cast<long long>(m.answer_near), 2 * b,
+                static_cast<long long>(m.answer_far));
   }
 }
 

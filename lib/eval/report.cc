@@ -11,6 +11,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "lib/eval/figures.h"
+#include "lib/eval/miss_breakdown.h"
 #include "lib/eval/plot.h"
 
 namespace radarplace::eval {
@@ -78,6 +79,12 @@ absl::Status WriteMetricsJson(const MethodResult& r, const std::string& path) {
       j["recall_at_n"][cat] = rn->recall;
       j["recall_at_n_queries"][cat] = rn->num_queries;
     }
+    const MissBreakdown m = BreakDownMisses(r.input(), c, e.options);
+    j["recall_at_1_misses"][cat] = {{"misses", m.misses},
+                                    {"answered_by_other_category", m.answered_by_other_category},
+                                    {"answer_near", m.answer_near},
+                                    {"answer_far", m.answer_far},
+                                    {"at_truth_edge", m.at_truth_edge}};
     for (double b : e.options.boundaries_m) {
       const PrSummary* s = e.Pr(c, b);
       if (s == nullptr) continue;
@@ -222,6 +229,22 @@ absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
     md << "| " << CategoryName(c) << " |";
     for (int n : {1, 2, 5, 10, 15, 20, 25}) md << " " << Pct(RecallN(e, c, n)) << " |";
     md << "\n";
+  }
+  const double rb = e.options.recall_at_n_boundary_m;
+  md << "\n## Recall@1 misses at " << Key(rb) << " m\n\n"
+     << "Each miss is one of: answered with a true place of the category the split masks (a "
+        "pass driven the other way: the vehicle was localised), an answer within "
+     << Key(2 * rb) << " m, or an answer farther away. The last column counts the misses whose "
+        "nearest true place of the category is over "
+     << Key(rb / 2) << " m away.\n\n"
+     << "| category | queries | misses | other category's pass | within " << Key(2 * rb)
+     << " m | farther | nearest truth over " << Key(rb / 2) << " m |\n"
+     << "|---|---:|---:|---:|---:|---:|---:|\n";
+  for (Category c : kAllCategories) {
+    const MissBreakdown m = BreakDownMisses(r.input(), c, e.options);
+    md << "| " << CategoryName(c) << " | " << m.queries << " | " << m.misses << " | "
+       << m.answered_by_other_category << " | " << m.answer_near << " | " << m.answer_far << " | "
+       << m.at_truth_edge << " |\n";
   }
   md << "\n## Figures\n\n";
   for (const char* f : {"ground_truth", "ground_truth_rpt", "ground_truth_rev", "distance_matrix",

@@ -65,18 +65,18 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
   place::EmbeddingView query_view = query_embeddings.View(metric);
   place::EmbeddingView map_view = map_embeddings.View(metric);
   // Copies of the variances, only where they are shrunk or rescaled.
-  std::vector<float> query_shrunk, map_shrunk;
+  std::vector<float> query_adjusted, map_adjusted;
   if (place::MetricUsesVariance(metric)) {
     if (variance_prior_samples != 0 || normalize_variance_scale) {
-      query_shrunk = query_embeddings.variance;
-      map_shrunk = map_embeddings.variance;
-      query_view.variance = query_shrunk.data();
-      map_view.variance = map_shrunk.data();
+      query_adjusted = query_embeddings.variance;
+      map_adjusted = map_embeddings.variance;
+      query_view.variance = query_adjusted.data();
+      map_view.variance = map_adjusted.data();
     }
     if (variance_prior_samples != 0) {
-      for (auto [shrunk, e] : {std::pair{&query_shrunk, &query_embeddings},
-                               std::pair{&map_shrunk, &map_embeddings}}) {
-        if (auto s = place::ShrinkFamilyVariances(shrunk->data(), e->rows, e->dim, e->samples,
+      for (auto [v, e] : {std::pair{&query_adjusted, &query_embeddings},
+                          std::pair{&map_adjusted, &map_embeddings}}) {
+        if (auto s = place::ShrinkFamilyVariances(v->data(), e->rows, e->dim, e->samples,
                                                   variance_prior_samples);
             !s.ok()) {
           return s;
@@ -87,10 +87,10 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
                                      map_embeddings.samples, ")"));
     }
     if (normalize_variance_scale) {
-      const double target = place::GeometricMeanVariance(map_shrunk.data(), map_embeddings.rows,
+      const double target = place::GeometricMeanVariance(map_adjusted.data(), map_embeddings.rows,
                                                          map_embeddings.dim, variance_floor);
-      for (auto [v, e] : {std::pair{&query_shrunk, &query_embeddings},
-                          std::pair{&map_shrunk, &map_embeddings}}) {
+      for (auto [v, e] : {std::pair{&query_adjusted, &query_embeddings},
+                          std::pair{&map_adjusted, &map_embeddings}}) {
         if (auto s = place::NormalizeFamilyVarianceScale(v->data(), e->rows, e->dim,
                                                          variance_floor, target);
             !s.ok()) {

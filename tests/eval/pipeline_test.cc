@@ -1,6 +1,8 @@
 // End to end on hand-made forays: embed/describe, score, and write every output.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -132,6 +134,17 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
   EXPECT_TRUE(j["recall_at_p"]["rev"]["50"].contains("99"));
   EXPECT_TRUE(j["f_scores"]["all"]["25"].contains("f0.5"));
   EXPECT_TRUE(j["auc"]["rpt"].contains("25"));
+  for (Category c : kAllCategories) {
+    // The breakdown's misses are exactly the queries Recall@1 did not find.
+    const auto& m = j["recall_at_1_misses"][CategoryName(c)];
+    const RecallAtNResult* rn = kl->evaluation.RecallN(c);
+    EXPECT_EQ(m["misses"].get<int64_t>(), rn->num_queries - std::llround(rn->recall[0] *
+                                                                         rn->num_queries))
+        << CategoryName(c);
+    EXPECT_EQ(m["misses"].get<int64_t>(), m["answered_by_other_category"].get<int64_t>() +
+                                              m["answer_near"].get<int64_t>() +
+                                              m["answer_far"].get<int64_t>());
+  }
   std::ifstream csv(out + "/matches.csv");
   std::string line;
   std::getline(csv, line);
@@ -145,7 +158,10 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
     EXPECT_FALSE(img.empty()) << f;
     EXPECT_GT(img.cols, 200) << f;
   }
-  EXPECT_TRUE(std::filesystem::exists(out + "/report.md"));
+  std::ifstream report(out + "/report.md");
+  const std::string report_text((std::istreambuf_iterator<char>(report)),
+                                std::istreambuf_iterator<char>());
+  EXPECT_NE(report_text.find("## Recall@1 misses at 25 m"), std::string::npos);
 
   const std::string ab = radarplace::testing_util::ScratchPath("eval_pipeline_ablation");
   ASSERT_TRUE(WriteAblationOutputs({&*kl, &*sc_result}, ab, "test").ok());

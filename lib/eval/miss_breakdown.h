@@ -1,0 +1,39 @@
+// Why queries miss at Recall@1: a breakdown that says whether a category's shortfall is
+// confusion between places or an effect of the category split itself.
+//
+// The rpt/rev decomposition (metrics.h) masks the other category's true pairs. A query
+// counted in rpt can therefore lie within the boundary of a map pass driven the other
+// way, be answered with that pass (a correct localisation for a vehicle), and still miss
+// in rpt, because the masked answer is skipped and the next one is elsewhere. The
+// breakdown counts such misses apart, and says how far the remaining wrong answers are.
+//
+// Pure and thread-compatible.
+#pragma once
+
+#include <cstdint>
+
+#include "lib/eval/metrics.h"
+
+namespace radarplace::eval {
+
+struct MissBreakdown {
+  Category category = Category::kAll;
+  double boundary_m = 25.0;  // EvalOptions::recall_at_n_boundary_m
+  int64_t queries = 0;       // as RecallAtNResult::num_queries
+  int64_t misses = 0;        // queries whose nearest unmasked map scan is not a true one
+  // Each miss is exactly one of these three, tested in this order:
+  int64_t answered_by_other_category = 0;  // nearest map scan overall is a true pair the
+                                           // category masks (a pass of the other kind)
+  int64_t answer_near = 0;  // the unmasked answer lies within twice the boundary
+  int64_t answer_far = 0;   // farther, or the method scored no unmasked map scan at all
+  // Of all misses: the query's nearest true map scan of this category is farther than
+  // half the boundary, i.e. the query is at the edge of the category's ground truth.
+  int64_t at_truth_edge = 0;
+};
+
+// One category's breakdown at the Recall@N boundary; ties are broken by map index, as
+// RecallAtN breaks them.
+MissBreakdown BreakDownMisses(const MatrixInput& input, Category category,
+                              const EvalOptions& options);
+
+}  // namespace radarplace::eval
