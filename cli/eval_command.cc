@@ -310,7 +310,7 @@ int RunEval(const std::vector<std::string>& args) {
   if (!sequence && !seqslam) {
     if (absl::Status s = eval::WriteEvalOutputs(*result, out); !s.ok()) return Fail(s);
     PrintSummary(*result);
-    std::printf("wrote %s/{metrics.json,matches.csv,report.md,*.png}\n", out.c_str());
+    std::printf("wrote %s/{metrics.json,matches.csv,misses.csv,report.md,*.png}\n", out.c_str());
     return 0;
   }
   // Sequence methods: the method's own result beside them, in OUT/single.
@@ -355,7 +355,7 @@ int RunEval(const std::vector<std::string>& args) {
                 100 * sm.acceptance(), sm.accept_confidence, 100 * sm.precision(),
                 sm.mean_scored_places, static_cast<long long>(sm.global_searches));
   }
-  std::printf("wrote %s/{metrics.json,matches.csv,report.md,*.png}%s and %s/single/\n",
+  std::printf("wrote %s/{metrics.json,matches.csv,misses.csv,report.md,*.png}%s and %s/single/\n",
               out.c_str(), sequence ? ", sequence.csv" : "", out.c_str());
   return 0;
 }

@@ -12,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "lib/eval/figures.h"
 #include "lib/eval/miss_breakdown.h"
+#include "lib/eval/miss_figure.h"
 #include "lib/eval/plot.h"
 
 namespace radarplace::eval {
@@ -119,6 +120,26 @@ absl::Status WriteMatchesCsv(const MethodResult& r, const std::string& path, int
   return WriteText(path, out.str());
 }
 
+absl::Status WriteMissesCsv(const MethodResult& r, const std::string& path) {
+  std::ostringstream out;
+  out << "category,query_timestamp,outcome,answer_map_timestamp,answer_error_m,"
+         "nearest_true_m\n";
+  const MatrixInput in = r.input();
+  for (Category c : kAllCategories) {
+    const std::vector<QueryOutcome> outcomes = ClassifyRecallAtOne(in, c, r.evaluation.options);
+    for (size_t i = 0; i < outcomes.size(); ++i) {
+      const QueryOutcome& o = outcomes[i];
+      if (o.outcome == RecallAtOneOutcome::kNotCounted) continue;
+      char metres[64];
+      std::snprintf(metres, sizeof metres, "%.2f,%.2f", o.answer_error_m, o.nearest_truth_m);
+      out << CategoryName(c) << ',' << r.query_timestamps[i] << ',' << OutcomeName(o.outcome)
+          << ',' << (o.answer >= 0 ? std::to_string(r.map_timestamps[o.answer]) : "") << ','
+          << metres << '\n';
+    }
+  }
+  return WriteText(path, out.str());
+}
+
 absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir) {
   const Evaluation& e = r.evaluation;
   const MatrixInput in = r.input();
@@ -154,8 +175,22 @@ absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir) {
   if (auto s = WritePrFigure(prs, r.name + " precision-recall", dir + "/pr_curves.png"); !s.ok()) return s;
   std::vector<NamedRecallAtN> rns;
   for (Category c : kAllCategories) rns.push_back({CategoryName(c), e.RecallN(c)});
-  return WriteRecallAtNFigure(rns, absl::StrCat(r.name, " Recall@N (", Key(b), " m)"),
-                              dir + "/recall_at_n.png");
+  if (auto s = WriteRecallAtNFigure(rns, absl::StrCat(r.name, " Recall@N (", Key(b), " m)"),
+                                    dir + "/recall_at_n.png");
+      !s.ok()) {
+    return s;
+  }
+  for (Category c : kAllCategories) {
+    const std::string cat = CategoryName(c);
+    if (auto s = WriteMissMapFigure(in, ClassifyRecallAtOne(in, c, e.options),
+                                    absl::StrCat(r.name, " Recall@1 (", Key(b), " m), ", cat,
+                                                 " queries"),
+                                    dir + "/misses_" + cat + ".png");
+        !s.ok()) {
+      return s;
+    }
+  }
+  return absl::OkStatus();
 }
 
 std::string MetricsTable(const std::vector<const MethodResult*>& results, double boundary_m) {
@@ -246,10 +281,12 @@ absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
        << m.answered_by_other_category << " | " << m.answer_near << " | " << m.answer_far << " | "
        << m.at_truth_edge << " |\n";
   }
+  md << "\nEvery counted query's outcome is in `misses.csv`; `misses_<category>.png` shows "
+        "where they are.\n";
   md << "\n## Figures\n\n";
   for (const char* f : {"ground_truth", "ground_truth_rpt", "ground_truth_rev", "distance_matrix",
                         "matches_recall_at_p80", "matches_recall_at_n25", "pr_curves",
-                        "recall_at_n"}) {
+                        "recall_at_n", "misses_all", "misses_rpt", "misses_rev"}) {
     md << "![" << f << "](" << f << ".png)\n";
   }
   return WriteText(path, md.str());
@@ -259,6 +296,7 @@ absl::Status WriteEvalOutputs(const MethodResult& r, const std::string& dir) {
   if (auto s = MakeDir(dir); !s.ok()) return s;
   if (auto s = WriteMetricsJson(r, dir + "/metrics.json"); !s.ok()) return s;
   if (auto s = WriteMatchesCsv(r, dir + "/matches.csv"); !s.ok()) return s;
+  if (auto s = WriteMissesCsv(r, dir + "/misses.csv"); !s.ok()) return s;
   if (auto s = WriteMethodFigures(r, dir); !s.ok()) return s;
   return WriteMethodReport(r, dir + "/report.md");
 }

@@ -3,6 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "gtest/gtest.h"
+#include "lib/eval/miss_figure.h"
 #include "lib/eval/plot.h"
 #include "tests/common/scratch_dir.h"
 
@@ -35,6 +36,33 @@ TEST(Figures, MatchMatrixColoursTruePositivesGreenAndFalseRed) {
   const auto top = MatchesTopN(in, 1);
   ASSERT_EQ(top.size(), 2u);
   EXPECT_EQ(top[1].map, 0);
+}
+
+TEST(Figures, MissMapMarksHitsAndMissesByKind) {
+  // A 200 m drive east; one query on it (a hit) and one answered 150 m away (a far miss).
+  std::vector<radar::Pose2D> map;
+  for (int k = 0; k <= 20; ++k) map.push_back({0, 10.0 * k, 0});
+  std::vector<radar::Pose2D> query = {{0, 20, 0}, {0, 180, 0}};
+  std::vector<float> d(query.size() * map.size(), 1.0f);
+  d[2] = 0.1f;       // query 0 → map 2 (its own place)
+  d[21 + 3] = 0.1f;  // query 1 → map 3, 150 m back
+  MatrixInput in{d.data(), &query, &map};
+  const auto outcomes = ClassifyRecallAtOne(in, Category::kAll, {});
+  ASSERT_EQ(outcomes[1].outcome, RecallAtOneOutcome::kAnswerFar);
+  const std::string path = radarplace::testing_util::ScratchPath("miss_map_test.png");
+  ASSERT_TRUE(WriteMissMapFigure(in, outcomes, "misses", path).ok());
+  const cv::Mat img = cv::imread(path);
+  ASSERT_FALSE(img.empty());
+  EXPECT_GT(img.cols, 700);
+  EXPECT_GT(CountColour(img, {150, 210, 150}), 0);  // the hit
+  // Every kind has a legend swatch of the same size; only the far miss also has a dot.
+  const int other = CountColour(img, {0, 140, 255}), far = CountColour(img, {0, 0, 220});
+  EXPECT_GT(other, 0);
+  EXPECT_GT(far, other + 10);
+  const std::vector<QueryOutcome> short_list(1);
+  const absl::Status wrong = WriteMissMapFigure(in, short_list, "misses", path);
+  EXPECT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.message().find("1 outcomes for 2 queries"), std::string::npos);
 }
 
 TEST(Figures, ChartsRejectUnwritablePaths) {

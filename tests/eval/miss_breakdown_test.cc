@@ -45,6 +45,33 @@ TEST(MissBreakdown, RptMissAnsweredByTheOtherPassIsCountedApart) {
   EXPECT_EQ(rpt.at_truth_edge, 2);              // q2 and q4: nearest rpt truth 20, 21.5 m
 }
 
+TEST(MissBreakdown, EachQueryKeepsItsOutcomeAnswerAndDistances) {
+  Road r;
+  const std::vector<QueryOutcome> rpt = ClassifyRecallAtOne(r.input(), Category::kRpt, {});
+  ASSERT_EQ(rpt.size(), 5u);
+  EXPECT_EQ(rpt[0].outcome, RecallAtOneOutcome::kAnsweredByOtherCategory);
+  EXPECT_EQ(rpt[0].answer, 4);  // the first unmasked answer, 500 m away
+  EXPECT_NEAR(rpt[0].answer_error_m, std::hypot(500.0, 4.0), 1e-9);
+  EXPECT_NEAR(rpt[0].nearest_truth_m, 4.0, 1e-9);
+  EXPECT_EQ(rpt[1].outcome, RecallAtOneOutcome::kHit);
+  EXPECT_EQ(rpt[1].answer, 0);
+  EXPECT_EQ(rpt[2].outcome, RecallAtOneOutcome::kAnswerFar);
+  EXPECT_NEAR(rpt[2].answer_error_m, 60.0, 1e-9);
+  EXPECT_EQ(rpt[3].outcome, RecallAtOneOutcome::kAnswerNear);
+  EXPECT_EQ(rpt[3].answer, 3);
+  EXPECT_EQ(rpt[4].outcome, RecallAtOneOutcome::kAnswerFar);
+  EXPECT_EQ(rpt[4].answer, -1);
+  EXPECT_TRUE(std::isinf(rpt[4].answer_error_m));
+  EXPECT_NEAR(rpt[4].nearest_truth_m, std::hypot(19.0, 10.0), 1e-9);
+  EXPECT_STREQ(OutcomeName(rpt[0].outcome), "other_category");
+  // A query with no true place of the category is not counted.
+  std::vector<Pose2D> far_query = {{2000, 0, 0}};
+  std::vector<float> row = {0.1f, 0.2f, 0.3f, 0.4f, 0.5f};
+  const auto none = ClassifyRecallAtOne({row.data(), &far_query, &r.map}, Category::kAll, {});
+  EXPECT_EQ(none[0].outcome, RecallAtOneOutcome::kNotCounted);
+  EXPECT_FALSE(IsMiss(none[0].outcome));
+}
+
 TEST(MissBreakdown, AllCategoryMasksNothing) {
   Road r;
   const MissBreakdown all = BreakDownMisses(r.input(), Category::kAll, {});
