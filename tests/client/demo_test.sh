@@ -11,7 +11,7 @@ export BUILD DEMO_OUT="$WORK/out" DEMO_SCALE=tiny
 fail() { echo "demo_test: $*" >&2; exit 1; }
 
 bash "$SOURCE/scripts/demo" >"$WORK/first.log" 2>&1 || { tail -40 "$WORK/first.log"; fail "first run failed"; }
-for line in "served model       shipped" "Recall@1 at 25 m   all" "offline Recall@1" "latency (stream)   p50" "bytes per scan" "matches "; do
+for line in "served model       shipped" "Recall@1 at 25 m   all" "offline Recall@1" "answered with a pass of the other category: rpt" "latency (stream)   p50" "bytes per scan" "matches "; do
   grep -q "$line" "$WORK/first.log" || { tail -30 "$WORK/first.log"; fail "summary lacks '$line'"; }
 done
 /usr/bin/python3 - "$DEMO_OUT" <<'PY'
