@@ -1,0 +1,53 @@
+// radarplace compare: evaluation folders side by side — one Markdown table of Recall@1,
+// Recall@P and AUC, their mean, and against paired baselines the mean difference.
+#include <cstdio>
+#include <fstream>
+
+#include "cli/command.h"
+#include "lib/common/arg_parser.h"
+#include "lib/eval/metrics_summary.h"
+
+namespace radarplace::cli {
+namespace {
+
+int Fail(const absl::Status& s) {
+  std::fprintf(stderr, "radarplace compare: %s\n", std::string(s.message()).c_str());
+  return 1;
+}
+
+int RunCompare(const std::vector<std::string>& args) {
+  ArgParser parser("radarplace compare",
+                   "Compare evaluation folders written by `radarplace eval` (their metrics.json).");
+  parser.List("runs", "DIR", "evaluation folders (or metrics.json files)", true)
+      .List("baseline", "DIR",
+            "evaluation folders paired with --runs in order, each on the same map and query")
+      .Option("out", "FILE", "also write the table to this Markdown file");
+  if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
+  std::vector<eval::MetricsSummary> runs, baselines;
+  for (auto [flag, out] : {std::pair{"runs", &runs}, std::pair{"baseline", &baselines}}) {
+    if (!parser.Has(flag)) continue;
+    for (const std::string& dir : parser.GetList(flag)) {
+      auto s = eval::ReadMetricsSummary(dir);
+      if (!s.ok()) return Fail(s.status());
+      out->push_back(std::move(*s));
+    }
+  }
+  auto table = eval::CompareTable(runs, baselines);
+  if (!table.ok()) return Fail(table.status());
+  std::fputs(table->c_str(), stdout);
+  if (parser.Has("out")) {
+    const std::string path = parser.Get("out");
+    std::ofstream f(path, std::ios::trunc);
+    f << *table;
+    f.close();
+    if (!f) return Fail(absl::UnavailableError(path + ": cannot write"));
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace radarplace::cli
+
+RADARPLACE_COMMAND(compare, "compare",
+                   "compare evaluation folders: Recall@1, Recall@P, AUC, means, differences",
+                   radarplace::cli::RunCompare);
