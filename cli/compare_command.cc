@@ -19,12 +19,12 @@ int RunCompare(const std::vector<std::string>& args) {
   ArgParser parser("radarplace compare",
                    "Compare evaluation folders written by `radarplace eval` (their metrics.json).");
   parser.List("runs", "DIR", "evaluation folders (or metrics.json files)", true)
-      .List("baseline", "DIR",
+      .List("baselines", "DIR",
             "evaluation folders paired with --runs in order, each on the same map and query")
       .Option("out", "FILE", "also write the table to this Markdown file");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   std::vector<eval::MetricsSummary> runs, baselines;
-  for (auto [flag, out] : {std::pair{"runs", &runs}, std::pair{"baseline", &baselines}}) {
+  for (auto [flag, out] : {std::pair{"runs", &runs}, std::pair{"baselines", &baselines}}) {
     if (!parser.Has(flag)) continue;
     for (const std::string& dir : parser.GetList(flag)) {
       auto s = eval::ReadMetricsSummary(dir);

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
 #include "cli/command.h"
 #include "cli/experiment_inputs.h"
 #include "lib/baseline/scan_context.h"
@@ -52,10 +53,14 @@ void PrintSummary(const eval::MethodResult& r) {
                 static_cast<long long>(rn->num_queries), pr->f1, pr->auc);
     const eval::MissBreakdown m = eval::BreakDownMisses(r.input(), c, e.options);
     if (m.misses == 0) continue;
-    std::printf("      %lld misses: %lld answered by a pass of the other category, %lld within "
-                "%g m, %lld farther\n",
-                static_cast<long long>(m.misses),
-                static_cast<long long>(m.answered_by_other_category),
+    // `all` masks nothing, so none of its misses can be answered by another category.
+    const std::string other =
+        c == eval::Category::kAll
+            ? ""
+            : absl::StrCat(m.answered_by_other_category, " answered by a pass of the other "
+                                                         "category, ");
+    std::printf("      %lld misses: %s%lld within %g m, %lld farther\n",
+                static_cast<long long>(m.misses), other.c_str(),
                 static_cast<long long>(m.answer_near), 2 * b,
                 static_cast<long long>(m.answer_far));
   }

@@ -111,10 +111,13 @@ absl::StatusOr<MetricsSummary> ReadMetricsSummary(const std::string& path) {
   s.path = std::filesystem::is_directory(path) ? path + "/metrics.json" : path;
   std::ifstream f(s.path);
   if (!f) return absl::NotFoundError(absl::StrCat(s.path, ": cannot open"));
-  nlohmann::json j = nlohmann::json::parse(f, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded() || !j.is_object()) {
-    return absl::InvalidArgumentError(absl::StrCat(s.path, ": not a JSON object"));
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(f);
+  } catch (const nlohmann::json::parse_error& e) {
+    return absl::InvalidArgumentError(absl::StrCat(s.path, ": not JSON: ", e.what()));
   }
+  if (!j.is_object()) return absl::InvalidArgumentError(absl::StrCat(s.path, ": not a JSON object"));
   std::string where;
   for (auto [key, out] : {std::pair{"name", &s.name}, std::pair{"method", &s.method},
                           std::pair{"map", &s.map}, std::pair{"query", &s.query}}) {
@@ -129,7 +132,7 @@ absl::StatusOr<MetricsSummary> ReadMetricsSummary(const std::string& path) {
   for (int c = 0; c < 3; ++c) {
     const nlohmann::json* r = Find(j, {"recall_at_n", kCategories[c]}, &where);
     if (r == nullptr || !r->is_array() || r->empty() || !(*r)[0].is_number()) {
-      return Missing(s.path, where, "a list of numbers");
+      return Missing(s.path, where, "a non-empty list of numbers");
     }
     s.recall_at_1[c] = (*r)[0].get<double>();
     const nlohmann::json* q = Find(j, {"recall_at_n_queries", kCategories[c]}, &where);

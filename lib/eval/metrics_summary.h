@@ -1,7 +1,7 @@
 // Evaluations read back: the headline figures of a `metrics.json` that `radarplace eval`
 // wrote, and a Markdown table comparing several of them, with their mean and, against
-// paired baselines (the same map and query forays), the mean difference. What a
-// researcher needs to say "this candidate against the shipped model on three worlds".
+// paired baselines (the same map and query forays), the mean difference: a candidate
+// against a baseline over several worlds in one table.
 //
 // Thread-compatible; reads files only.
 #pragma once

@@ -1,5 +1,6 @@
 #include "lib/eval/miss_breakdown.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace radarplace::eval {

@@ -25,7 +25,8 @@ enum class RecallAtOneOutcome : uint8_t {
   kAnsweredByOtherCategory,  // the nearest map scan overall is a true pair the category
                              // masks (a pass of the other kind)
   kAnswerNear,               // the unmasked answer lies within twice the boundary
-  kAnswerFar,                // farther, or the method scored no unmasked map scan at all
+  kAnswerFar,                // farther, or no unmasked map scan was scored (and the nearest
+                             // scored one, if any, is not a masked true place)
 };
 // "not_counted", "hit", "other_category", "near", "far".
 const char* OutcomeName(RecallAtOneOutcome o);

@@ -1,6 +1,7 @@
 // Where a category's Recall@1 misses are: the map drive and the category's queries
 // drawn from above, north up, each query coloured by its outcome (miss_breakdown.h),
-// with a line from each miss that was answered elsewhere to its answer.
+// with a line from each miss answered farther than twice the boundary to its answer.
+// Poses with a non-finite coordinate are left out.
 //
 // Thread-compatible.
 #pragma once

@@ -130,11 +130,12 @@ absl::Status WriteMissesCsv(const MethodResult& r, const std::string& path) {
     for (size_t i = 0; i < outcomes.size(); ++i) {
       const QueryOutcome& o = outcomes[i];
       if (o.outcome == RecallAtOneOutcome::kNotCounted) continue;
-      char metres[64];
-      std::snprintf(metres, sizeof metres, "%.2f,%.2f", o.answer_error_m, o.nearest_truth_m);
+      char error[32] = "", truth[32];
+      if (o.answer >= 0) std::snprintf(error, sizeof error, "%.2f", o.answer_error_m);
+      std::snprintf(truth, sizeof truth, "%.2f", o.nearest_truth_m);
       out << CategoryName(c) << ',' << r.query_timestamps[i] << ',' << OutcomeName(o.outcome)
           << ',' << (o.answer >= 0 ? std::to_string(r.map_timestamps[o.answer]) : "") << ','
-          << metres << '\n';
+          << error << ',' << truth << '\n';
     }
   }
   return WriteText(path, out.str());

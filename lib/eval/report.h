@@ -44,8 +44,9 @@ struct MethodResult {
 absl::Status WriteMetricsJson(const MethodResult& r, const std::string& path);
 absl::Status WriteMatchesCsv(const MethodResult& r, const std::string& path, int top_n = 25);
 // misses.csv: each category's counted queries with their Recall@1 outcome
-// (miss_breakdown.h), the answer's map timestamp (empty when none was scored), its error
-// and the distance to the query's nearest true map scan of the category, in metres.
+// (miss_breakdown.h), the answer's map timestamp and its error (both empty when no
+// unmasked map scan was scored) and the distance to the query's nearest true map scan of
+// the category, in metres.
 absl::Status WriteMissesCsv(const MethodResult& r, const std::string& path);
 
 // ground_truth.png, ground_truth_rpt.png, ground_truth_rev.png, distance_matrix.png,

@@ -54,11 +54,13 @@ TEST(Figures, MissMapMarksHitsAndMissesByKind) {
   const cv::Mat img = cv::imread(path);
   ASSERT_FALSE(img.empty());
   EXPECT_GT(img.cols, 700);
-  EXPECT_GT(CountColour(img, {150, 210, 150}), 0);  // the hit
-  // Every kind has a legend swatch of the same size; only the far miss also has a dot.
+  // Every kind has a legend swatch of the same size; only the hit and the far miss also
+  // have a dot on the map.
   const int other = CountColour(img, {0, 140, 255}), far = CountColour(img, {0, 0, 220});
+  const int hit = CountColour(img, {150, 210, 150});
   EXPECT_GT(other, 0);
   EXPECT_GT(far, other + 10);
+  EXPECT_GT(hit, other + 2);
   const std::vector<QueryOutcome> short_list(1);
   const absl::Status wrong = WriteMissMapFigure(in, short_list, "misses", path);
   EXPECT_FALSE(wrong.ok());

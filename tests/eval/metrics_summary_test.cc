@@ -88,13 +88,15 @@ TEST(MetricsSummary, ErrorsNameTheFileAndTheField) {
             "recall_at_n_queries": {"all": 2, "rpt": 1, "rev": 1}})";
   auto no_rpt = ReadMetricsSummary(dir);
   ASSERT_FALSE(no_rpt.ok());
-  EXPECT_NE(no_rpt.status().message().find("metrics.json: field 'recall_at_n.rpt' is missing"),
+  EXPECT_NE(no_rpt.status().message().find("metrics.json: field 'recall_at_n.rpt' is missing or "
+                                           "not a non-empty list of numbers"),
             std::string::npos)
       << no_rpt.status();
   std::ofstream(dir + "/metrics.json") << "{ not json";
   auto garbled = ReadMetricsSummary(dir);
   ASSERT_FALSE(garbled.ok());
-  EXPECT_NE(garbled.status().message().find("not a JSON object"), std::string::npos);
+  EXPECT_NE(garbled.status().message().find("metrics.json: not JSON"), std::string::npos)
+      << garbled.status();
 }
 
 TEST(MetricsSummary, CompareAveragesAndDifferencesPairedRuns) {
@@ -108,6 +110,8 @@ TEST(MetricsSummary, CompareAveragesAndDifferencesPairedRuns) {
     r.recall_at_1 = {0.96, 0.94, 0.70};
     r.recall_at_p95 = 0.20;
     r.auc = 0.5;
+    r.misses = std::array<int64_t, 3>{4, 6, 9};
+    r.answered_by_other_category = std::array<int64_t, 3>{0, 2, 7};
     MetricsSummary b = r;
     b.path = std::string("/e/ship-") + w + "/metrics.json";
     b.recall_at_1 = {w[0] == 'a' ? 0.95 : 0.96, 0.93, 0.71};
@@ -117,7 +121,11 @@ TEST(MetricsSummary, CompareAveragesAndDifferencesPairedRuns) {
   }
   auto t = CompareTable(runs, base);
   ASSERT_TRUE(t.ok()) << t.status();
-  EXPECT_NE(t->find("| cand-a (kl) — a | 96.00 | 94.00 | 70.00 | 0.200 | - | 0.500 | - |"),
+  EXPECT_NE(t->find("| cand-a (kl) — a | 96.00 | 94.00 | 70.00 | 0.200 | - | 0.500 | 2 / 6, "
+                    "7 / 9 |"),
+            std::string::npos)
+      << *t;
+  EXPECT_NE(t->find("| **mean of the runs** | 96.00 | 94.00 | 70.00 | 0.200 | - | 0.500 | - |"),
             std::string::npos)
       << *t;
   EXPECT_NE(t->find("| **mean of the baselines** | 95.50 | 93.00 | 71.00 | 0.180 |"),
@@ -143,7 +151,7 @@ TEST(MetricsSummary, CompareCommandLine) {
   const std::string b = WriteRun(Evaluated("/d/w/map", "/d/w/query", 0.05f), "summary_cli_b");
   const std::string out = radarplace::testing_util::ScratchPath("summary_cli.md");
   const std::string cmd =
-      cli + " compare --runs " + a + " --baseline " + b + " --out " + out + " 2>&1";
+      cli + " compare --runs " + a + " --baselines " + b + " --out " + out + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   std::string text;
@@ -156,6 +164,7 @@ TEST(MetricsSummary, CompareCommandLine) {
   std::getline(written, first);
   EXPECT_EQ(first.rfind("| run — world |", 0), 0u) << first;
   FILE* bad = popen((cli + " compare --runs " + a + "/missing 2>&1").c_str(), "r");
+  ASSERT_NE(bad, nullptr);
   text.clear();
   while (fgets(buf, sizeof buf, bad)) text += buf;
   EXPECT_NE(pclose(bad), 0);

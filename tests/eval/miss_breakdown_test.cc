@@ -21,7 +21,7 @@ struct Road {
       {0, 4, 0},     // q0: on the west pass; nearest is m2 (masked in rpt), then m4
       {0, 1, 0},     // q1: nearest is m0, a hit everywhere
       {-20, 0, 0},   // q2: true m0, m2; answered with m3, 60 m away (farther than 50 m)
-      {-5, 0, 0},    // q3: true m0, m2; answered with m3, 45 m away (within 50 m)
+      {-5, 0, 0},    // q3: true m0, m1 (25 m), m2; answered with m3, 45 m away
       {-19, 10, 0},  // q4: rpt truth only m0, 21.5 m away; scored nothing
   };
   std::vector<float> d = {
@@ -93,6 +93,8 @@ TEST(MissBreakdown, RevQueriesAreThoseNearAPassOfTheOtherHeading) {
   // q0 hits (m2 first); q1's nearest is m0, a masked rpt pass, so the answer is m3.
   EXPECT_EQ(rev.misses, 4);
   EXPECT_EQ(rev.answered_by_other_category, 1);  // q1
+  EXPECT_EQ(rev.answer_near, 1);                 // q3: m3 at 45 m
+  EXPECT_EQ(rev.answer_far, 2);                  // q2: m3 at 60 m; q4: nothing scored
 }
 
 TEST(MissBreakdown, MissesAgreeWithRecallAtOne) {
@@ -102,9 +104,11 @@ TEST(MissBreakdown, MissesAgreeWithRecallAtOne) {
   std::vector<Pose2D> map(60), query(45);
   for (auto& p : map) p = {pos(rng), pos(rng) / 10, yaw(rng)};
   for (auto& p : query) p = {pos(rng), pos(rng) / 10, yaw(rng)};
+  // Coarse distances, so ties are common and broken by map index; a few never scored.
   std::vector<float> d(query.size() * map.size());
-  for (auto& v : d) v = dist(rng);
-  d[3] = kInf;
+  for (auto& v : d) v = std::round(dist(rng) * 10) / 10;
+  for (size_t k = 3; k < d.size(); k += 97) d[k] = kInf;
+  for (size_t k = 5; k < d.size(); k += 131) d[k] = std::nanf("");
   const MatrixInput in{d.data(), &query, &map};
   EvalOptions o;
   for (Category c : kAllCategories) {
