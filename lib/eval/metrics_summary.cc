@@ -1,6 +1,5 @@
 #include "lib/eval/metrics_summary.h"
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -8,17 +7,12 @@
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "lib/eval/number_format.h"
 
 namespace radarplace::eval {
 namespace {
 
 constexpr const char* kCategories[] = {"all", "rpt", "rev"};
-
-std::string Key(double v) {  // as report.cc names boundaries: 25 → "25"
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
 
 // The value at `keys` under `j`, or nullptr; `where` receives the dotted path.
 const nlohmann::json* Find(const nlohmann::json& j, const std::vector<std::string>& keys,
@@ -38,21 +32,8 @@ absl::Status Missing(const std::string& path, const std::string& field, const ch
       absl::StrCat(path, ": field '", field, "' is missing or not ", expected));
 }
 
-std::string Pct(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f", 100 * v);
-  return buf;
-}
-std::string SignedPct(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%+.2f", 100 * v);
-  return buf;
-}
-std::string Num(std::optional<double> v, bool signed_value = false) {
-  if (!v) return "-";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, signed_value ? "%+.3f" : "%.3f", *v);
-  return buf;
+std::string Num(std::optional<double> v, bool sign = false) {
+  return v ? Fixed3(*v, sign) : "-";
 }
 
 // The figures a table row shows, as numbers, so rows can be averaged and differenced.
@@ -99,7 +80,7 @@ Row Mean(const std::string& label, const std::vector<Row>& rows) {
 
 void Print(std::ostringstream& t, const Row& r, bool difference = false) {
   t << "| " << r.label;
-  for (double v : r.r1) t << " | " << (difference ? SignedPct(v) : Pct(v));
+  for (double v : r.r1) t << " | " << Percent2(v, difference);
   t << " | " << Num(r.p95, difference) << " | " << Num(r.p99, difference) << " | "
     << Num(r.auc, difference) << " | " << r.other << " |\n";
 }
@@ -128,7 +109,7 @@ absl::StatusOr<MetricsSummary> ReadMetricsSummary(const std::string& path) {
   const nlohmann::json* b = Find(j, {"recall_at_n_boundary_m"}, &where);
   if (b == nullptr || !b->is_number()) return Missing(s.path, where, "a number");
   s.boundary_m = b->get<double>();
-  const std::string bk = Key(s.boundary_m);
+  const std::string bk = NumberKey(s.boundary_m);
   for (int c = 0; c < 3; ++c) {
     const nlohmann::json* r = Find(j, {"recall_at_n", kCategories[c]}, &where);
     if (r == nullptr || !r->is_array() || r->empty() || !(*r)[0].is_number()) {
@@ -188,7 +169,7 @@ absl::StatusOr<std::string> CompareTable(const std::vector<MetricsSummary>& runs
     }
   }
   std::ostringstream t;
-  const std::string bk = Key(runs[0].boundary_m);
+  const std::string bk = NumberKey(runs[0].boundary_m);
   t << "| run — world | R@1 all | rpt | rev | R@P95 | R@P99 | PR AUC | rpt / rev misses answered "
        "by the other category |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
   std::vector<Row> run_rows, base_rows;

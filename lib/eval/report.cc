@@ -13,28 +13,11 @@
 #include "lib/eval/figures.h"
 #include "lib/eval/miss_breakdown.h"
 #include "lib/eval/miss_figure.h"
+#include "lib/eval/number_format.h"
 #include "lib/eval/plot.h"
 
 namespace radarplace::eval {
 namespace {
-
-std::string Key(double v) {  // 25 → "25", 0.8 → "80" (percent for precisions)
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-std::string PercentKey(double p) { return Key(std::round(p * 1000) / 10); }
-
-std::string Pct(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f", 100 * v);
-  return buf;
-}
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3f", v);
-  return buf;
-}
 
 absl::Status WriteText(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::trunc);
@@ -89,7 +72,7 @@ absl::Status WriteMetricsJson(const MethodResult& r, const std::string& path) {
     for (double b : e.options.boundaries_m) {
       const PrSummary* s = e.Pr(c, b);
       if (s == nullptr) continue;
-      const std::string bk = Key(b);
+      const std::string bk = NumberKey(b);
       for (size_t k = 0; k < e.options.precisions.size(); ++k) {
         j["recall_at_p"][cat][bk][PercentKey(e.options.precisions[k])] = s->recall_at_p[k];
       }
@@ -146,7 +129,7 @@ absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir) {
   const MatrixInput in = r.input();
   const double b = e.options.recall_at_n_boundary_m;
   const double h = e.options.rpt_max_heading_deg;
-  const std::string gt = absl::StrCat("ground truth (", Key(b), " m)");
+  const std::string gt = absl::StrCat("ground truth (", NumberKey(b), " m)");
   if (auto s = WriteGroundTruthFigure(in, b, Category::kAll, h, gt, dir + "/ground_truth.png"); !s.ok()) return s;
   if (auto s = WriteGroundTruthFigure(in, b, Category::kRpt, h, gt + " rpt",
                                       dir + "/ground_truth_rpt.png"); !s.ok()) return s;
@@ -170,13 +153,13 @@ absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir) {
   std::vector<NamedPr> prs;
   for (double bb : e.options.boundaries_m) {
     for (Category c : kAllCategories) {
-      prs.push_back({absl::StrCat(CategoryName(c), " ", Key(bb), "m"), e.Pr(c, bb)});
+      prs.push_back({absl::StrCat(CategoryName(c), " ", NumberKey(bb), "m"), e.Pr(c, bb)});
     }
   }
   if (auto s = WritePrFigure(prs, r.name + " precision-recall", dir + "/pr_curves.png"); !s.ok()) return s;
   std::vector<NamedRecallAtN> rns;
   for (Category c : kAllCategories) rns.push_back({CategoryName(c), e.RecallN(c)});
-  if (auto s = WriteRecallAtNFigure(rns, absl::StrCat(r.name, " Recall@N (", Key(b), " m)"),
+  if (auto s = WriteRecallAtNFigure(rns, absl::StrCat(r.name, " Recall@N (", NumberKey(b), " m)"),
                                     dir + "/recall_at_n.png");
       !s.ok()) {
     return s;
@@ -184,7 +167,7 @@ absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir) {
   for (Category c : kAllCategories) {
     const std::string cat = CategoryName(c);
     if (auto s = WriteMissMapFigure(in, ClassifyRecallAtOne(in, c, e.options),
-                                    absl::StrCat(r.name, " Recall@1 (", Key(b), " m), ", cat,
+                                    absl::StrCat(r.name, " Recall@1 (", NumberKey(b), " m), ", cat,
                                                  " queries"),
                                     dir + "/misses_" + cat + ".png");
         !s.ok()) {
@@ -208,16 +191,16 @@ std::string MetricsTable(const std::vector<const MethodResult*>& results, double
     const PrSummary* all = e.Pr(Category::kAll, boundary_m);
     const PrSummary* rpt = e.Pr(Category::kRpt, boundary_m);
     const PrSummary* rev = e.Pr(Category::kRev, boundary_m);
-    t << "| " << r->name << " | " << Pct(RecallN(e, Category::kAll, 1)) << " | "
-      << Pct(RecallN(e, Category::kAll, 5)) << " | " << Pct(RecallN(e, Category::kAll, 10))
-      << " | " << Pct(RecallN(e, Category::kAll, 25)) << " |";
+    t << "| " << r->name << " | " << Percent2(RecallN(e, Category::kAll, 1)) << " | "
+      << Percent2(RecallN(e, Category::kAll, 5)) << " | " << Percent2(RecallN(e, Category::kAll, 10))
+      << " | " << Percent2(RecallN(e, Category::kAll, 25)) << " |";
     for (size_t k = 0; k < o.precisions.size(); ++k) {
-      t << " " << (all ? Pct(all->recall_at_p[k]) : "-") << " |";
+      t << " " << (all ? Percent2(all->recall_at_p[k]) : "-") << " |";
     }
-    t << " " << (all ? Num(all->f0_5) : "-") << " | " << (all ? Num(all->f1) : "-") << " | "
-      << (all ? Num(all->f2) : "-") << " | " << (all ? Num(all->auc) : "-") << " | "
-      << Pct(RecallN(e, Category::kRpt, 1)) << " | " << Pct(RecallN(e, Category::kRev, 1))
-      << " | " << (rpt ? Num(rpt->auc) : "-") << " | " << (rev ? Num(rev->auc) : "-") << " |\n";
+    t << " " << (all ? Fixed3(all->f0_5) : "-") << " | " << (all ? Fixed3(all->f1) : "-") << " | "
+      << (all ? Fixed3(all->f2) : "-") << " | " << (all ? Fixed3(all->auc) : "-") << " | "
+      << Percent2(RecallN(e, Category::kRpt, 1)) << " | " << Percent2(RecallN(e, Category::kRev, 1))
+      << " | " << (rpt ? Fixed3(rpt->auc) : "-") << " | " << (rev ? Fixed3(rev->auc) : "-") << " |\n";
   }
   return t.str();
 }
@@ -228,11 +211,11 @@ absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
   md << "# Evaluation: " << r.name << " (" << r.method << ")\n\n"
      << "- map: `" << r.map_dir << "` (" << r.map_poses.size() << " scans)\n"
      << "- query: `" << r.query_dir << "` (" << r.query_poses.size() << " scans)\n"
-     << "- Recall@N boundary " << Key(e.options.recall_at_n_boundary_m)
+     << "- Recall@N boundary " << NumberKey(e.options.recall_at_n_boundary_m)
      << " m; PR boundaries";
-  for (double b : e.options.boundaries_m) md << " " << Key(b) << " m";
-  md << "; rpt when |Δyaw| < " << Key(e.options.rpt_max_heading_deg) << "°\n"
-     << "- time: " << Num(r.seconds) << " s\n";
+  for (double b : e.options.boundaries_m) md << " " << NumberKey(b) << " m";
+  md << "; rpt when |Δyaw| < " << NumberKey(e.options.rpt_max_heading_deg) << "°\n"
+     << "- time: " << Fixed3(r.seconds) << " s\n";
   for (const std::string& n : r.notes) md << "- " << n << "\n";
   md << "\n";
   md << "Recall and Recall@P in %. Recall@N counts only queries with a true map scan ("
@@ -241,7 +224,7 @@ absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
      << ", rev " << (e.RecallN(Category::kRev) ? e.RecallN(Category::kRev)->num_queries : 0)
      << " queries).\n\n";
   for (double b : e.options.boundaries_m) {
-    md << "## Precision-recall at " << Key(b) << " m\n\n| category | positives |";
+    md << "## Precision-recall at " << NumberKey(b) << " m\n\n| category | positives |";
     for (double p : e.options.precisions) md << " R@P" << PercentKey(p) << " |";
     md << " F0.5 | F1 | F2 | AUC | AP |\n|---|---:|";
     for (size_t k = 0; k < e.options.precisions.size() + 5; ++k) md << "---:|";
@@ -250,31 +233,31 @@ absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
       const PrSummary* s = e.Pr(c, b);
       if (s == nullptr) continue;
       md << "| " << CategoryName(c) << " | " << s->num_positives << " |";
-      for (double v : s->recall_at_p) md << " " << Pct(v) << " |";
-      md << " " << Num(s->f0_5) << " | " << Num(s->f1) << " | " << Num(s->f2) << " | "
-         << Num(s->auc) << " | " << Num(s->average_precision) << " |\n";
+      for (double v : s->recall_at_p) md << " " << Percent2(v) << " |";
+      md << " " << Fixed3(s->f0_5) << " | " << Fixed3(s->f1) << " | " << Fixed3(s->f2) << " | "
+         << Fixed3(s->auc) << " | " << Fixed3(s->average_precision) << " |\n";
     }
     md << "\n";
   }
-  md << "## Recall@N at " << Key(e.options.recall_at_n_boundary_m) << " m\n\n| category |";
+  md << "## Recall@N at " << NumberKey(e.options.recall_at_n_boundary_m) << " m\n\n| category |";
   for (int n : {1, 2, 5, 10, 15, 20, 25}) md << " R@" << n << " |";
   md << "\n|---|";
   for (int k = 0; k < 7; ++k) md << "---:|";
   md << "\n";
   for (Category c : kAllCategories) {
     md << "| " << CategoryName(c) << " |";
-    for (int n : {1, 2, 5, 10, 15, 20, 25}) md << " " << Pct(RecallN(e, c, n)) << " |";
+    for (int n : {1, 2, 5, 10, 15, 20, 25}) md << " " << Percent2(RecallN(e, c, n)) << " |";
     md << "\n";
   }
   const double rb = e.options.recall_at_n_boundary_m;
-  md << "\n## Recall@1 misses at " << Key(rb) << " m\n\n"
+  md << "\n## Recall@1 misses at " << NumberKey(rb) << " m\n\n"
      << "Each miss is one of: answered with a true place of the category the split masks (a "
         "pass driven the other way: the vehicle was localised), an answer within "
-     << Key(2 * rb) << " m, or an answer farther away. The last column counts the misses whose "
+     << NumberKey(2 * rb) << " m, or an answer farther away. The last column counts the misses whose "
         "nearest true place of the category is over "
-     << Key(rb / 2) << " m away.\n\n"
-     << "| category | queries | misses | other category's pass | within " << Key(2 * rb)
-     << " m | farther | nearest truth over " << Key(rb / 2) << " m |\n"
+     << NumberKey(rb / 2) << " m away.\n\n"
+     << "| category | queries | misses | other category's pass | within " << NumberKey(2 * rb)
+     << " m | farther | nearest truth over " << NumberKey(rb / 2) << " m |\n"
      << "|---|---:|---:|---:|---:|---:|---:|\n";
   for (Category c : kAllCategories) {
     const MissBreakdown m = BreakDownMisses(r.input(), c, e.options);
@@ -311,13 +294,13 @@ absl::Status WriteAblationOutputs(const std::vector<const MethodResult*>& result
   std::vector<std::string> names;
   for (const MethodResult* r : results) names.push_back(r->name);
 
-  BarChart rp{absl::StrCat("Recall@P (", Key(b), " m)"), "Recall@P (%)", {}, names, {}, 100};
+  BarChart rp{absl::StrCat("Recall@P (", NumberKey(b), " m)"), "Recall@P (%)", {}, names, {}, 100};
   for (double p : o.precisions) rp.groups.push_back(absl::StrCat("P=", PercentKey(p), "%"));
-  BarChart rn{absl::StrCat("Recall@N (", Key(b), " m)"), "Recall@N (%)",
+  BarChart rn{absl::StrCat("Recall@N (", NumberKey(b), " m)"), "Recall@N (%)",
               {"N=1", "N=5", "N=10", "N=25"}, names, {}, 100};
-  BarChart fs{absl::StrCat("F-scores (", Key(b), " m)"), "F", {"F0.5", "F1", "F2"}, names, {}, 1};
+  BarChart fs{absl::StrCat("F-scores (", NumberKey(b), " m)"), "F", {"F0.5", "F1", "F2"}, names, {}, 1};
   BarChart auc{"PR AUC", "AUC", {}, names, {}, 1};
-  for (double bb : o.boundaries_m) auc.groups.push_back(absl::StrCat(Key(bb), " m"));
+  for (double bb : o.boundaries_m) auc.groups.push_back(absl::StrCat(NumberKey(bb), " m"));
   BarChart dec{"Recall@1 by loop-closure type", "Recall@1 (%)", {"all", "rpt", "rev"}, names, {}, 100};
   for (const MethodResult* r : results) {
     const Evaluation& e = r->evaluation;
@@ -346,14 +329,14 @@ absl::Status WriteAblationOutputs(const std::vector<const MethodResult*>& result
     prs.push_back({r->name, r->evaluation.Pr(Category::kAll, b)});
     rns.push_back({r->name, r->evaluation.RecallN(Category::kAll)});
   }
-  if (auto s = WritePrFigure(prs, absl::StrCat("precision-recall (", Key(b), " m)"),
+  if (auto s = WritePrFigure(prs, absl::StrCat("precision-recall (", NumberKey(b), " m)"),
                              dir + "/ablation_pr_curves.png"); !s.ok()) return s;
-  if (auto s = WriteRecallAtNFigure(rns, absl::StrCat("Recall@N (", Key(b), " m)"),
+  if (auto s = WriteRecallAtNFigure(rns, absl::StrCat("Recall@N (", NumberKey(b), " m)"),
                                     dir + "/ablation_recall_at_n_curves.png"); !s.ok()) return s;
   std::ostringstream md;
   md << "# Ablation\n\n" << preamble << "\n";
   for (double bb : o.boundaries_m) {
-    md << "## Boundary " << Key(bb) << " m (Recall@N always at " << Key(b) << " m)\n\n"
+    md << "## Boundary " << NumberKey(bb) << " m (Recall@N always at " << NumberKey(b) << " m)\n\n"
        << MetricsTable(results, bb) << "\n";
   }
   md << "Recall values in %, F-scores and AUC in [0, 1].\n\n## Figures\n\n";
