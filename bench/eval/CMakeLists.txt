@@ -5,3 +5,9 @@ target_compile_options(route_recall_bench PRIVATE ${RADARPLACE_WARNINGS})
 target_include_directories(route_recall_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(route_recall_bench PRIVATE radarplace_eval radarplace_model radarplace_place
                                                  radarplace_sim radarplace_radar radarplace_common)
+
+# The evaluation's own cost (metrics, miss breakdown) next to its distance matrix.
+add_executable(evaluation_cost_bench evaluation_cost_bench.cc)
+target_compile_options(evaluation_cost_bench PRIVATE ${RADARPLACE_WARNINGS})
+target_include_directories(evaluation_cost_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(evaluation_cost_bench PRIVATE radarplace_eval radarplace_place)
