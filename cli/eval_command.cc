@@ -21,6 +21,7 @@
 #include "cli/experiment_inputs.h"
 #include "lib/baseline/scan_context.h"
 #include "lib/common/arg_parser.h"
+#include "lib/eval/combined_ranking.h"
 #include "lib/eval/miss_breakdown.h"
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
@@ -93,6 +94,11 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("rerank-range", "METRES",
               "--rerank-sc: describe scans to this range (0: the whole scan; default: as far "
               "as the model's image reaches, as the server does)")
+      .Option("combine-model", "DIR",
+              "also rank with this second model (its own query search) and mix the two "
+              "distances, each divided by its median nearest distance")
+      .Option("combine-weight", "W", "--combine-model: the second model's share in [0, 1]",
+              "0.5")
       .Option("variance-floor", "V", "lower clamp of family variances in KL", "1e-6")
       .Option("variance-prior-samples", "NU",
               "KL: shrink each family's variances toward its mean variance by NU "
@@ -202,6 +208,15 @@ int RunEval(const std::vector<std::string>& args) {
     }
     rerank_range = *range;
   }
+  auto combine_weight = parser.GetDouble("combine-weight");
+  if (!combine_weight.ok() || !(*combine_weight >= 0 && *combine_weight <= 1)) {
+    return usage("--combine-weight: expected a share in [0, 1], got " +
+                 parser.Get("combine-weight"));
+  }
+  if (parser.Has("combine-model") && (method == "scancontext" || sequence)) {
+    return usage("--combine-model mixes two models' embedding distances; not with "
+                 "scancontext or --sequence (the filter scores one model's families)");
+  }
   if (rerank.candidates > 0 && method == "scancontext") {
     return usage("--rerank-sc re-ranks an embedding method with Scan Context; not scancontext itself");
   }
@@ -296,6 +311,21 @@ int RunEval(const std::vector<std::string>& args) {
                                        sequence ? &map_embeddings : nullptr);
     if (!results.ok()) return Fail(results.status());
     result = std::move(results->front());
+    if (parser.Has("combine-model")) {
+      // The second model with the query search its model.json records.
+      auto second = model::LoadEmbedder(parser.Get("combine-model"), rt);
+      if (!second.ok()) return Fail(second.status());
+      eval::EmbedForayOptions eo2 = eo;
+      eo2.search = eval::ServedQuerySearch((*second)->info());
+      eval::NamedMetric named2 = named;
+      named2.name = parser.Get("combine-model");
+      auto other = eval::EvaluateModel(*map, *query, **second, {named2}, eo2, options);
+      if (!other.ok()) return Fail(other.status());
+      if (auto s = eval::CombineRankings(other->front(), *combine_weight, options, &*result);
+          !s.ok()) {
+        return Fail(s);
+      }
+    }
     metric_used = *metric;
     floor_used = named.variance_floor;
     prior_used = *prior;

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include <nlohmann/json.hpp>
 
@@ -113,6 +114,39 @@ TEST(Recipe, OxfordRecipeRunsOnFoldersWithTheDatasetNames) {
   while (size_t n = fread(buf, 1, sizeof buf, norm_seq)) norm_seq_text.append(buf, n);
   EXPECT_EQ(WEXITSTATUS(pclose(norm_seq)), 2) << norm_seq_text;
   EXPECT_NE(norm_seq_text.find("--normalize-variance-scale"), std::string::npos) << norm_seq_text;
+  FILE* combine_seq = popen((cli + " eval --method kl --map a --query b --out c --sequence "
+                                   "--combine-model m 2>&1").c_str(), "r");
+  ASSERT_NE(combine_seq, nullptr);
+  std::string combine_seq_text;
+  while (size_t n = fread(buf, 1, sizeof buf, combine_seq)) combine_seq_text.append(buf, n);
+  EXPECT_EQ(WEXITSTATUS(pclose(combine_seq)), 2) << combine_seq_text;
+  EXPECT_NE(combine_seq_text.find("--combine-model"), std::string::npos) << combine_seq_text;
+  // A model combined with itself ranks as it does alone: each copy is divided by the
+  // same scale, so the mix is the model's own distances, rescaled.
+  const std::string model = std::string(RADARPLACE_SOURCE_DIR) + "/models/default";
+  const std::string alone = radarplace::testing_util::ScratchPath("recipe_oxford_alone");
+  const std::string mixed = radarplace::testing_util::ScratchPath("recipe_oxford_mixed");
+  for (const auto& [dir, extra] :
+       {std::pair{alone, std::string()},
+        std::pair{mixed, " --combine-model " + model + " --combine-weight 0.3"}}) {
+    FILE* run = popen((cli + " eval --recipe " + kRecipes + "/oxford.recipe --data-root " + root +
+                       " --method cosine --model " + model + extra + " --quiet --out " + dir +
+                       " 2>&1")
+                          .c_str(),
+                      "r");
+    ASSERT_NE(run, nullptr);
+    std::string run_text;
+    while (size_t n = fread(buf, 1, sizeof buf, run)) run_text.append(buf, n);
+    ASSERT_EQ(pclose(run), 0) << run_text;
+  }
+  std::ifstream alone_json(alone + "/metrics.json"), mixed_json(mixed + "/metrics.json");
+  const nlohmann::json ja = nlohmann::json::parse(alone_json), jm = nlohmann::json::parse(mixed_json);
+  EXPECT_EQ(ja["recall_at_n"], jm["recall_at_n"]);
+  EXPECT_EQ(ja["recall_at_p"], jm["recall_at_p"]);
+  std::ifstream mixed_report(mixed + "/report.md");
+  const std::string mixed_text((std::istreambuf_iterator<char>(mixed_report)),
+                               std::istreambuf_iterator<char>());
+  EXPECT_NE(mixed_text.find("ranking combined with"), std::string::npos);
   // A missing foray is named.
   FILE* missing = popen((cli + " eval --method kl --map a --query b --out c 2>&1").c_str(), "r");
   ASSERT_NE(missing, nullptr);
