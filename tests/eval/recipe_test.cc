@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -101,26 +103,19 @@ TEST(Recipe, OxfordRecipeRunsOnFoldersWithTheDatasetNames) {
   EXPECT_DOUBLE_EQ(j["recall_at_n"]["all"][0].get<double>(),
                    result->evaluation.RecallN(Category::kAll)->recall[0]);
   // A usage error exits 2 and names the problem.
-  FILE* bad = popen((cli + " eval --method kl --map a --query b --out c --headings 3 2>&1").c_str(), "r");
-  ASSERT_NE(bad, nullptr);
-  std::string bad_text;
-  while (size_t n = fread(buf, 1, sizeof buf, bad)) bad_text.append(buf, n);
-  EXPECT_EQ(WEXITSTATUS(pclose(bad)), 2) << bad_text;
-  EXPECT_NE(bad_text.find("--headings"), std::string::npos) << bad_text;
-  FILE* norm_seq = popen((cli + " eval --method kl --map a --query b --out c --sequence "
-                                "--normalize-variance-scale 2>&1").c_str(), "r");
-  ASSERT_NE(norm_seq, nullptr);
-  std::string norm_seq_text;
-  while (size_t n = fread(buf, 1, sizeof buf, norm_seq)) norm_seq_text.append(buf, n);
-  EXPECT_EQ(WEXITSTATUS(pclose(norm_seq)), 2) << norm_seq_text;
-  EXPECT_NE(norm_seq_text.find("--normalize-variance-scale"), std::string::npos) << norm_seq_text;
-  FILE* combine_seq = popen((cli + " eval --method kl --map a --query b --out c --sequence "
-                                   "--combine-model m 2>&1").c_str(), "r");
-  ASSERT_NE(combine_seq, nullptr);
-  std::string combine_seq_text;
-  while (size_t n = fread(buf, 1, sizeof buf, combine_seq)) combine_seq_text.append(buf, n);
-  EXPECT_EQ(WEXITSTATUS(pclose(combine_seq)), 2) << combine_seq_text;
-  EXPECT_NE(combine_seq_text.find("--combine-model"), std::string::npos) << combine_seq_text;
+  for (const auto& [args, named] : std::vector<std::pair<std::string, std::string>>{
+           {"--headings 3", "--headings"},
+           {"--sequence --normalize-variance-scale", "--normalize-variance-scale"},
+           {"--sequence --combine-model m", "--combine-model"},
+           {"--combine-weight 1.5", "--combine-weight"}}) {
+    FILE* bad = popen((cli + " eval --method kl --map a --query b --out c " + args + " 2>&1").c_str(),
+                      "r");
+    ASSERT_NE(bad, nullptr);
+    std::string bad_text;
+    while (size_t n = fread(buf, 1, sizeof buf, bad)) bad_text.append(buf, n);
+    EXPECT_EQ(WEXITSTATUS(pclose(bad)), 2) << args << ": " << bad_text;
+    EXPECT_NE(bad_text.find(named), std::string::npos) << args << ": " << bad_text;
+  }
   // A model combined with itself ranks as it does alone: each copy is divided by the
   // same scale, so the mix is the model's own distances, rescaled.
   const std::string model = std::string(RADARPLACE_SOURCE_DIR) + "/models/default";
