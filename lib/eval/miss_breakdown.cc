@@ -3,12 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "lib/radar/ground_truth.h"
+
 namespace radarplace::eval {
 namespace {
-
-double Planar(const radar::Pose2D& a, const radar::Pose2D& b) {
-  return std::hypot(a.x - b.x, a.y - b.y);
-}
 
 // Nearer by distance, then by the lower map index: RecallAtN's order.
 bool Closer(const float* row, int64_t a, int64_t b) {
@@ -44,14 +42,15 @@ std::vector<QueryOutcome> ClassifyRecallAtOne(const MatrixInput& input, Category
     for (int64_t j = 0; j < nm; ++j) {
       const PairLabel l = label(j);
       if (l == PairLabel::kTrue) {
-        o.nearest_truth_m = std::min(o.nearest_truth_m, Planar(q, (*input.map_poses)[j]));
+        o.nearest_truth_m =
+            std::min(o.nearest_truth_m, radar::PlanarDistance(q, (*input.map_poses)[j]));
       }
       if (!std::isfinite(row[j])) continue;
       if (nearest_any < 0 || Closer(row, j, nearest_any)) nearest_any = j;
       if (l != PairLabel::kMasked && (o.answer < 0 || Closer(row, j, o.answer))) o.answer = j;
     }
     if (!std::isfinite(o.nearest_truth_m)) continue;  // kNotCounted
-    if (o.answer >= 0) o.answer_error_m = Planar(q, (*input.map_poses)[o.answer]);
+    if (o.answer >= 0) o.answer_error_m = radar::PlanarDistance(q, (*input.map_poses)[o.answer]);
     if (o.answer >= 0 && label(o.answer) == PairLabel::kTrue) {
       o.outcome = RecallAtOneOutcome::kHit;
     } else if (nearest_any >= 0 && label(nearest_any) == PairLabel::kMasked) {
