@@ -9,6 +9,7 @@
 #include <torch/script.h>
 
 #include "absl/strings/str_cat.h"
+#include "lib/model/composite_embedder.h"
 #include "lib/model/model_folder.h"
 #include "lib/model/model_manifest.h"
 #include "lib/model/tensor_memory_pool.h"
@@ -204,6 +205,9 @@ absl::StatusOr<std::unique_ptr<Embedder>> LoadEmbedder(const std::string& model_
   ApplyThreads(options.threads);
   // Embedding batches reuse the same activation buffers; keep some of them free.
   EnsureTensorMemoryPool(kEmbeddingTensorPoolMiB);
+  if (manifest->runtime == "composite") {
+    return LoadCompositeEmbedder(model_dir, *manifest, options);
+  }
   if (manifest->runtime == "native") {
     auto net = LoadNativeNetwork(model_dir, *manifest);
     if (!net.ok()) return net.status();

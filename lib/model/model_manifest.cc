@@ -41,6 +41,7 @@ absl::Status WriteManifest(const std::string& dir, const ModelManifest& m) {
   j["runtime"] = m.runtime;
   if (!m.weights_file.empty()) j["weights"] = m.weights_file;
   if (!m.torchscript_file.empty()) j["torchscript"] = m.torchscript_file;
+  if (!m.members.empty()) j["members"] = m.members;
   j["model_id"] = m.info.model_id;
   j["backbone"] = m.info.backbone;
   j["width"] = m.info.width;
@@ -123,9 +124,24 @@ absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {
     return absl::InvalidArgumentError(
         absl::StrCat(path, ": runtime torchscript needs 'torchscript'"));
   }
-  if (m.runtime != "native" && m.runtime != "torchscript") {
+  if (m.runtime == "composite") {
+    if (auto s = Field(j, "members", path, &m.members); !s.ok()) return s;
+    if (m.members.size() < 2) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, ": runtime composite needs 'members' to name at least 2 folders, got ",
+          m.members.size()));
+    }
+    for (const std::string& name : m.members) {
+      if (name.empty() || name == "." || name == ".." ||
+          name.find('/') != std::string::npos) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            path, ": members: expected a sub-folder name, got '", name, "'"));
+      }
+    }
+  }
+  if (m.runtime != "native" && m.runtime != "torchscript" && m.runtime != "composite") {
     return absl::InvalidArgumentError(absl::StrCat(
-        path, ": runtime expected native or torchscript, got '", m.runtime, "'"));
+        path, ": runtime expected native, torchscript or composite, got '", m.runtime, "'"));
   }
   if (m.info.width < 1 || m.info.dim < 1 || !(m.info.metres_per_pixel > 0) ||
       m.info.default_samples < 1) {

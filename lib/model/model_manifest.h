@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -21,6 +22,9 @@ struct ModelManifest {
   std::string runtime = "native";
   std::string weights_file = kWeightsFile;   // native runtime, relative to the folder
   std::string torchscript_file;              // torchscript runtime, relative to the folder
+  // "composite": the sub-folders, in order, holding the member models whose families
+  // are joined (lib/model/composite_embedder.h). Plain names: no '/' and not "." or "..".
+  std::vector<std::string> members;
   // Free-form JSON object describing the training run (forays, epochs, seed, loss).
   std::string training_json = "{}";
 };

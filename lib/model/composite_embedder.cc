@@ -1,0 +1,321 @@
+#include "lib/model/composite_embedder.h"
+
+#include <cmath>
+#include <filesystem>
+#include <system_error>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "lib/common/lateral_pixels.h"
+
+namespace radarplace::model {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string MemberName(size_t k) { return absl::StrCat("member-", k + 1); }
+
+std::string Describe(const std::vector<ModelInfo>& members, size_t k) {
+  return absl::StrCat("member ", k + 1, " (model ", members[k].model_id, ")");
+}
+
+class CompositeEmbedder : public Embedder {
+ public:
+  CompositeEmbedder(ModelInfo info, CompositeLayout layout,
+                    std::vector<std::unique_ptr<Embedder>> members)
+      : info_(std::move(info)), layout_(std::move(layout)), members_(std::move(members)) {}
+
+  const ModelInfo& info() const override { return info_; }
+
+  absl::StatusOr<std::vector<EmbeddingFamily>> Embed(const float* images, int n,
+                                                     const EmbedOptions& options) override {
+    if (n < 0) return absl::InvalidArgumentError(absl::StrCat("Embed: n must be >= 0, got ", n));
+    if (n > 0 && images == nullptr) return absl::InvalidArgumentError("Embed: images is null");
+    EmbedOptions member_options = options;
+    // Every member draws the same T, so the joined family is of T samples.
+    member_options.samples = options.samples > 0 ? options.samples : info_.default_samples;
+    const float scale = 1.0f / std::sqrt(static_cast<float>(members_.size()));
+    const float variance_scale = scale * scale;
+    std::vector<EmbeddingFamily> joined(n);
+    for (auto& f : joined) {
+      f.deterministic.reserve(layout_.dim);
+      if (!options.deterministic_only) {
+        f.mean.reserve(layout_.dim);
+        f.variance.reserve(layout_.dim);
+      }
+    }
+    std::vector<float> member_images;
+    for (size_t k = 0; k < members_.size(); ++k) {
+      const CompositeMemberView& view = layout_.members[k];
+      member_images.resize(static_cast<size_t>(n) * view.width * view.width);
+      MemberImages(images, n, layout_.width, view, member_images.data());
+      auto families = members_[k]->Embed(member_images.data(), n, member_options);
+      if (!families.ok()) {
+        return absl::Status(families.status().code(),
+                            absl::StrCat("composite member ", k + 1, ": ",
+                                         families.status().message()));
+      }
+      if (static_cast<int>(families->size()) != n) {
+        return absl::InternalError(absl::StrCat("composite member ", k + 1, " returned ",
+                                                families->size(), " families for ", n,
+                                                " images"));
+      }
+      for (int i = 0; i < n; ++i) {
+        const EmbeddingFamily& part = (*families)[i];
+        EmbeddingFamily& out = joined[i];
+        if (static_cast<int>(part.deterministic.size()) != view.dim ||
+            (!options.deterministic_only && (static_cast<int>(part.mean.size()) != view.dim ||
+                                             part.variance.size() != part.mean.size()))) {
+          return absl::InternalError(absl::StrCat("composite member ", k + 1,
+                                                  ": expected families of ", view.dim,
+                                                  " dimensions, got ", part.deterministic.size()));
+        }
+        for (float v : part.deterministic) out.deterministic.push_back(v * scale);
+        for (float v : part.mean) out.mean.push_back(v * scale);
+        for (float v : part.variance) out.variance.push_back(v * variance_scale);
+        out.samples = part.samples;
+      }
+    }
+    return joined;
+  }
+
+ private:
+  ModelInfo info_;
+  CompositeLayout layout_;
+  std::vector<std::unique_ptr<Embedder>> members_;
+};
+
+// The composite's own fields that members do not fix, checked at its geometry.
+absl::Status ValidateQuerySearch(const ModelInfo& info) {
+  if (!ValidQueryHeadings(info.query_headings)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("query_headings: expected 1, 2 or 4, got ", info.query_headings));
+  }
+  if (!ValidLateralDistance(info.query_lateral_m, info.width, info.metres_per_pixel)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "query_lateral_m: ",
+        LateralDistanceError(info.query_lateral_m, info.width, info.metres_per_pixel)));
+  }
+  if (info.default_samples < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("default_samples: expected >= 1, got ", info.default_samples));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<CompositeLayout> PlanComposite(const std::vector<ModelInfo>& members) {
+  if (members.size() < 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("a composite needs at least 2 members, got ", members.size()));
+  }
+  CompositeLayout layout;
+  layout.metres_per_pixel = members[0].metres_per_pixel;
+  for (size_t k = 0; k < members.size(); ++k) {
+    const ModelInfo& m = members[k];
+    if (!(m.metres_per_pixel > 0) || m.width < 1 || m.dim < 1) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          Describe(members, k), ": expected width and dim >= 1 and metres_per_pixel > 0"));
+    }
+    layout.metres_per_pixel = std::min(layout.metres_per_pixel, m.metres_per_pixel);
+  }
+  for (size_t k = 0; k < members.size(); ++k) {
+    const ModelInfo& m = members[k];
+    const double ratio = m.metres_per_pixel / layout.metres_per_pixel;
+    const long factor = std::lround(ratio);
+    if (factor < 1 || std::abs(ratio - factor) > 1e-6 * ratio) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          Describe(members, k), ": metres_per_pixel ", m.metres_per_pixel,
+          " is not a whole multiple of the finest member's ", layout.metres_per_pixel));
+    }
+    CompositeMemberView view;
+    view.factor = static_cast<int>(factor);
+    view.width = m.width;
+    view.dim = m.dim;
+    layout.members.push_back(view);
+    layout.width = std::max(layout.width, m.width * view.factor);
+    layout.dim += m.dim;
+  }
+  for (size_t k = 0; k < members.size(); ++k) {
+    CompositeMemberView& view = layout.members[k];
+    const int margin = layout.width - view.width * view.factor;
+    if (margin % 2 != 0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          Describe(members, k), ": its field of ", view.width * view.factor,
+          " pixels cannot be centred in the composite's ", layout.width));
+    }
+    view.offset = margin / 2;
+  }
+  return layout;
+}
+
+std::string CompositeModelId(const std::vector<ModelInfo>& members) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  auto mix = [&h](const std::string& s) {
+    for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
+    h = (h ^ 0xffu) * 0x100000001b3ull;  // separator: ids "ab"+"c" differ from "a"+"bc"
+  };
+  mix("composite");
+  for (const ModelInfo& m : members) mix(m.model_id);
+  return absl::StrFormat("%016x", h);
+}
+
+void MemberImages(const float* images, int n, int width, const CompositeMemberView& view,
+                  float* out) {
+  const int f = view.factor;
+  const float inv = 1.0f / static_cast<float>(f * f);
+  const size_t in_pixels = static_cast<size_t>(width) * width;
+  const size_t out_pixels = static_cast<size_t>(view.width) * view.width;
+  for (int i = 0; i < n; ++i) {
+    const float* image = images + i * in_pixels;
+    float* member = out + i * out_pixels;
+    for (int r = 0; r < view.width; ++r) {
+      for (int c = 0; c < view.width; ++c) {
+        float sum = 0;
+        for (int dr = 0; dr < f; ++dr) {
+          const float* row = image + static_cast<size_t>(view.offset + r * f + dr) * width +
+                             view.offset + c * f;
+          for (int dc = 0; dc < f; ++dc) sum += row[dc];
+        }
+        member[static_cast<size_t>(r) * view.width + c] = sum * inv;
+      }
+    }
+  }
+}
+
+absl::StatusOr<std::unique_ptr<Embedder>> MakeCompositeEmbedder(
+    ModelInfo info, std::vector<std::unique_ptr<Embedder>> members) {
+  std::vector<ModelInfo> infos;
+  for (const auto& m : members) infos.push_back(m->info());
+  auto layout = PlanComposite(infos);
+  if (!layout.ok()) return layout.status();
+  const std::string id = CompositeModelId(infos);
+  auto disagree = [](const char* field, const auto& got, const auto& want) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ": the members make ", want,
+                                                   ", the composite says ", got));
+  };
+  if (info.width != 0 && info.width != layout->width) {
+    return disagree("width", info.width, layout->width);
+  }
+  if (info.dim != 0 && info.dim != layout->dim) return disagree("dim", info.dim, layout->dim);
+  if (info.metres_per_pixel != 0 &&
+      std::abs(info.metres_per_pixel - layout->metres_per_pixel) > 1e-9) {
+    return disagree("metres_per_pixel", info.metres_per_pixel, layout->metres_per_pixel);
+  }
+  if (!info.model_id.empty() && info.model_id != id) {
+    return disagree("model_id", info.model_id, id);
+  }
+  info.width = layout->width;
+  info.metres_per_pixel = layout->metres_per_pixel;
+  info.dim = layout->dim;
+  info.model_id = id;
+  info.backbone = "composite";
+  if (auto s = ValidateQuerySearch(info); !s.ok()) return s;
+  return std::unique_ptr<Embedder>(
+      new CompositeEmbedder(std::move(info), *std::move(layout), std::move(members)));
+}
+
+absl::StatusOr<std::unique_ptr<Embedder>> LoadCompositeEmbedder(const std::string& dir,
+                                                                const ModelManifest& manifest,
+                                                                const RuntimeOptions& options) {
+  std::vector<std::unique_ptr<Embedder>> members;
+  for (const std::string& name : manifest.members) {
+    const std::string member_dir = dir + "/" + name;
+    auto member_manifest = ReadManifest(member_dir);
+    if (!member_manifest.ok()) return member_manifest.status();
+    if (member_manifest->runtime == "composite") {
+      return absl::InvalidArgumentError(absl::StrCat(
+          member_dir, ": a composite's member must be a single network, got a composite"));
+    }
+    auto member = LoadEmbedder(member_dir, options);
+    if (!member.ok()) return member.status();
+    members.push_back(*std::move(member));
+  }
+  auto composite = MakeCompositeEmbedder(manifest.info, std::move(members));
+  if (!composite.ok()) {
+    return absl::Status(composite.status().code(),
+                        absl::StrCat(dir, "/", kManifestFile, ": ", composite.status().message()));
+  }
+  return composite;
+}
+
+absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>& member_dirs,
+                                                  const std::string& out_dir,
+                                                  const ComposeOptions& options) {
+  std::vector<ModelManifest> manifests;
+  std::vector<ModelInfo> infos;
+  for (const std::string& d : member_dirs) {
+    auto m = ReadManifest(d);
+    if (!m.ok()) return m.status();
+    if (m->runtime == "composite") {
+      return absl::InvalidArgumentError(
+          absl::StrCat(d, ": a composite's member must be a single network, got a composite"));
+    }
+    infos.push_back(m->info);
+    manifests.push_back(*std::move(m));
+  }
+  auto layout = PlanComposite(infos);
+  if (!layout.ok()) return layout.status();
+
+  ModelManifest out;
+  out.runtime = "composite";
+  out.weights_file.clear();
+  out.info = infos[0];
+  out.info.backbone = "composite";
+  out.info.head = "";
+  out.info.strategy = "";
+  out.info.width = layout->width;
+  out.info.metres_per_pixel = layout->metres_per_pixel;
+  out.info.dim = layout->dim;
+  out.info.model_id = CompositeModelId(infos);
+  if (options.query_headings) out.info.query_headings = *options.query_headings;
+  if (options.query_lateral_m) out.info.query_lateral_m = *options.query_lateral_m;
+  if (auto s = ValidateQuerySearch(out.info); !s.ok()) return s;
+
+  std::error_code ec;
+  if (fs::exists(out_dir, ec) && !fs::is_empty(out_dir, ec)) {
+    return absl::AlreadyExistsError(
+        absl::StrCat(out_dir, ": exists and is not empty; a composite is written to a new folder"));
+  }
+  nlohmann::json record = nlohmann::json::array();
+  for (size_t k = 0; k < member_dirs.size(); ++k) {
+    const std::string name = MemberName(k);
+    const fs::path target = fs::path(out_dir) / name;
+    fs::create_directories(target, ec);
+    if (ec) return absl::InternalError(absl::StrCat(target.string(), ": cannot create: ", ec.message()));
+    // The manifest, the weights it names and the training record; not checkpoints.
+    std::vector<std::string> files = {kManifestFile, "train_log.csv", "loss_curve.png"};
+    const ModelManifest& m = manifests[k];
+    if (!m.weights_file.empty()) files.push_back(m.weights_file);
+    if (!m.torchscript_file.empty()) files.push_back(m.torchscript_file);
+    for (const std::string& file : files) {
+      const fs::path source = fs::path(member_dirs[k]) / file;
+      if (!fs::exists(source, ec)) {
+        if (file == m.weights_file || file == m.torchscript_file) {
+          return absl::NotFoundError(absl::StrCat(source.string(), ": missing"));
+        }
+        continue;
+      }
+      fs::copy_file(source, target / file, fs::copy_options::overwrite_existing, ec);
+      if (ec) {
+        return absl::InternalError(absl::StrCat("copying ", source.string(), " to ",
+                                                (target / file).string(), ": ", ec.message()));
+      }
+    }
+    out.members.push_back(name);
+    record.push_back({{"folder", name},
+                      {"source", member_dirs[k]},
+                      {"model_id", infos[k].model_id},
+                      {"width", infos[k].width},
+                      {"metres_per_pixel", infos[k].metres_per_pixel},
+                      {"dim", infos[k].dim}});
+  }
+  out.training_json = nlohmann::json({{"composed_from", record}}).dump();
+  if (auto s = WriteManifest(out_dir, out); !s.ok()) return s;
+  return out;
+}
+
+}  // namespace radarplace::model

@@ -1,0 +1,317 @@
+// Composite models (lib/model/composite_embedder.h): the layout, the member images, the
+// joined families and their distances, and the folder written by WriteCompositeModel.
+#include "lib/model/composite_embedder.h"
+
+#include <cmath>
+#include <filesystem>
+#include <cstdio>
+#include <fstream>
+#include <sys/wait.h>
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "lib/model/model_folder.h"
+#include "lib/place/distances.h"
+#include "tests/common/scratch_dir.h"
+
+namespace radarplace::model {
+namespace {
+
+ModelInfo Info(int width, double mpp, int dim, const std::string& id) {
+  ModelInfo info;
+  info.width = width;
+  info.metres_per_pixel = mpp;
+  info.dim = dim;
+  info.model_id = id;
+  return info;
+}
+
+// A tiny trained-looking model folder: a lite network of `width` pixels of `mpp` metres.
+std::string MemberFolder(const std::string& name, int width, double mpp, int seed) {
+  const std::string dir = testing_util::ScratchDir(name);
+  torch::manual_seed(seed);
+  NetworkConfig c;
+  c.backbone = "lite";
+  c.width = width;
+  c.metres_per_pixel = mpp;
+  c.dim = 8;
+  c.head = "projection";
+  EmbeddingNet net(c);
+  ModelManifest manifest;
+  manifest.info.query_headings = 2;
+  EXPECT_TRUE(SaveModelFolder(dir, *net, manifest).ok());
+  return dir;
+}
+
+std::vector<float> RandomImages(int n, int w, int seed) {
+  torch::manual_seed(seed);
+  auto t = torch::rand({n, w, w});
+  return std::vector<float>(t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+}
+
+TEST(CompositeLayoutTest, CentresEveryMemberOnTheFinestPixels) {
+  // 128 px of 1 m (±64 m) and 128 px of 2 m (±128 m): the composite is 256 px of 1 m.
+  auto layout = PlanComposite({Info(128, 1.0, 256, "a"), Info(128, 2.0, 64, "b")});
+  ASSERT_TRUE(layout.ok()) << layout.status();
+  EXPECT_EQ(layout->width, 256);
+  EXPECT_DOUBLE_EQ(layout->metres_per_pixel, 1.0);
+  EXPECT_EQ(layout->dim, 320);
+  ASSERT_EQ(layout->members.size(), 2u);
+  EXPECT_EQ(layout->members[0].factor, 1);
+  EXPECT_EQ(layout->members[0].offset, 64);
+  EXPECT_EQ(layout->members[1].factor, 2);
+  EXPECT_EQ(layout->members[1].offset, 0);
+  // The finest member need not come first.
+  layout = PlanComposite({Info(32, 3.0, 4, "a"), Info(24, 1.5, 4, "b")});
+  ASSERT_TRUE(layout.ok()) << layout.status();
+  EXPECT_EQ(layout->width, 64);
+  EXPECT_DOUBLE_EQ(layout->metres_per_pixel, 1.5);
+  EXPECT_EQ(layout->members[0].offset, 0);
+  EXPECT_EQ(layout->members[1].offset, 20);
+}
+
+TEST(CompositeLayoutTest, RefusesWhatCannotBeLaidOut) {
+  auto one = PlanComposite({Info(128, 1.0, 8, "a")});
+  EXPECT_NE(one.status().message().find("at least 2 members, got 1"), std::string::npos)
+      << one.status();
+  auto fraction = PlanComposite({Info(128, 1.0, 8, "a"), Info(128, 1.5, 8, "bb")});
+  EXPECT_NE(fraction.status().message().find("member 2 (model bb): metres_per_pixel 1.5 is not "
+                                             "a whole multiple"),
+            std::string::npos)
+      << fraction.status();
+  // 127 px in a 128-px composite leaves one pixel that cannot be split between sides.
+  auto odd = PlanComposite({Info(127, 1.0, 8, "a"), Info(64, 2.0, 8, "b")});
+  EXPECT_NE(odd.status().message().find("member 1 (model a): its field of 127 pixels cannot be "
+                                        "centred in the composite's 128"),
+            std::string::npos)
+      << odd.status();
+}
+
+TEST(CompositeLayoutTest, ModelIdDependsOnTheMembersAndTheirOrder) {
+  const auto ab = CompositeModelId({Info(1, 1, 1, "ab"), Info(1, 1, 1, "c")});
+  EXPECT_EQ(ab.size(), 16u);
+  EXPECT_EQ(ab, CompositeModelId({Info(1, 1, 1, "ab"), Info(1, 1, 1, "c")}));
+  EXPECT_NE(ab, CompositeModelId({Info(1, 1, 1, "a"), Info(1, 1, 1, "bc")}));
+  EXPECT_NE(ab, CompositeModelId({Info(1, 1, 1, "c"), Info(1, 1, 1, "ab")}));
+}
+
+TEST(MemberImagesTest, CropsTheCentreAndAveragesBlocks) {
+  // Two 4×4 images, pixel value = 10·row + col (+100 for the second).
+  std::vector<float> images(2 * 16);
+  for (int i = 0; i < 2; ++i)
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) images[i * 16 + r * 4 + c] = 100.f * i + 10.f * r + c;
+  std::vector<float> out(2 * 4);
+  MemberImages(images.data(), 2, 4, {.factor = 1, .offset = 1, .width = 2, .dim = 1}, out.data());
+  EXPECT_EQ(out, (std::vector<float>{11, 12, 21, 22, 111, 112, 121, 122}));
+  MemberImages(images.data(), 2, 4, {.factor = 2, .offset = 0, .width = 2, .dim = 1}, out.data());
+  // Block (0,0) = {0, 1, 10, 11} → 5.5; (0,1) = {2, 3, 12, 13} → 7.5; and so on.
+  EXPECT_EQ(out, (std::vector<float>{5.5f, 7.5f, 25.5f, 27.5f, 105.5f, 107.5f, 125.5f, 127.5f}));
+}
+
+class CompositeEmbedderTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fine_ = MemberFolder("composite-fine", 32, 1.0, 3);
+    wide_ = MemberFolder("composite-wide", 32, 2.0, 4);
+  }
+  std::string fine_, wide_;
+};
+
+TEST_F(CompositeEmbedderTest, JoinsTheMembersFamiliesSoKlAddsUp) {
+  const std::string out = testing_util::ScratchPath("composite-out");
+  auto written = WriteCompositeModel({fine_, wide_}, out);
+  ASSERT_TRUE(written.ok()) << written.status();
+  auto composite = LoadEmbedder(out, {.threads = 1});
+  ASSERT_TRUE(composite.ok()) << composite.status();
+  const ModelInfo& info = (*composite)->info();
+  EXPECT_EQ(info.backbone, "composite");
+  EXPECT_EQ(info.width, 64);
+  EXPECT_DOUBLE_EQ(info.metres_per_pixel, 1.0);
+  EXPECT_EQ(info.dim, 16);
+  EXPECT_EQ(info.query_headings, 2);  // the first member's
+  EXPECT_EQ(info.model_id, written->info.model_id);
+
+  auto fine = LoadEmbedder(fine_, {.threads = 1});
+  auto wide = LoadEmbedder(wide_, {.threads = 1});
+  ASSERT_TRUE(fine.ok() && wide.ok());
+  EXPECT_EQ(info.model_id, CompositeModelId({(*fine)->info(), (*wide)->info()}));
+
+  const int n = 3;
+  const auto images = RandomImages(n, 64, 9);
+  auto joined = (*composite)->Embed(images.data(), n, {.samples = 5});
+  ASSERT_TRUE(joined.ok()) << joined.status();
+  // What each member makes of its own view of the same scans.
+  std::vector<float> centre(n * 32 * 32), whole(n * 32 * 32);
+  MemberImages(images.data(), n, 64, {.factor = 1, .offset = 16, .width = 32, .dim = 8},
+               centre.data());
+  MemberImages(images.data(), n, 64, {.factor = 2, .offset = 0, .width = 32, .dim = 8},
+               whole.data());
+  auto a = (*fine)->Embed(centre.data(), n, {.samples = 5});
+  auto b = (*wide)->Embed(whole.data(), n, {.samples = 5});
+  ASSERT_TRUE(a.ok() && b.ok());
+  const float s = 1 / std::sqrt(2.0f);
+  for (int i = 0; i < n; ++i) {
+    const EmbeddingFamily& j = (*joined)[i];
+    ASSERT_EQ(j.mean.size(), 16u);
+    ASSERT_EQ(j.variance.size(), 16u);
+    ASSERT_EQ(j.deterministic.size(), 16u);
+    EXPECT_EQ(j.samples, 5);
+    for (int k = 0; k < 8; ++k) {
+      EXPECT_FLOAT_EQ(j.mean[k], (*a)[i].mean[k] * s);
+      EXPECT_FLOAT_EQ(j.mean[8 + k], (*b)[i].mean[k] * s);
+      EXPECT_FLOAT_EQ(j.variance[k], (*a)[i].variance[k] * 0.5f);
+      EXPECT_FLOAT_EQ(j.variance[8 + k], (*b)[i].variance[k] * 0.5f);
+      EXPECT_FLOAT_EQ(j.deterministic[8 + k], (*b)[i].deterministic[k] * s);
+    }
+    double norm = 0;
+    for (float v : j.deterministic) norm += v * v;
+    EXPECT_NEAR(norm, 1.0, 1e-5);
+  }
+  // KL of joined families is the sum of the members' KLs; cosine is their mean.
+  const float floor = 1e-9f;
+  for (int q = 0; q < n; ++q) {
+    for (int p = 0; p < n; ++p) {
+      if (p == q) continue;
+      const auto& jq = (*joined)[q];
+      const auto& jp = (*joined)[p];
+      const float joined_kl = place::KlDivergence(jq.mean.data(), jq.variance.data(),
+                                                  jp.mean.data(), jp.variance.data(), 16, floor);
+      const float sum_kl =
+          place::KlDivergence((*a)[q].mean.data(), (*a)[q].variance.data(), (*a)[p].mean.data(),
+                              (*a)[p].variance.data(), 8, floor) +
+          place::KlDivergence((*b)[q].mean.data(), (*b)[q].variance.data(), (*b)[p].mean.data(),
+                              (*b)[p].variance.data(), 8, floor);
+      EXPECT_NEAR(joined_kl, sum_kl, 1e-3 * std::abs(sum_kl) + 1e-4);
+      const float joined_cos =
+          place::CosineDistance(jq.deterministic.data(), jp.deterministic.data(), 16);
+      const float mean_cos =
+          0.5f * (place::CosineDistance((*a)[q].deterministic.data(),
+                                        (*a)[p].deterministic.data(), 8) +
+                  place::CosineDistance((*b)[q].deterministic.data(),
+                                        (*b)[p].deterministic.data(), 8));
+      EXPECT_NEAR(joined_cos, mean_cos, 1e-5);
+    }
+  }
+  // Deterministic-only calls join only the deterministic embeddings.
+  auto det = (*composite)->Embed(images.data(), 1, {.deterministic_only = true});
+  ASSERT_TRUE(det.ok());
+  EXPECT_EQ((*det)[0].deterministic.size(), 16u);
+  EXPECT_TRUE((*det)[0].mean.empty());
+}
+
+TEST_F(CompositeEmbedderTest, WritesANewFolderAndNamesWhatIsWrong) {
+  const std::string out = testing_util::ScratchPath("composite-errors");
+  // A query search the composite's pixels cannot render is refused before anything is written.
+  ComposeOptions far;
+  far.query_lateral_m = 40;
+  auto lateral = WriteCompositeModel({fine_, wide_}, out, far);
+  EXPECT_NE(lateral.status().message().find("query_lateral_m: expected 0 or 1..31 pixels"),
+            std::string::npos)
+      << lateral.status();
+  EXPECT_FALSE(std::filesystem::exists(out + "/model.json"));
+
+  ComposeOptions four;
+  four.query_headings = 4;
+  ASSERT_TRUE(WriteCompositeModel({fine_, wide_}, out, four).ok());
+  auto again = WriteCompositeModel({fine_, wide_}, out);
+  EXPECT_EQ(again.status().code(), absl::StatusCode::kAlreadyExists) << again.status();
+  // A composite cannot be a member.
+  const std::string nested = testing_util::ScratchPath("composite-nested");
+  auto refused = WriteCompositeModel({out, fine_}, nested);
+  EXPECT_NE(refused.status().message().find("must be a single network, got a composite"),
+            std::string::npos)
+      << refused.status();
+  // A member folder without its weights.
+  const std::string broken = testing_util::ScratchDir("composite-broken");
+  std::filesystem::copy_file(fine_ + "/model.json", broken + "/model.json",
+                             std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::remove(broken + "/weights.pt");
+  const std::string target = testing_util::ScratchPath("composite-broken-out");
+  auto missing = WriteCompositeModel({broken, wide_}, target);
+  EXPECT_EQ(missing.status().code(), absl::StatusCode::kNotFound) << missing.status();
+  EXPECT_NE(missing.status().message().find("weights.pt: missing"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(target + "/model.json"));
+
+  // A hand-edited manifest that no longer matches its members is named on load.
+  {
+    std::ifstream in(out + "/model.json");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string from = "\"width\": 64";
+    ASSERT_NE(text.find(from), std::string::npos);
+    text.replace(text.find(from), from.size(), "\"width\": 96");
+    std::ofstream(out + "/model.json", std::ios::trunc) << text;
+  }
+  auto mismatch = LoadEmbedder(out, {.threads = 1});
+  EXPECT_NE(mismatch.status().message().find("model.json: width: the members make 64, the "
+                                             "composite says 96"),
+            std::string::npos)
+      << mismatch.status();
+}
+
+// `radarplace compose` end to end: its usage errors and the folder it writes.
+std::string RunCompose(const std::string& args, int* exit_code) {
+  const std::string cli = std::string(RADARPLACE_BINARY_DIR) + "/cli/radarplace";
+  FILE* p = popen((cli + " compose " + args + " 2>&1").c_str(), "r");
+  EXPECT_NE(p, nullptr);
+  std::string text;
+  char buf[512];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) text.append(buf, n);
+  *exit_code = WEXITSTATUS(pclose(p));
+  return text;
+}
+
+TEST_F(CompositeEmbedderTest, ComposeCommandWritesAFolderEveryToolLoads) {
+  const std::string out = testing_util::ScratchPath("composite-cli");
+  int code = 0;
+  for (const auto& [args, named] : std::vector<std::pair<std::string, std::string>>{
+           {"--members " + fine_ + " --out " + out, "--members: expected at least 2"},
+           {"--members " + fine_ + " " + wide_ + " --out " + out + " --query-headings 3",
+            "--query-headings: expected 1, 2 or 4, got 3"},
+           {"--members " + fine_ + " " + wide_ + " --out " + out + " --query-lateral wide",
+            "--query-lateral: expected metres, got wide"},
+       }) {
+    const std::string text = RunCompose(args, &code);
+    EXPECT_EQ(code, 2) << args << ": " << text;
+    EXPECT_NE(text.find(named), std::string::npos) << text;
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
+  const std::string text = RunCompose("--members " + fine_ + " " + wide_ + " --out " + out, &code);
+  ASSERT_EQ(code, 0) << text;
+  EXPECT_NE(text.find("input:      64 x 64 pixels of 1 m"), std::string::npos) << text;
+  EXPECT_NE(text.find("dimensions: 16"), std::string::npos) << text;
+  auto loaded = LoadEmbedder(out, {.threads = 1});
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  // A second compose into the same folder is refused and leaves it as it was.
+  const std::string again = RunCompose("--members " + fine_ + " " + wide_ + " --out " + out, &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(again.find("exists and is not empty"), std::string::npos) << again;
+  EXPECT_TRUE(LoadEmbedder(out, {.threads = 1}).ok());
+}
+
+TEST(CompositeManifestTest, MembersMustBeSubFolderNames) {
+  const std::string dir = testing_util::ScratchDir("composite-manifest");
+  ModelManifest m;
+  m.runtime = "composite";
+  m.weights_file.clear();
+  m.info = Info(64, 1.0, 16, "x");
+  for (const auto& [members, expected] :
+       std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"member-1"}, "needs 'members' to name at least 2 folders, got 1"},
+           {{"member-1", "../elsewhere"}, "members: expected a sub-folder name, got '../elsewhere'"},
+           {{"member-1", ".."}, "got '..'"},
+       }) {
+    m.members = members;
+    ASSERT_TRUE(WriteManifest(dir, m).ok());
+    auto read = ReadManifest(dir);
+    EXPECT_NE(read.status().message().find(expected), std::string::npos) << read.status();
+  }
+  m.members.clear();
+  ASSERT_TRUE(WriteManifest(dir, m).ok());
+  EXPECT_NE(ReadManifest(dir).status().message().find("missing field 'members'"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace radarplace::model
