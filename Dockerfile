@@ -50,8 +50,11 @@ RUN groupadd --system --gid 10001 radarplace \
  && install -d -o radarplace -g radarplace -m 0750 /var/lib/radarplace \
  && install -d -m 0755 /etc/radarplace /models
 COPY --from=builder /out/bin/ /usr/local/bin/
-# The shipped default model (models/default/MODEL_CARD.md); mount another over /models.
-COPY models/default/model.json models/default/weights.pt /models/
+# The shipped default model (models/default/MODEL_CARD.md): a composite whose two
+# networks sit in its member folders; mount another model over /models.
+COPY models/default/model.json /models/
+COPY models/default/member-1/model.json models/default/member-1/weights.pt /models/member-1/
+COPY models/default/member-2/model.json models/default/member-2/weights.pt /models/member-2/
 USER radarplace:radarplace
 WORKDIR /var/lib/radarplace
 VOLUME ["/var/lib/radarplace"]

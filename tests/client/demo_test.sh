@@ -14,15 +14,18 @@ bash "$SOURCE/scripts/demo" >"$WORK/first.log" 2>&1 || { tail -40 "$WORK/first.l
 for line in "served model       shipped" "Recall@1 at 25 m   all" "offline Recall@1" "answered with a pass of the other category: rpt" "latency (stream)   p50" "bytes per scan" "matches "; do
   grep -q "$line" "$WORK/first.log" || { tail -30 "$WORK/first.log"; fail "summary lacks '$line'"; }
 done
-/usr/bin/python3 - "$DEMO_OUT" <<'PY'
+/usr/bin/python3 - "$DEMO_OUT" "$SOURCE/models/default/model.json" <<'PY'
 import json, os, sys
 out = sys.argv[1]
+width = json.load(open(sys.argv[2]))["width"]  # the served (shipped) model's image
 s = json.load(open(os.path.join(out, "localize.json")))
 queries = len([l for l in open(os.path.join(out, "world", "query", "radar.timestamps")) if l.strip()])
 assert s["localized"] == queries == s["scans"], (s["localized"], queries)
 assert s["stream"] and s["prepare"] == "cartesian", s
 assert 0.0 <= s["recall_at_1"]["all"] <= 1.0 and s["eligible"]["all"] > 0, s
-assert s["bytes_per_scan"]["sent"] < 30000, s  # 128x128 8-bit image + Scan Context, not a polar sweep
+# A W x W 8-bit image and its Scan Context cells (40 x 120 bytes), not a polar sweep
+# (400 azimuths x 3,768 bins, 1.5 MB).
+assert s["bytes_per_scan"]["sent"] < width * width + 40 * 120 + 1024, (width, s)
 rows = open(os.path.join(out, "matches.csv")).read().splitlines()
 assert len(rows) == queries + 1, len(rows)
 assert os.path.exists(os.path.join(out, "model", "model.json"))

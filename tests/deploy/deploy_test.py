@@ -6,6 +6,7 @@ scripts/install-deps, and every server flag the manifests pass exists.
 
   deploy_test.py SOURCE_DIR [SERVER_BINARY PROBE_BINARY]
 """
+import json
 import os
 import re
 import shlex
@@ -194,6 +195,32 @@ class DockerfileTest(unittest.TestCase):
         builder_runs = " ".join(self.builder[1])
         for tool in ("radarplace-server", "radarplace-health-probe"):
             self.assertIn(f"/out/bin/{tool}", builder_runs)
+
+    def test_runtime_copies_every_file_the_shipped_model_loads(self):
+        # The shipped model is a composite: its model.json names member folders, each
+        # with a model.json and the weights file that one names.
+        copied = set()
+        for ins in self.runtime[1]:
+            words = ins.split()
+            if words[0] != "COPY" or words[1].startswith("--"):
+                continue
+            *sources, dest = words[1:]
+            for source in sources:
+                self.assertTrue(os.path.exists(os.path.join(SOURCE, source)), source)
+                if source.startswith("models/default/"):
+                    # A file copied to a folder (DEST ending in /) keeps its name there.
+                    self.assertTrue(dest.endswith("/"), ins)
+                    copied.add(os.path.join(dest, os.path.basename(source)))
+        manifest = json.loads(read("models/default/model.json"))
+        needed = ["/models/model.json"]
+        for member in manifest.get("members", []):
+            member_manifest = json.loads(read(f"models/default/{member}/model.json"))
+            needed += [f"/models/{member}/model.json",
+                       f"/models/{member}/{member_manifest['weights']}"]
+        if not manifest.get("members"):
+            needed.append(f"/models/{manifest['weights']}")
+        for path in needed:
+            self.assertIn(path, copied)
 
 
 _FLAGS = []

@@ -1,11 +1,13 @@
-// The shipped default model (models/default): its manifest, id and weights load, and it
-// reproduces the Recall@1 its card records on a small simulated world.
+// The shipped default model (models/default, a composite of a 1 m/px and a 2 m/px
+// network): its manifests, ids and weights load, and it reproduces the Recall@1 its card
+// records on a small simulated world.
 #include <fstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "lib/eval/run_method.h"
+#include "lib/model/composite_embedder.h"
 #include "lib/model/default_model.h"
 #include "lib/model/embedder.h"
 #include "lib/model/model_folder.h"
@@ -28,10 +30,28 @@ TEST(ShippedModelTest, IsTheDefaultAndItsIdIsItsWeights) {
   EXPECT_EQ(model::DefaultModelDir(), kModelDir);
   auto manifest = model::ReadManifest(kModelDir);
   ASSERT_TRUE(manifest.ok()) << manifest.status();
-  auto net = model::LoadNativeNetwork(kModelDir, *manifest);
-  ASSERT_TRUE(net.ok()) << net.status();
-  EXPECT_EQ(model::WeightsHash(**net), manifest->info.model_id);
+  // A composite of two scales: each member's id is the hash of its weights, and the
+  // composite's id is the hash of its members' ids.
+  ASSERT_EQ(manifest->runtime, "composite");
+  ASSERT_EQ(manifest->members.size(), 2u);
+  std::vector<model::ModelInfo> members;
+  for (const std::string& name : manifest->members) {
+    const std::string dir = kModelDir + "/" + name;
+    auto member = model::ReadManifest(dir);
+    ASSERT_TRUE(member.ok()) << member.status();
+    auto net = model::LoadNativeNetwork(dir, *member);
+    ASSERT_TRUE(net.ok()) << net.status();
+    EXPECT_EQ(model::WeightsHash(**net), member->info.model_id) << name;
+    members.push_back(member->info);
+  }
+  EXPECT_DOUBLE_EQ(members[0].metres_per_pixel, 1.0);
+  EXPECT_DOUBLE_EQ(members[1].metres_per_pixel, 2.0);
+  EXPECT_EQ(model::CompositeModelId(members), manifest->info.model_id);
   EXPECT_EQ(Card().at("model_id").get<std::string>(), manifest->info.model_id);
+  auto embedder = model::LoadEmbedder(kModelDir, {.threads = 1});
+  ASSERT_TRUE(embedder.ok()) << embedder.status();
+  EXPECT_EQ((*embedder)->info().width, 256);
+  EXPECT_EQ((*embedder)->info().dim, members[0].dim + members[1].dim);
 }
 
 TEST(ShippedModelTest, ReproducesTheRecallItsCardRecords) {

@@ -16,14 +16,16 @@ namespace {
 
 using ::testing::HasSubstr;
 
-nlohmann::json ShippedManifest() {
-  std::ifstream in(std::string(RADARPLACE_SOURCE_DIR) + "/models/default/model.json");
-  EXPECT_TRUE(in.good());
+// models/default/FOLDER/model.json; "" for the shipped composite itself.
+nlohmann::json ShippedManifest(const std::string& folder = "") {
+  std::ifstream in(std::string(RADARPLACE_SOURCE_DIR) + "/models/default/" +
+                   (folder.empty() ? "" : folder + "/") + "model.json");
+  EXPECT_TRUE(in.good()) << folder;
   return nlohmann::json::parse(in);
 }
 
-TEST(TrainingRecipeTest, ShippedRecipeIsWhatTheShippedModelWasTrainedWith) {
-  const nlohmann::json model = ShippedManifest();
+// The training record of one network trained with the shipped recipe.
+void ExpectShippedRecipe(const nlohmann::json& model) {
   const nlohmann::json& t = model.at("training");
   TrainOptions o;
   ApplyTrainingRecipe(TrainingRecipe::kShipped, &o);
@@ -48,6 +50,23 @@ TEST(TrainingRecipeTest, ShippedRecipeIsWhatTheShippedModelWasTrainedWith) {
   EXPECT_DOUBLE_EQ(o.d_min_s, t.at("d_min_s").get<double>());
   EXPECT_DOUBLE_EQ(o.d_max_s, t.at("d_max_s").get<double>());
   EXPECT_EQ(o.preset, model.at("backbone").get<std::string>());
+}
+
+// Both networks of the shipped composite were trained with the shipped recipe, the
+// second at 2 m per pixel; the composite searches queries as the recipe validates.
+TEST(TrainingRecipeTest, ShippedRecipeIsWhatTheShippedModelWasTrainedWith) {
+  const nlohmann::json composite = ShippedManifest();
+  ASSERT_EQ(composite.at("members"), nlohmann::json({"member-1", "member-2"}));
+  TrainOptions o;
+  ApplyTrainingRecipe(TrainingRecipe::kShipped, &o);
+  EXPECT_EQ(o.query_headings, composite.at("query_headings").get<int>());
+  EXPECT_DOUBLE_EQ(o.query_lateral_m, composite.at("query_lateral_m").get<double>());
+  for (const auto& [folder, metres_per_pixel] : {std::pair{"member-1", 1.0}, {"member-2", 2.0}}) {
+    SCOPED_TRACE(folder);
+    const nlohmann::json model = ShippedManifest(folder);
+    EXPECT_DOUBLE_EQ(model.at("metres_per_pixel").get<double>(), metres_per_pixel);
+    ExpectShippedRecipe(model);
+  }
 }
 
 TEST(TrainingRecipeTest, PaperRecipeHasNoneOfTheAdditions) {
