@@ -51,7 +51,9 @@ RUN groupadd --system --gid 10001 radarplace \
  && install -d -m 0755 /etc/radarplace /models
 COPY --from=builder /out/bin/ /usr/local/bin/
 # The shipped default model (models/default/MODEL_CARD.md): a composite whose two
-# networks sit in its member folders; mount another model over /models.
+# networks sit in its member folders; mount another model over /models. Routes keep
+# the id of the model that taught them: routes taught with another model are refused
+# (named) until taught again.
 COPY models/default/model.json /models/
 COPY models/default/member-1/model.json models/default/member-1/weights.pt /models/member-1/
 COPY models/default/member-2/model.json models/default/member-2/weights.pt /models/member-2/

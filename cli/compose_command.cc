@@ -6,7 +6,6 @@
 #include "cli/command.h"
 #include "lib/common/arg_parser.h"
 #include "lib/model/composite_embedder.h"
-#include "lib/model/embedder.h"
 
 namespace radarplace::cli {
 namespace {
@@ -31,7 +30,7 @@ int RunCompose(const std::vector<std::string>& args) {
       .Option("query-headings", "H", "the composite's query headings (default: the first member's)")
       .Option("query-lateral", "M",
               "the composite's lateral search in metres (default: the first member's)")
-      .Flag("no-check", "do not load the written composite to check it");
+      .Flag("no-check", "do not load the composite and embed one image before moving it into place");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   const std::vector<std::string> members = parser.GetList("members");
   if (members.size() < 2) {
@@ -51,17 +50,11 @@ int RunCompose(const std::vector<std::string>& args) {
     if (!m.ok()) return Usage("--query-lateral: expected metres, got " + parser.Get("query-lateral"));
     options.query_lateral_m = *m;
   }
+  options.check = !parser.GetBool("no-check");
   const std::string out = parser.Get("out");
   auto manifest = model::WriteCompositeModel(members, out, options);
   if (!manifest.ok()) return Fail(manifest.status());
   const model::ModelInfo& info = manifest->info;
-  if (!parser.GetBool("no-check")) {
-    // Loading runs every member's weights through the layout check once more.
-    model::RuntimeOptions rt;
-    rt.threads = 1;
-    auto loaded = model::LoadEmbedder(out, rt);
-    if (!loaded.ok()) return Fail(loaded.status());
-  }
   std::printf("composite:  %s (model %s)\n", out.c_str(), info.model_id.c_str());
   std::printf("input:      %d x %d pixels of %g m\n", info.width, info.width, info.metres_per_pixel);
   std::printf("dimensions: %d\n", info.dim);

@@ -1,6 +1,7 @@
 #include "lib/model/composite_embedder.h"
 
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <system_error>
 
@@ -68,9 +69,10 @@ class CompositeEmbedder : public Embedder {
         if (static_cast<int>(part.deterministic.size()) != view.dim ||
             (!options.deterministic_only && (static_cast<int>(part.mean.size()) != view.dim ||
                                              part.variance.size() != part.mean.size()))) {
-          return absl::InternalError(absl::StrCat("composite member ", k + 1,
-                                                  ": expected families of ", view.dim,
-                                                  " dimensions, got ", part.deterministic.size()));
+          return absl::InternalError(absl::StrCat(
+              "composite member ", k + 1, ": expected families of ", view.dim,
+              " dimensions, got deterministic ", part.deterministic.size(), ", mean ",
+              part.mean.size(), ", variance ", part.variance.size()));
         }
         for (float v : part.deterministic) out.deterministic.push_back(v * scale);
         for (float v : part.mean) out.mean.push_back(v * scale);
@@ -122,9 +124,23 @@ absl::StatusOr<CompositeLayout> PlanComposite(const std::vector<ModelInfo>& memb
     }
     layout.metres_per_pixel = std::min(layout.metres_per_pixel, m.metres_per_pixel);
   }
+  int64_t width = 0, dim = 0;
   for (size_t k = 0; k < members.size(); ++k) {
     const ModelInfo& m = members[k];
+    for (size_t j = 0; j < k; ++j) {
+      if (members[j].model_id == m.model_id) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            Describe(members, k), ": the same model as member ", j + 1,
+            " (a composite joins different networks)"));
+      }
+    }
     const double ratio = m.metres_per_pixel / layout.metres_per_pixel;
+    if (!(ratio <= kMaxCompositeWidth)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          Describe(members, k), ": metres_per_pixel ", m.metres_per_pixel, " is ", ratio,
+          "x the finest member's ", layout.metres_per_pixel, "; at most ", kMaxCompositeWidth,
+          "x can be laid out"));
+    }
     const long factor = std::lround(ratio);
     if (factor < 1 || std::abs(ratio - factor) > 1e-6 * ratio) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -136,9 +152,19 @@ absl::StatusOr<CompositeLayout> PlanComposite(const std::vector<ModelInfo>& memb
     view.width = m.width;
     view.dim = m.dim;
     layout.members.push_back(view);
-    layout.width = std::max(layout.width, m.width * view.factor);
-    layout.dim += m.dim;
+    width = std::max<int64_t>(width, int64_t{m.width} * view.factor);
+    dim += m.dim;
   }
+  if (width > kMaxCompositeWidth) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "a composite of these members would take images of ", width, " pixels; at most ",
+        kMaxCompositeWidth, " are supported"));
+  }
+  if (dim > std::numeric_limits<int>::max()) {
+    return absl::InvalidArgumentError(absl::StrCat("a composite of ", dim, " dimensions"));
+  }
+  layout.width = static_cast<int>(width);
+  layout.dim = static_cast<int>(dim);
   for (size_t k = 0; k < members.size(); ++k) {
     CompositeMemberView& view = layout.members[k];
     const int margin = layout.width - view.width * view.factor;
@@ -213,6 +239,8 @@ absl::StatusOr<std::unique_ptr<Embedder>> MakeCompositeEmbedder(
   info.dim = layout->dim;
   info.model_id = id;
   info.backbone = "composite";
+  info.head = "";
+  info.strategy = "";
   if (auto s = ValidateQuerySearch(info); !s.ok()) return s;
   return std::unique_ptr<Embedder>(
       new CompositeEmbedder(std::move(info), *std::move(layout), std::move(members)));
@@ -245,20 +273,33 @@ absl::StatusOr<std::unique_ptr<Embedder>> LoadCompositeEmbedder(const std::strin
 absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>& member_dirs,
                                                   const std::string& out_dir,
                                                   const ComposeOptions& options) {
+  // Everything that can be checked is checked before anything is written.
   std::vector<ModelManifest> manifests;
   std::vector<ModelInfo> infos;
-  for (const std::string& d : member_dirs) {
+  std::string members_named;  // "1 = DIR, 2 = DIR" for layout errors, which name indices
+  for (size_t k = 0; k < member_dirs.size(); ++k) {
+    const std::string& d = member_dirs[k];
     auto m = ReadManifest(d);
     if (!m.ok()) return m.status();
     if (m->runtime == "composite") {
       return absl::InvalidArgumentError(
           absl::StrCat(d, ": a composite's member must be a single network, got a composite"));
     }
+    for (const std::string& file : {m->weights_file, m->torchscript_file}) {
+      std::error_code ec;
+      if (!file.empty() && !fs::is_regular_file(fs::path(d) / file, ec)) {
+        return absl::NotFoundError(absl::StrCat((fs::path(d) / file).string(), ": missing"));
+      }
+    }
+    absl::StrAppend(&members_named, k ? ", " : "", k + 1, " = ", d);
     infos.push_back(m->info);
     manifests.push_back(*std::move(m));
   }
   auto layout = PlanComposite(infos);
-  if (!layout.ok()) return layout.status();
+  if (!layout.ok()) {
+    return absl::Status(layout.status().code(), absl::StrCat(layout.status().message(),
+                                                             " (members: ", members_named, ")"));
+  }
 
   ModelManifest out;
   out.runtime = "composite";
@@ -276,33 +317,48 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
   if (auto s = ValidateQuerySearch(out.info); !s.ok()) return s;
 
   std::error_code ec;
-  if (fs::exists(out_dir, ec) && !fs::is_empty(out_dir, ec)) {
-    return absl::AlreadyExistsError(
-        absl::StrCat(out_dir, ": exists and is not empty; a composite is written to a new folder"));
+  if (fs::exists(out_dir, ec)) {
+    const bool empty = fs::is_empty(out_dir, ec);
+    if (ec) return absl::InternalError(absl::StrCat(out_dir, ": ", ec.message()));
+    if (!empty) {
+      return absl::AlreadyExistsError(absl::StrCat(
+          out_dir, ": exists and is not empty; a composite is written to a new folder"));
+    }
+  } else if (ec) {
+    return absl::InternalError(absl::StrCat(out_dir, ": ", ec.message()));
   }
+  // Built beside its destination and renamed into place once it loads and embeds, so a
+  // failure at any step leaves no folder that looks like a model.
+  const std::string staging = out_dir + ".partial";
+  fs::remove_all(staging, ec);
+  auto fail = [&staging](absl::Status s) {
+    std::error_code ignored;
+    fs::remove_all(staging, ignored);
+    return s;
+  };
   nlohmann::json record = nlohmann::json::array();
   for (size_t k = 0; k < member_dirs.size(); ++k) {
     const std::string name = MemberName(k);
-    const fs::path target = fs::path(out_dir) / name;
+    const fs::path target = fs::path(staging) / name;
     fs::create_directories(target, ec);
-    if (ec) return absl::InternalError(absl::StrCat(target.string(), ": cannot create: ", ec.message()));
-    // The manifest, the weights it names and the training record; not checkpoints.
-    std::vector<std::string> files = {kManifestFile, "train_log.csv", "loss_curve.png"};
+    if (ec) {
+      return fail(absl::InternalError(
+          absl::StrCat(target.string(), ": cannot create: ", ec.message())));
+    }
+    // The manifest, the network file it names and the training record; not checkpoints.
     const ModelManifest& m = manifests[k];
-    if (!m.weights_file.empty()) files.push_back(m.weights_file);
-    if (!m.torchscript_file.empty()) files.push_back(m.torchscript_file);
+    std::vector<std::string> files = {kManifestFile, "train_log.csv", "loss_curve.png"};
+    for (const std::string& file : {m.weights_file, m.torchscript_file}) {
+      if (!file.empty()) files.push_back(file);
+    }
     for (const std::string& file : files) {
       const fs::path source = fs::path(member_dirs[k]) / file;
-      if (!fs::exists(source, ec)) {
-        if (file == m.weights_file || file == m.torchscript_file) {
-          return absl::NotFoundError(absl::StrCat(source.string(), ": missing"));
-        }
-        continue;
-      }
+      if (!fs::exists(source, ec)) continue;  // the optional training record
       fs::copy_file(source, target / file, fs::copy_options::overwrite_existing, ec);
       if (ec) {
-        return absl::InternalError(absl::StrCat("copying ", source.string(), " to ",
-                                                (target / file).string(), ": ", ec.message()));
+        return fail(absl::InternalError(absl::StrCat("copying ", source.string(), " to ",
+                                                     (target / file).string(), ": ",
+                                                     ec.message())));
       }
     }
     out.members.push_back(name);
@@ -314,7 +370,25 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
                       {"dim", infos[k].dim}});
   }
   out.training_json = nlohmann::json({{"composed_from", record}}).dump();
-  if (auto s = WriteManifest(out_dir, out); !s.ok()) return s;
+  if (auto s = WriteManifest(staging, out); !s.ok()) return fail(s);
+  if (options.check) {
+    // Load every member's network and embed one blank image: a member whose network
+    // does not give the dimensions its manifest says is found now, not on first use.
+    RuntimeOptions rt;
+    rt.threads = 1;
+    auto loaded = LoadEmbedder(staging, rt);
+    if (!loaded.ok()) return fail(loaded.status());
+    const std::vector<float> blank(static_cast<size_t>(layout->width) * layout->width, 0.f);
+    EmbedOptions embed;
+    embed.samples = 2;
+    auto families = (*loaded)->Embed(blank.data(), 1, embed);
+    if (!families.ok()) return fail(families.status());
+  }
+  fs::rename(staging, out_dir, ec);
+  if (ec) {
+    return fail(absl::InternalError(
+        absl::StrCat("moving ", staging, " to ", out_dir, ": ", ec.message())));
+  }
   return out;
 }
 

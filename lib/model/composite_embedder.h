@@ -29,6 +29,10 @@
 
 namespace radarplace::model {
 
+// The widest composite image, in pixels: a larger one is refused (its Cartesian tables
+// alone would take gigabytes in a server).
+inline constexpr int kMaxCompositeWidth = 4096;
+
 // Where one member's input lies in the composite image.
 struct CompositeMemberView {
   int factor = 1;   // composite pixels per member pixel, along each axis
@@ -45,8 +49,9 @@ struct CompositeLayout {
 };
 
 // The layout of a composite of `members` (in order). Errors name the member (by its
-// index and model id): fewer than 2, a pixel size that is not a whole multiple of the
-// finest one, or a field that cannot be centred on the composite's pixels.
+// index and model id): fewer than 2, the same model twice, a pixel size that is not a
+// whole multiple of the finest one, a field that cannot be centred on the composite's
+// pixels, or an image wider than kMaxCompositeWidth.
 absl::StatusOr<CompositeLayout> PlanComposite(const std::vector<ModelInfo>& members);
 
 // The model id of a composite: a hash of its members' ids in order.
@@ -74,11 +79,15 @@ struct ComposeOptions {
   // The composite's query search; unset: the first member's.
   std::optional<int> query_headings;
   std::optional<double> query_lateral_m;
+  // Load the composite and embed one image before it is moved into place.
+  bool check = true;
 };
 
 // Makes the composite folder `out_dir` (which must not exist, or be empty) from the
-// model folders `member_dirs`: each is copied into out_dir/member-<k> (k from 1), then
-// model.json is written last, so a folder left half-made by a failure is never a model.
+// model folders `member_dirs`: each member's manifest, network file and training record
+// are copied into member-<k> (k from 1) of out_dir + ".partial", model.json is written,
+// the result is checked (ComposeOptions::check) and then renamed to out_dir. A failure
+// at any step removes the partial folder, so nothing half-made looks like a model.
 // Returns the manifest written. Errors name the folder or field at fault.
 absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>& member_dirs,
                                                   const std::string& out_dir,

@@ -11,6 +11,11 @@ absl::StatusOr<model::ModelManifest> ReadInitModel(const std::string& dir,
   auto manifest = model::ReadManifest(dir);
   if (!manifest.ok()) return manifest.status();
   const std::string where = absl::StrCat("init-from ", dir, ": ");
+  if (manifest->runtime == "composite") {
+    return absl::InvalidArgumentError(absl::StrCat(
+        where, "a composite model has no single network to continue; name one of its members (",
+        dir, "/", manifest->members.front(), " ...)"));
+  }
   if (manifest->runtime != "native") {
     return absl::InvalidArgumentError(absl::StrCat(
         where, "expected a native model (weights.pt), got runtime '", manifest->runtime, "'"));

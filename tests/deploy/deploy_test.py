@@ -215,8 +215,8 @@ class DockerfileTest(unittest.TestCase):
         needed = ["/models/model.json"]
         for member in manifest.get("members", []):
             member_manifest = json.loads(read(f"models/default/{member}/model.json"))
-            needed += [f"/models/{member}/model.json",
-                       f"/models/{member}/{member_manifest['weights']}"]
+            network = member_manifest.get("weights") or member_manifest["torchscript"]
+            needed += [f"/models/{member}/model.json", f"/models/{member}/{network}"]
         if not manifest.get("members"):
             needed.append(f"/models/{manifest['weights']}")
         for path in needed:

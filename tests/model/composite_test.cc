@@ -13,6 +13,7 @@
 
 #include "lib/model/model_folder.h"
 #include "lib/place/distances.h"
+#include "lib/radar/cartesian.h"
 #include "tests/common/scratch_dir.h"
 
 namespace radarplace::model {
@@ -28,7 +29,8 @@ ModelInfo Info(int width, double mpp, int dim, const std::string& id) {
 }
 
 // A tiny trained-looking model folder: a lite network of `width` pixels of `mpp` metres.
-std::string MemberFolder(const std::string& name, int width, double mpp, int seed) {
+std::string MemberFolder(const std::string& name, int width, double mpp, int seed,
+                         int query_headings) {
   const std::string dir = testing_util::ScratchDir(name);
   torch::manual_seed(seed);
   NetworkConfig c;
@@ -39,7 +41,7 @@ std::string MemberFolder(const std::string& name, int width, double mpp, int see
   c.head = "projection";
   EmbeddingNet net(c);
   ModelManifest manifest;
-  manifest.info.query_headings = 2;
+  manifest.info.query_headings = query_headings;
   EXPECT_TRUE(SaveModelFolder(dir, *net, manifest).ok());
   return dir;
 }
@@ -86,6 +88,18 @@ TEST(CompositeLayoutTest, RefusesWhatCannotBeLaidOut) {
                                         "centred in the composite's 128"),
             std::string::npos)
       << odd.status();
+  auto twice = PlanComposite({Info(128, 1.0, 8, "a"), Info(128, 2.0, 8, "a")});
+  EXPECT_NE(twice.status().message().find("member 2 (model a): the same model as member 1"),
+            std::string::npos)
+      << twice.status();
+  // 128 px of 0.0001 m and 128 px of 1 m would need 1,280,000-px images.
+  auto huge = PlanComposite({Info(128, 0.0001, 8, "a"), Info(128, 1.0, 8, "b")});
+  EXPECT_NE(huge.status().message().find("at most 4096x can be laid out"), std::string::npos)
+      << huge.status();
+  auto wide = PlanComposite({Info(2048, 1.0, 8, "a"), Info(2048, 4.0, 8, "b")});
+  EXPECT_NE(wide.status().message().find("images of 8192 pixels; at most 4096"),
+            std::string::npos)
+      << wide.status();
 }
 
 TEST(CompositeLayoutTest, ModelIdDependsOnTheMembersAndTheirOrder) {
@@ -108,13 +122,59 @@ TEST(MemberImagesTest, CropsTheCentreAndAveragesBlocks) {
   MemberImages(images.data(), 2, 4, {.factor = 2, .offset = 0, .width = 2, .dim = 1}, out.data());
   // Block (0,0) = {0, 1, 10, 11} → 5.5; (0,1) = {2, 3, 12, 13} → 7.5; and so on.
   EXPECT_EQ(out, (std::vector<float>{5.5f, 7.5f, 25.5f, 27.5f, 105.5f, 107.5f, 125.5f, 127.5f}));
+  // Blocks of 2 from an offset: a 6×6 image's centre 4×4 as 2×2.
+  std::vector<float> six(36);
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 6; ++c) six[r * 6 + c] = 10.f * r + c;
+  std::vector<float> centre(4);
+  MemberImages(six.data(), 1, 6, {.factor = 2, .offset = 1, .width = 2, .dim = 1}, centre.data());
+  // Block (0,0) = rows 1–2, columns 1–2 = {11, 12, 21, 22} → 16.5.
+  EXPECT_EQ(centre, (std::vector<float>{16.5f, 18.5f, 36.5f, 38.5f}));
+}
+
+// The layout's crop and averaging agree with the Cartesian conversion itself: the centre
+// of 256 px of 1 m is 128 px of 1 m exactly, and its 2×2 averages are 128 px of 2 m up
+// to bilinear sampling of a smooth scan.
+TEST(MemberImagesTest, MatchTheCartesianConversionAtEachMembersPixelSize) {
+  const int azimuths = 400, bins = 3768;
+  std::vector<uint8_t> power(static_cast<size_t>(azimuths) * bins);
+  for (int a = 0; a < azimuths; ++a)
+    for (int b = 0; b < bins; ++b)
+      power[static_cast<size_t>(a) * bins + b] = static_cast<uint8_t>(
+          127 + 100 * std::sin(b / 60.0) * std::cos(3 * 2 * M_PI * a / azimuths));
+  auto convert = [&](int width, double mpp) {
+    radar::PolarToCartesian p2c({width, mpp}, azimuths, bins, 0.0438);
+    std::vector<float> out(static_cast<size_t>(width) * width);
+    p2c.Convert(power.data(), bins, out.data());
+    return out;
+  };
+  const auto composite = convert(256, 1.0);
+  auto layout = PlanComposite({Info(128, 1.0, 8, "fine"), Info(128, 2.0, 8, "wide")});
+  ASSERT_TRUE(layout.ok());
+  std::vector<float> fine(128 * 128), wide(128 * 128);
+  MemberImages(composite.data(), 1, 256, layout->members[0], fine.data());
+  MemberImages(composite.data(), 1, 256, layout->members[1], wide.data());
+  EXPECT_EQ(fine, convert(128, 1.0));
+  const auto direct = convert(128, 2.0);
+  double diff = 0, level = 0;
+  for (size_t i = 0; i < direct.size(); ++i) {
+    diff += std::abs(wide[i] - direct[i]);
+    level += std::abs(direct[i]);
+  }
+  EXPECT_LT(diff / level, 0.01) << "mean |averaged − rendered| / mean level";
+  EXPECT_GT(level, 0);
+  // And a member off by one pixel would not match: the check can fail.
+  std::vector<float> shifted(128 * 128);
+  MemberImages(composite.data(), 1, 256, {.factor = 1, .offset = 63, .width = 128, .dim = 8},
+               shifted.data());
+  EXPECT_NE(shifted, convert(128, 1.0));
 }
 
 class CompositeEmbedderTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    fine_ = MemberFolder("composite-fine", 32, 1.0, 3);
-    wide_ = MemberFolder("composite-wide", 32, 2.0, 4);
+    fine_ = MemberFolder("composite-fine", 32, 1.0, 3, 2);
+    wide_ = MemberFolder("composite-wide", 32, 2.0, 4, 1);
   }
   std::string fine_, wide_;
 };
@@ -163,6 +223,7 @@ TEST_F(CompositeEmbedderTest, JoinsTheMembersFamiliesSoKlAddsUp) {
       EXPECT_FLOAT_EQ(j.mean[8 + k], (*b)[i].mean[k] * s);
       EXPECT_FLOAT_EQ(j.variance[k], (*a)[i].variance[k] * 0.5f);
       EXPECT_FLOAT_EQ(j.variance[8 + k], (*b)[i].variance[k] * 0.5f);
+      EXPECT_FLOAT_EQ(j.deterministic[k], (*a)[i].deterministic[k] * s);
       EXPECT_FLOAT_EQ(j.deterministic[8 + k], (*b)[i].deterministic[k] * s);
     }
     double norm = 0;
@@ -248,6 +309,65 @@ TEST_F(CompositeEmbedderTest, WritesANewFolderAndNamesWhatIsWrong) {
                                              "composite says 96"),
             std::string::npos)
       << mismatch.status();
+}
+
+// Replaces the first `from` in DIR/model.json by `to`.
+void EditManifest(const std::string& dir, const std::string& from, const std::string& to) {
+  std::ifstream in(dir + "/model.json");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_NE(text.find(from), std::string::npos) << from;
+  text.replace(text.find(from), from.size(), to);
+  std::ofstream(dir + "/model.json", std::ios::trunc) << text;
+}
+
+TEST_F(CompositeEmbedderTest, LoadingNamesWhatIsWrong) {
+  // An existing empty folder is a fine destination; nothing ".partial" is left behind.
+  const std::string good = testing_util::ScratchDir("composite-good");
+  ASSERT_TRUE(WriteCompositeModel({fine_, wide_}, good).ok());
+  EXPECT_FALSE(std::filesystem::exists(good + ".partial"));
+  auto copy = [&](const std::string& name) {
+    const std::string dir = testing_util::ScratchPath(name);
+    std::filesystem::copy(good, dir, std::filesystem::copy_options::recursive);
+    return dir;
+  };
+  struct Case {
+    std::string from, to, expected;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"\"dim\": 16", "\"dim\": 17", "dim: the members make 16, the composite says 17"},
+           {"\"model_id\": \"", "\"model_id\": \"0", "model_id: the members make "},
+           {"\"metres_per_pixel\": 1.0,\n  \"model_id",
+            "\"metres_per_pixel\": 0.5,\n  \"model_id",
+            "metres_per_pixel: the members make 1, the composite says 0.5"},
+           {"\"members\": [\n    \"member-1\",\n    \"member-2\"\n  ]", "\"members\": \"member-1\"",
+            "field 'members' has the wrong type"},
+       }) {
+    const std::string dir = copy("composite-edit");
+    EditManifest(dir, c.from, c.to);
+    auto loaded = LoadEmbedder(dir, {.threads = 1});
+    EXPECT_NE(loaded.status().message().find(c.expected), std::string::npos)
+        << c.to << ": " << loaded.status();
+  }
+  // A member folder gone.
+  const std::string missing = copy("composite-missing");
+  std::filesystem::remove_all(missing + "/member-2");
+  auto gone = LoadEmbedder(missing, {.threads = 1});
+  EXPECT_NE(gone.status().message().find("member-2/model.json: cannot open"), std::string::npos)
+      << gone.status();
+  // A composite as a member, put there by hand.
+  const std::string nested = copy("composite-nested-load");
+  std::filesystem::remove_all(nested + "/member-1");
+  std::filesystem::copy(good, nested + "/member-1", std::filesystem::copy_options::recursive);
+  auto refused = LoadEmbedder(nested, {.threads = 1});
+  EXPECT_NE(refused.status().message().find(
+                "member-1: a composite's member must be a single network, got a composite"),
+            std::string::npos)
+      << refused.status();
+  // A refused write leaves neither the folder nor its partial copy.
+  const std::string none = testing_util::ScratchPath("composite-none");
+  EXPECT_FALSE(WriteCompositeModel({fine_, fine_}, none).ok());
+  EXPECT_FALSE(std::filesystem::exists(none));
+  EXPECT_FALSE(std::filesystem::exists(none + ".partial"));
 }
 
 // `radarplace compose` end to end: its usage errors and the folder it writes.

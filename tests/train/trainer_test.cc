@@ -269,6 +269,11 @@ TEST(TrainerTest, InitFromStartsFromAModelsWeightsAndChecksItsNetwork) {
   other.dim = 0;
   other.init_from = Fresh("no_such_model");
   EXPECT_FALSE(ValidateTrainOptions(other).ok());
+  // The shipped composite has two networks; the error names where one of them is.
+  other.init_from = std::string(RADARPLACE_SOURCE_DIR) + "/models/default";
+  EXPECT_THAT(std::string(ValidateTrainOptions(other).message()),
+              testing::AllOf(testing::HasSubstr("a composite model has no single network"),
+                             testing::HasSubstr("models/default/member-1")));
 }
 
 // Look-alikes need poses to keep a batch's instances apart; the tiny foray has none.
