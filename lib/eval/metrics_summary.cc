@@ -7,12 +7,14 @@
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "lib/eval/metrics.h"
 #include "lib/eval/number_format.h"
 
 namespace radarplace::eval {
 namespace {
 
-constexpr const char* kCategories[] = {"all", "rpt", "rev"};
+// The category keys, as the writer (report.cc) names them.
+const char* CategoryKey(int c) { return CategoryName(kAllCategories[c]); }
 
 // The value at `keys` under `j`, or nullptr; `where` receives the dotted path.
 const nlohmann::json* Find(const nlohmann::json& j, const std::vector<std::string>& keys,
@@ -111,12 +113,12 @@ absl::StatusOr<MetricsSummary> ReadMetricsSummary(const std::string& path) {
   s.boundary_m = b->get<double>();
   const std::string bk = NumberKey(s.boundary_m);
   for (int c = 0; c < 3; ++c) {
-    const nlohmann::json* r = Find(j, {"recall_at_n", kCategories[c]}, &where);
+    const nlohmann::json* r = Find(j, {"recall_at_n", CategoryKey(c)}, &where);
     if (r == nullptr || !r->is_array() || r->empty() || !(*r)[0].is_number()) {
       return Missing(s.path, where, "a non-empty list of numbers");
     }
     s.recall_at_1[c] = (*r)[0].get<double>();
-    const nlohmann::json* q = Find(j, {"recall_at_n_queries", kCategories[c]}, &where);
+    const nlohmann::json* q = Find(j, {"recall_at_n_queries", CategoryKey(c)}, &where);
     if (q == nullptr || !q->is_number_integer()) return Missing(s.path, where, "an integer");
     s.queries[c] = q->get<int64_t>();
   }
@@ -133,7 +135,7 @@ absl::StatusOr<MetricsSummary> ReadMetricsSummary(const std::string& path) {
     for (int c = 0; c < 3; ++c) {
       for (auto [key, out] : {std::pair{"misses", &misses[c]},
                               std::pair{"answered_by_other_category", &other[c]}}) {
-        const nlohmann::json* v = Find(j, {"recall_at_1_misses", kCategories[c], key}, &where);
+        const nlohmann::json* v = Find(j, {"recall_at_1_misses", CategoryKey(c), key}, &where);
         if (v == nullptr || !v->is_number_integer()) return Missing(s.path, where, "an integer");
         *out = v->get<int64_t>();
       }

@@ -107,6 +107,20 @@ absl::Status ValidateQuerySearch(const ModelInfo& info) {
   return absl::OkStatus();
 }
 
+// What the members fix of a composite's description: its geometry, d, id and kind. The
+// rest (query search, default T) stays as `own` has it.
+ModelInfo CompositeInfo(ModelInfo own, const std::vector<ModelInfo>& members,
+                        const CompositeLayout& layout) {
+  own.width = layout.width;
+  own.metres_per_pixel = layout.metres_per_pixel;
+  own.dim = layout.dim;
+  own.model_id = CompositeModelId(members);
+  own.backbone = "composite";
+  own.head = "";
+  own.strategy = "";
+  return own;
+}
+
 }  // namespace
 
 absl::StatusOr<CompositeLayout> PlanComposite(const std::vector<ModelInfo>& members) {
@@ -212,62 +226,44 @@ void MemberImages(const float* images, int n, int width, const CompositeMemberVi
   }
 }
 
-absl::StatusOr<std::unique_ptr<Embedder>> MakeCompositeEmbedder(
-    ModelInfo info, std::vector<std::unique_ptr<Embedder>> members) {
-  std::vector<ModelInfo> infos;
-  for (const auto& m : members) infos.push_back(m->info());
-  auto layout = PlanComposite(infos);
-  if (!layout.ok()) return layout.status();
-  const std::string id = CompositeModelId(infos);
-  auto disagree = [](const char* field, const auto& got, const auto& want) {
-    return absl::InvalidArgumentError(absl::StrCat(field, ": the members make ", want,
-                                                   ", the composite says ", got));
-  };
-  if (info.width != 0 && info.width != layout->width) {
-    return disagree("width", info.width, layout->width);
-  }
-  if (info.dim != 0 && info.dim != layout->dim) return disagree("dim", info.dim, layout->dim);
-  if (info.metres_per_pixel != 0 &&
-      std::abs(info.metres_per_pixel - layout->metres_per_pixel) > 1e-9) {
-    return disagree("metres_per_pixel", info.metres_per_pixel, layout->metres_per_pixel);
-  }
-  if (!info.model_id.empty() && info.model_id != id) {
-    return disagree("model_id", info.model_id, id);
-  }
-  info.width = layout->width;
-  info.metres_per_pixel = layout->metres_per_pixel;
-  info.dim = layout->dim;
-  info.model_id = id;
-  info.backbone = "composite";
-  info.head = "";
-  info.strategy = "";
-  if (auto s = ValidateQuerySearch(info); !s.ok()) return s;
-  return std::unique_ptr<Embedder>(
-      new CompositeEmbedder(std::move(info), *std::move(layout), std::move(members)));
-}
-
 absl::StatusOr<std::unique_ptr<Embedder>> LoadCompositeEmbedder(const std::string& dir,
                                                                 const ModelManifest& manifest,
                                                                 const RuntimeOptions& options) {
   std::vector<std::unique_ptr<Embedder>> members;
+  std::vector<ModelInfo> infos;
   for (const std::string& name : manifest.members) {
     const std::string member_dir = dir + "/" + name;
-    auto member_manifest = ReadManifest(member_dir);
-    if (!member_manifest.ok()) return member_manifest.status();
-    if (member_manifest->runtime == "composite") {
+    auto member = LoadEmbedder(member_dir, options);
+    if (!member.ok()) return member.status();
+    if ((*member)->info().backbone == "composite") {
       return absl::InvalidArgumentError(absl::StrCat(
           member_dir, ": a composite's member must be a single network, got a composite"));
     }
-    auto member = LoadEmbedder(member_dir, options);
-    if (!member.ok()) return member.status();
+    infos.push_back((*member)->info());
     members.push_back(*std::move(member));
   }
-  auto composite = MakeCompositeEmbedder(manifest.info, std::move(members));
-  if (!composite.ok()) {
-    return absl::Status(composite.status().code(),
-                        absl::StrCat(dir, "/", kManifestFile, ": ", composite.status().message()));
+  const std::string where = absl::StrCat(dir, "/", kManifestFile, ": ");
+  auto layout = PlanComposite(infos);
+  if (!layout.ok()) {
+    return absl::Status(layout.status().code(), where + std::string(layout.status().message()));
   }
-  return composite;
+  const ModelInfo& said = manifest.info;
+  const ModelInfo made = CompositeInfo(said, infos, *layout);
+  auto disagree = [&where](const char* field, const auto& got, const auto& want) {
+    return absl::InvalidArgumentError(absl::StrCat(where, field, ": the members make ", want,
+                                                   ", the composite says ", got));
+  };
+  if (said.width != made.width) return disagree("width", said.width, made.width);
+  if (said.dim != made.dim) return disagree("dim", said.dim, made.dim);
+  if (std::abs(said.metres_per_pixel - made.metres_per_pixel) > 1e-9) {
+    return disagree("metres_per_pixel", said.metres_per_pixel, made.metres_per_pixel);
+  }
+  if (said.model_id != made.model_id) return disagree("model_id", said.model_id, made.model_id);
+  if (auto s = ValidateQuerySearch(made); !s.ok()) {
+    return absl::InvalidArgumentError(where + std::string(s.message()));
+  }
+  return std::unique_ptr<Embedder>(
+      new CompositeEmbedder(made, *std::move(layout), std::move(members)));
 }
 
 absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>& member_dirs,
@@ -304,14 +300,7 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
   ModelManifest out;
   out.runtime = "composite";
   out.weights_file.clear();
-  out.info = infos[0];
-  out.info.backbone = "composite";
-  out.info.head = "";
-  out.info.strategy = "";
-  out.info.width = layout->width;
-  out.info.metres_per_pixel = layout->metres_per_pixel;
-  out.info.dim = layout->dim;
-  out.info.model_id = CompositeModelId(infos);
+  out.info = CompositeInfo(infos[0], infos, *layout);
   if (options.query_headings) out.info.query_headings = *options.query_headings;
   if (options.query_lateral_m) out.info.query_lateral_m = *options.query_lateral_m;
   if (auto s = ValidateQuerySearch(out.info); !s.ok()) return s;

@@ -62,15 +62,11 @@ std::string CompositeModelId(const std::vector<ModelInfo>& members);
 void MemberImages(const float* images, int n, int width, const CompositeMemberView& view,
                   float* out);
 
-// A composite over loaded members. `info` supplies the query search and default T
-// (its geometry, dim and id are recomputed from the members and must agree when set:
-// width/metres_per_pixel/dim non-zero, model_id non-empty). Errors as PlanComposite, or
-// a field of `info` that disagrees (named, expected vs got).
-absl::StatusOr<std::unique_ptr<Embedder>> MakeCompositeEmbedder(
-    ModelInfo info, std::vector<std::unique_ptr<Embedder>> members);
-
 // Loads the composite model folder `dir` whose manifest is `manifest` (runtime
-// "composite"). A member that is itself composite is refused. Errors name the folder.
+// "composite"): every member through LoadEmbedder, then the layout. Errors name the
+// folder: a member that is itself composite, a layout error (as PlanComposite), or a
+// width, pixel size, dim or model id in model.json that the members do not make
+// (expected vs got), or a query search the composite's pixels cannot render.
 absl::StatusOr<std::unique_ptr<Embedder>> LoadCompositeEmbedder(const std::string& dir,
                                                                 const ModelManifest& manifest,
                                                                 const RuntimeOptions& options);
