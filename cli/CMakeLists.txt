@@ -1,6 +1,6 @@
 # The offline tool. Every cli/*_command.cc is one subcommand that registers itself.
 file(GLOB RADARPLACE_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_command.cc)
-add_executable(radarplace main.cc experiment_inputs.cc recipe_options.cc ${RADARPLACE_CLI_COMMANDS})
+add_executable(radarplace main.cc ablation_models.cc experiment_inputs.cc recipe_options.cc ${RADARPLACE_CLI_COMMANDS})
 target_compile_options(radarplace PRIVATE ${RADARPLACE_WARNINGS})
 target_include_directories(radarplace PRIVATE ${PROJECT_SOURCE_DIR})
 # Link every offline module that exists.

@@ -6,26 +6,34 @@
 // train` (lib/train/training_recipe.h: --defaults shipped|paper, head, offset,
 // augmentation, cross-drive positives, one-foray batches, query search, validation) apply
 // to every strategy alike, so the strategies can be compared under the shipped recipe
-// (the default) as well as the paper's.
+// (the default) as well as the paper's. With --resolutions of two or more pixel sizes,
+// each strategy's model is a composite of one network per size (cli/ablation_models.h),
+// as the shipped model is; --served-lateral gives the evaluated models the lateral
+// search they are served with when they were trained without it.
 //
 //   radarplace ablation --train FORAY... --map FORAY --query FORAY --out DIR [--steps N]
 //   radarplace ablation --recipe recipes/oxford.recipe --data-root DIR --out DIR
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "cli/ablation_models.h"
 #include "cli/command.h"
 #include "cli/experiment_inputs.h"
 #include "cli/recipe_options.h"
 #include "lib/common/arg_parser.h"
+#include "lib/common/lateral_pixels.h"
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
 #include "lib/model/embedder.h"
+#include "lib/model/network_config.h"
 #include "lib/radar/query_views.h"
 #include "lib/train/trainer.h"
 
@@ -49,6 +57,13 @@ int RunAblation(const std::vector<std::string>& args) {
       .Option("data-root", "DIR", "folder holding the recipe's forays")
       .List("strategies", "NAME", "strategies to train (default vR vT vTR vTR2)")
       .Option("preset", "NAME", "model preset: ring, lite or paper", "lite")
+      .List("resolutions", "METRES",
+            "metres per pixel of each strategy's networks (default: the preset's); two or more "
+            "train one network per size (OUT/models/<strategy>-<size>m) and compose them into "
+            "OUT/models/<strategy>, as the shipped model is made")
+      .Option("served-lateral", "METRES",
+              "lateral search written into every evaluated model's model.json (default: "
+              "--query-lateral, which training validates with)")
       .List("val-map", "FORAY",
             "validation map forays of cities not trained on, one per --val-query foray")
       .List("val-query", "FORAY",
@@ -94,6 +109,36 @@ int RunAblation(const std::vector<std::string>& args) {
     if (!v->ok()) return usage(std::string(v->status().message()));
   }
   if (!lr.ok()) return usage(std::string(lr.status().message()));
+  StrategyModelOptions model_options;
+  model_options.reuse = parser.GetBool("reuse-models");
+  for (const std::string& text : parser.GetList("resolutions")) {
+    double r = 0;
+    if (!absl::SimpleAtod(text, &r)) {
+      return usage(absl::StrCat("--resolutions: expected metres per pixel, got '", text, "'"));
+    }
+    model_options.resolutions.push_back(r);
+  }
+  if (absl::Status s = CheckResolutions(model_options.resolutions, parser.Get("preset")); !s.ok()) {
+    return usage(std::string(s.message()));
+  }
+  if (parser.Has("served-lateral")) {
+    auto lateral = parser.GetDouble("served-lateral");
+    if (!lateral.ok()) return usage(std::string(lateral.status().message()));
+    // Checked on the narrowest field the networks see (a composite's is wider); loading
+    // each model checks it again.
+    auto config = model::PresetConfig(parser.Get("preset"));
+    if (!config.ok()) return usage(std::string(config.status().message()));
+    double finest = config->metres_per_pixel;
+    if (!model_options.resolutions.empty()) {
+      finest = *std::min_element(model_options.resolutions.begin(),
+                                 model_options.resolutions.end());
+    }
+    if (!ValidLateralDistance(*lateral, config->width, finest)) {
+      return usage(absl::StrCat("--served-lateral: ",
+                                LateralDistanceError(*lateral, config->width, finest)));
+    }
+    model_options.served_lateral_m = *lateral;
+  }
   // The recipe every strategy shares: its defaults, then the options given.
   train::TrainOptions recipe_options;
   recipe_options.preset = parser.Get("preset");
@@ -143,26 +188,12 @@ int RunAblation(const std::vector<std::string>& args) {
   std::vector<std::string> training_lines;
   for (const std::string& strategy : strategies) {
     train::TrainOptions o = options_for(strategy);
-    const bool reuse = parser.GetBool("reuse-models") &&
-                       std::filesystem::exists(o.out_dir + "/model.json");
-    if (!reuse) {
-      std::fprintf(stderr, "== training %s\n", strategy.c_str());
-      auto trained = train::Train(o);
-      if (!trained.ok()) return Fail(trained.status());
-      // Epoch means, in order; the per-step curve is in models/<strategy>/train_log.csv.
-      std::vector<std::string> means;
-      for (double loss : trained->epoch_losses) means.push_back(absl::StrFormat("%.3f", loss));
-      training_lines.push_back(absl::StrCat(
-          "- ", strategy, ": ", trained->steps_done, " steps, mean loss per epoch ",
-          absl::StrJoin(means, ", "), " (steps in models/", strategy, "/train_log.csv), ",
-          static_cast<int>(trained->seconds), " s"));
-    } else {
-      training_lines.push_back(absl::StrCat("- ", strategy, ": reused ", o.out_dir));
-    }
+    auto model_dir = MakeStrategyModel(o, model_options, &training_lines);
+    if (!model_dir.ok()) return Fail(model_dir.status());
     model::RuntimeOptions rt;
     rt.device = o.device;
     rt.threads = o.threads;
-    auto embedder = model::LoadEmbedder(o.out_dir, rt);
+    auto embedder = model::LoadEmbedder(*model_dir, rt);
     if (!embedder.ok()) return Fail(embedder.status());
     std::vector<eval::NamedMetric> metrics = {{place::Metric::kCosine, strategy}};
     if (strategy == "vTR2") metrics.push_back({place::Metric::kKl, "KL-vTR2"});
@@ -200,6 +231,16 @@ int RunAblation(const std::vector<std::string>& args) {
       absl::StrJoin(train, ", "), ")\n- budget per strategy: preset ", parser.Get("preset"),
       ", ", *epochs, " epochs × ", *steps == 0 ? std::string("a full pass") : absl::StrCat(*steps, " steps"),
       ", batch ", *batch, ", lr ", *lr, ", seed ", *seed, "\n",
+      model_options.resolutions.size() < 2
+          ? std::string()
+          : absl::StrCat("- each strategy's model: a composite of one network per pixel size (",
+                         absl::StrJoin(model_options.resolutions, ", "),
+                         " m/px), each trained on this budget\n"),
+      model_options.served_lateral_m
+          ? absl::StrCat("- models evaluated with a lateral search of ",
+                         *model_options.served_lateral_m, " m (trained with ",
+                         recipe_options.query_lateral_m, " m)\n")
+          : std::string(),
       "- ", DescribeRecipe(recipe, recipe_options), ", queries searched at ",
       radar::DescribeQuerySearch({recipe_options.query_headings, recipe_options.query_lateral_m}),
       " (trained models; each model is evaluated at its model.json's query search, listed below)\n",
