@@ -10,6 +10,7 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/string_view.h"
+#include "lib/common/fnv1a.h"
 
 namespace radarplace::server::route_layout {
 
@@ -30,12 +31,7 @@ inline bool IsVersionDirName(const std::string& name) {
 
 // FNV-1a 64 of a version's index file, as RouteInfo.index_checksum stores it.
 inline std::string IndexChecksum(absl::string_view bytes) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return absl::StrFormat("%016x", h);
+  return absl::StrFormat("%016x", Fnv1a(bytes.data(), bytes.size(), kStoredChecksumBasis));
 }
 
 }  // namespace radarplace::server::route_layout

@@ -9,6 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "lib/common/fnv1a.h"
 #include "lib/common/lateral_pixels.h"
 
 namespace radarplace::model {
@@ -193,10 +194,11 @@ absl::StatusOr<CompositeLayout> PlanComposite(const std::vector<ModelInfo>& memb
 }
 
 std::string CompositeModelId(const std::vector<ModelInfo>& members) {
-  uint64_t h = 0xcbf29ce484222325ull;
+  uint64_t h = kFnv1aBasis;
   auto mix = [&h](const std::string& s) {
-    for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
-    h = (h ^ 0xffu) * 0x100000001b3ull;  // separator: ids "ab"+"c" differ from "a"+"bc"
+    h = Fnv1a(s.data(), s.size(), h);
+    const unsigned char separator = 0xff;  // ids "ab"+"c" differ from "a"+"bc"
+    h = Fnv1a(&separator, 1, h);
   };
   mix("composite");
   for (const ModelInfo& m : members) mix(m.model_id);

@@ -9,6 +9,7 @@
 #include <torch/script.h>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/fnv1a.h"
 #include "lib/model/composite_embedder.h"
 #include "lib/model/model_folder.h"
 #include "lib/model/model_manifest.h"
@@ -66,13 +67,6 @@ void FamilyStatistics(const float* samples, int t_count, int d, EmbeddingFamily*
     f->variance[k] = static_cast<float>(sum_sq[k] / t_count);
   }
   f->samples = t_count;
-}
-
-// FNV-1a over bytes, continuing from `h`.
-uint64_t Fnv1a(const void* data, size_t size, uint64_t h = 0xcbf29ce484222325ull) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (size_t i = 0; i < size; ++i) h = (h ^ p[i]) * 0x100000001b3ull;
-  return h;
 }
 
 // Shared MC-dropout bookkeeping: given a way to compute the trunk features, the

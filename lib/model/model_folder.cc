@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "lib/common/env.h"
 #include "absl/strings/str_format.h"
+#include "lib/common/fnv1a.h"
 
 namespace radarplace::model {
 
@@ -75,14 +76,8 @@ absl::Status LoadWeights(EmbeddingNetImpl& net, const std::string& path) {
 }
 
 std::string WeightsHash(EmbeddingNetImpl& net) {
-  uint64_t h = 1469598103934665603ull;
-  auto mix = [&h](const void* data, size_t n) {
-    const auto* p = static_cast<const uint8_t*>(data);
-    for (size_t i = 0; i < n; ++i) {
-      h ^= p[i];
-      h *= 1099511628211ull;
-    }
-  };
+  uint64_t h = kStoredChecksumBasis;
+  auto mix = [&h](const void* data, size_t n) { h = Fnv1a(data, n, h); };
   const auto dict = StateDict(net);
   std::vector<std::string> names;
   for (const auto& entry : dict) names.push_back(entry.key());

@@ -5,6 +5,7 @@
 #include <string_view>
 
 #include "absl/strings/str_cat.h"
+#include "lib/common/fnv1a.h"
 #include "lib/sequence/sequence_filter.h"
 
 namespace radarplace::sequence {
@@ -40,13 +41,8 @@ class StateReader {
   size_t pos_ = 0;
 };
 
-uint64_t Fnv1a(std::string_view data) {
-  uint64_t h = 1469598103934665603ull;
-  for (char c : data) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 1099511628211ull;
-  }
-  return h;
+uint64_t Checksum(std::string_view data) {
+  return Fnv1a(data.data(), data.size(), kStoredChecksumBasis);
 }
 
 }  // namespace
@@ -75,7 +71,7 @@ std::string SequenceFilter::SaveState() const {
     Put(&out, s.cell);
     Put(&out, s.direction);
   }
-  Put(&out, Fnv1a(out));
+  Put(&out, Checksum(out));
   return out;
 }
 
@@ -86,7 +82,7 @@ absl::Status SequenceFilter::RestoreState(std::string_view bytes) {
   }
   uint64_t stored_sum;
   std::memcpy(&stored_sum, bytes.data() + bytes.size() - 8, 8);
-  if (stored_sum != Fnv1a(bytes.substr(0, bytes.size() - 8))) {
+  if (stored_sum != Checksum(bytes.substr(0, bytes.size() - 8))) {
     return absl::DataLossError("filter state: checksum mismatch (corrupted or truncated)");
   }
   StateReader r(bytes.substr(sizeof kStateMagic, bytes.size() - 8 - sizeof kStateMagic));
