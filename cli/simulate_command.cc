@@ -7,6 +7,7 @@
 
 #include "cli/command.h"
 #include "lib/common/arg_parser.h"
+#include "lib/sim/radar_settings.h"
 #include "lib/sim/scenario.h"
 
 namespace {
@@ -18,6 +19,11 @@ int RunSimulate(const std::vector<std::string>& args) {
   parser.Option("out", "DIR", "output directory", "", /*required=*/true)
       .Option("preset", "NAME", "tiny | demo | benchmark", "demo")
       .Option("seed", "N", "world and foray seed", "1")
+      .List("radar", "NAME=VALUE",
+            "a radar other than the default renders the scans, e.g. beam_width_deg=2.8 "
+            "range_exponent=2 (settings: beam_width_deg, rays_per_azimuth, sensor_height_m, "
+            "ground_range_m, noise_floor_counts, facade_20m_counts, doppler_beta_s, "
+            "range_exponent, speckle, noise, artefacts; recorded in simulation.json)")
       .Option("threads", "N", "render threads (0: all cores)", "0")
       .Flag("quiet", "no progress bar");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
@@ -43,6 +49,12 @@ int RunSimulate(const std::vector<std::string>& args) {
   options.out_dir = parser.Get("out");
   options.preset = *preset;
   options.seed = static_cast<uint64_t>(*seed);
+  for (const std::string& setting : parser.GetList("radar")) {
+    if (absl::Status s = radarplace::sim::ApplyRadarSetting(setting, &options.radar); !s.ok()) {
+      std::fprintf(stderr, "radarplace simulate: --radar: %s\n", std::string(s.message()).c_str());
+      return 2;
+    }
+  }
   options.threads = *threads > 0 ? static_cast<int>(*threads)
                                  : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   options.show_progress = !parser.GetBool("quiet");

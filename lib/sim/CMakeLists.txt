@@ -8,6 +8,7 @@ radarplace_library(radarplace_sim
     material_grid.cc
     radar_artefacts.cc
     radar_model.cc
+    radar_settings.cc
     road_network.cc
     scenario.cc
     scene.cc

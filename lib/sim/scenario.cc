@@ -9,6 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "lib/sim/radar_settings.h"
 #include "lib/sim/random.h"
 #include "lib/sim/world_image.h"
 #include "nlohmann/json.hpp"
@@ -307,7 +308,7 @@ absl::StatusOr<SimulationSummary> Simulate(const SimulationOptions& options) {
   SimulationSummary summary;
   const auto t0 = Clock::now();
   const City city = MakeCity(options.preset, options.seed);
-  const RadarModel model{RadarConfig{}};
+  const RadarModel model{options.radar};
   const auto plans = PlanForays(city, options.preset, options.seed, model);
   const auto t1 = Clock::now();
   summary.world_s = std::chrono::duration<double>(t1 - t0).count();
@@ -322,6 +323,7 @@ absl::StatusOr<SimulationSummary> Simulate(const SimulationOptions& options) {
   j["preset"] = options.preset.name;
   j["seed"] = options.seed;
   j["extent_m"] = options.preset.extent_m;
+  j["radar"] = RadarSettings(options.radar);
   j["world_png"] = "world.png";
   j["utm"] = {{"zone", "30U"}, {"northing_origin", kUtmNorthingOrigin}, {"easting_origin", kUtmEastingOrigin}};
   j["forays"] = nlohmann::json::array();
@@ -351,7 +353,7 @@ absl::StatusOr<SimulationSummary> Simulate(const SimulationOptions& options) {
                            {"noise_db", plan.scene.noise_db}, {"parked_cars", plan.scene.parked.size()},
                            {"moving_vehicles", plan.scene.moving.size()}});
   }
-  // No timings here: the whole output directory is a function of preset and seed.
+  // No timings here: the whole output directory is a function of preset, seed and radar.
   std::ofstream out(options.out_dir + "/simulation.json");
   out << j.dump(2) << "\n";
   if (!out) return absl::InternalError(absl::StrCat("cannot write ", options.out_dir, "/simulation.json"));

@@ -17,6 +17,7 @@
 #include "absl/status/statusor.h"
 #include "lib/sim/city.h"
 #include "lib/sim/foray_writer.h"
+#include "lib/sim/radar_model.h"
 
 namespace radarplace::sim {
 
@@ -47,6 +48,7 @@ struct SimulationOptions {
   std::string out_dir;
   SimulationPreset preset;
   uint64_t seed = 1;
+  RadarConfig radar;  // the radar that renders every scan (lib/sim/radar_settings.h)
   int threads = 2;
   bool show_progress = true;
 };
