@@ -17,13 +17,16 @@ bool HasModel(const std::string& dir) {
   return std::filesystem::exists(dir + "/" + model::kManifestFile);
 }
 
-// Trains one network into o.out_dir, or keeps the one there when reusing.
+// Trains one network into o.out_dir, or keeps the one there when reusing; `*trained_now`
+// says which.
 absl::Status TrainOrReuse(const train::TrainOptions& o, bool reuse, const std::string& label,
-                          std::vector<std::string>* lines) {
+                          std::vector<std::string>* lines, bool* trained_now) {
+  *trained_now = false;
   if (reuse && HasModel(o.out_dir)) {
     lines->push_back(absl::StrCat("- ", label, ": reused ", o.out_dir));
     return absl::OkStatus();
   }
+  *trained_now = true;
   std::fprintf(stderr, "== training %s\n", label.c_str());
   auto trained = train::Train(o);
   if (!trained.ok()) return trained.status();
@@ -94,26 +97,31 @@ absl::StatusOr<std::string> MakeStrategyModel(const train::TrainOptions& o,
   if (options.resolutions.size() < 2) {
     train::TrainOptions one = o;
     if (options.resolutions.size() == 1) one.metres_per_pixel = options.resolutions[0];
-    if (auto s = TrainOrReuse(one, options.reuse, o.strategy, lines); !s.ok()) return s;
+    bool trained = false;
+    if (auto s = TrainOrReuse(one, options.reuse, o.strategy, lines, &trained); !s.ok()) return s;
     if (options.served_lateral_m) {
       if (auto s = SetServedLateral(o.out_dir, *options.served_lateral_m); !s.ok()) return s;
     }
     return o.out_dir;
   }
   std::vector<std::string> member_dirs;
+  bool any_trained = false;
   for (double r : options.resolutions) {
     train::TrainOptions member = o;
     member.metres_per_pixel = r;
     member.out_dir = MemberFolder(o.out_dir, r);
     const std::string label = absl::StrCat(o.strategy, " at ", absl::StrFormat("%g", r), " m/px");
-    if (auto s = TrainOrReuse(member, options.reuse, label, lines); !s.ok()) return s;
+    bool trained = false;
+    if (auto s = TrainOrReuse(member, options.reuse, label, lines, &trained); !s.ok()) return s;
+    any_trained = any_trained || trained;
     member_dirs.push_back(member.out_dir);
   }
-  if (options.reuse && HasModel(o.out_dir)) {
+  // A composite is reused only when all its networks were: it holds copies of them.
+  if (options.reuse && !any_trained && HasModel(o.out_dir)) {
     lines->push_back(absl::StrCat("- ", o.strategy, ": reused the composite ", o.out_dir));
     return o.out_dir;
   }
-  // A composite left by an earlier run joins networks that were just retrained.
+  // A composite left by an earlier run joins networks that were since retrained.
   std::error_code ec;
   std::filesystem::remove_all(o.out_dir, ec);
   if (ec) {

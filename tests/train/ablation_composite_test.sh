@@ -67,6 +67,14 @@ if grep -q "== training" "$work/second.err"; then echo "FAIL: --reuse-models tra
 grep -qF "vT: reused the composite" "$report" || { echo "FAIL: no reuse line" >&2; exit 1; }
 expect "reused composite" "$(field "$m" 'm["model_id"]')" "$composite_id"
 
+# A network retrained since makes the composite again: it holds copies of its networks.
+rm -rf "$out/models/vT-2m"
+ablation --out "$out" --strategies vT --resolutions 1 2 --query-lateral 0 --served-lateral 3 \
+  --reuse-models 2> "$work/third.err"
+grep -q "== training vT at 2 m/px" "$work/third.err" || { echo "FAIL: the 2 m network was not retrained" >&2; exit 1; }
+grep -qE "^- vT: composite [0-9a-f]{16} of " "$report" ||
+  { echo "FAIL: a stale composite was reused:" >&2; cat "$report" >&2; exit 1; }
+
 # One network per strategy still, given its served lateral search.
 ablation --out "$work/one" --strategies vR --query-lateral 0 --served-lateral 3 2> "$work/one.err"
 expect "single model's served lateral search" \
