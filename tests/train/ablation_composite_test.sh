@@ -4,6 +4,7 @@
 # lateral search; bad pixel sizes refused before any training; models reused on a rerun.
 #   ablation_composite_test.sh BUILD_DIR SCRATCH_DIR
 set -euo pipefail
+source "$(dirname "$0")/../common/script_checks.sh"
 build="$1"
 work="$2"
 radarplace="$build/cli/radarplace"
@@ -14,10 +15,6 @@ sim="$work/sim"
 ablation() {
   "$radarplace" ablation --train "$sim/train-00" --map "$sim/map" --query "$sim/query" \
     --epochs 1 --steps 1 --batch 2 --threads 2 --loader-threads 1 --quiet "$@"
-}
-field() { /usr/bin/python3 -c 'import json, sys; m = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"; }
-expect() {  # expect WHAT GOT WANT
-  if [ "$2" != "$3" ]; then echo "FAIL: $1: expected '$3', got '$2'" >&2; exit 1; fi
 }
 refused() {  # refused MESSAGE ARGS...: a usage error naming MESSAGE, and nothing trained
   local message="$1"

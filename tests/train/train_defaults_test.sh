@@ -4,6 +4,7 @@
 # positives off under the shipped recipe but is an error when a radius is asked for.
 #   train_defaults_test.sh BUILD_DIR SCRATCH_DIR
 set -euo pipefail
+source "$(dirname "$0")/../common/script_checks.sh"
 build="$1"
 work="$2"
 radarplace="$build/cli/radarplace"
@@ -11,11 +12,6 @@ rm -rf "$work"
 mkdir -p "$work"
 "$radarplace" simulate --out "$work/sim" --preset tiny --quiet
 train() { "$radarplace" train --epochs 1 --steps 1 --batch 2 --threads 2 --quiet "$@"; }
-# field FILE PYTHON-EXPRESSION-OF-m: prints the value
-field() { /usr/bin/python3 -c 'import json, sys; m = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"; }
-expect() {  # expect WHAT GOT WANT
-  if [ "$2" != "$3" ]; then echo "FAIL: $1: expected '$3', got '$2'" >&2; exit 1; fi
-}
 
 train --train "$work/sim/train-00" --out "$work/shipped"
 m="$work/shipped/model.json"
