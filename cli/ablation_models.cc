@@ -1,11 +1,11 @@
 #include "cli/ablation_models.h"
 
 #include <filesystem>
-#include <system_error>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "lib/common/env.h"
 #include "lib/model/composite_embedder.h"
 #include "lib/model/model_manifest.h"
 #include "lib/model/network_config.h"
@@ -122,12 +122,7 @@ absl::StatusOr<std::string> MakeStrategyModel(const train::TrainOptions& o,
     return o.out_dir;
   }
   // A composite left by an earlier run joins networks that were since retrained.
-  std::error_code ec;
-  std::filesystem::remove_all(o.out_dir, ec);
-  if (ec) {
-    return absl::InternalError(absl::StrCat(o.out_dir, ": cannot remove the old composite: ",
-                                            ec.message()));
-  }
+  if (auto s = Env::Default()->RemoveAll(o.out_dir); !s.ok()) return s;
   model::ComposeOptions compose;
   compose.query_lateral_m = options.served_lateral_m;
   auto manifest = model::WriteCompositeModel(member_dirs, o.out_dir, compose);

@@ -9,6 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "lib/common/env.h"
 #include "lib/common/fnv1a.h"
 #include "lib/common/lateral_pixels.h"
 
@@ -319,23 +320,20 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
     return absl::InternalError(absl::StrCat(out_dir, ": ", ec.message()));
   }
   // Built beside its destination and renamed into place once it loads and embeds, so a
-  // failure at any step leaves no folder that looks like a model.
+  // failure at any step leaves no folder that looks like a model. Every write goes
+  // through the Env seam (lib/common/env.h), each file synced before the rename.
+  Env* env = Env::Default();
   const std::string staging = out_dir + ".partial";
-  fs::remove_all(staging, ec);
-  auto fail = [&staging](absl::Status s) {
-    std::error_code ignored;
-    fs::remove_all(staging, ignored);
+  if (auto s = env->RemoveAll(staging); !s.ok()) return s;
+  auto fail = [env, &staging](absl::Status s) {
+    env->RemoveAll(staging).IgnoreError();
     return s;
   };
   nlohmann::json record = nlohmann::json::array();
   for (size_t k = 0; k < member_dirs.size(); ++k) {
     const std::string name = MemberName(k);
-    const fs::path target = fs::path(staging) / name;
-    fs::create_directories(target, ec);
-    if (ec) {
-      return fail(absl::InternalError(
-          absl::StrCat(target.string(), ": cannot create: ", ec.message())));
-    }
+    const std::string target = (fs::path(staging) / name).string();
+    if (auto s = env->CreateDirs(target); !s.ok()) return fail(s);
     // The manifest, the network file it names and the training record; not checkpoints.
     const ModelManifest& m = manifests[k];
     std::vector<std::string> files = {kManifestFile, "train_log.csv", "loss_curve.png"};
@@ -343,15 +341,15 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
       if (!file.empty()) files.push_back(file);
     }
     for (const std::string& file : files) {
-      const fs::path source = fs::path(member_dirs[k]) / file;
+      const std::string source = (fs::path(member_dirs[k]) / file).string();
       if (!fs::exists(source, ec)) continue;  // the optional training record
-      fs::copy_file(source, target / file, fs::copy_options::overwrite_existing, ec);
-      if (ec) {
-        return fail(absl::InternalError(absl::StrCat("copying ", source.string(), " to ",
-                                                     (target / file).string(), ": ",
-                                                     ec.message())));
+      std::string bytes;
+      if (auto s = env->ReadFile(source, &bytes); !s.ok()) return fail(s);
+      if (auto s = env->WriteFile(target + "/" + file, bytes, /*sync=*/true); !s.ok()) {
+        return fail(s);
       }
     }
+    if (auto s = env->SyncPath(target); !s.ok()) return fail(s);
     out.members.push_back(name);
     record.push_back({{"folder", name},
                       {"source", member_dirs[k]},
@@ -375,11 +373,9 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
     auto families = (*loaded)->Embed(blank.data(), 1, embed);
     if (!families.ok()) return fail(families.status());
   }
-  fs::rename(staging, out_dir, ec);
-  if (ec) {
-    return fail(absl::InternalError(
-        absl::StrCat("moving ", staging, " to ", out_dir, ": ", ec.message())));
-  }
+  if (auto s = env->Rename(staging, out_dir); !s.ok()) return fail(s);
+  const std::string parent = fs::path(out_dir).parent_path().string();
+  if (auto s = env->SyncPath(parent.empty() ? "." : parent); !s.ok()) return s;
   return out;
 }
 
