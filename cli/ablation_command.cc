@@ -13,7 +13,6 @@
 //
 //   radarplace ablation --train FORAY... --map FORAY --query FORAY --out DIR [--steps N]
 //   radarplace ablation --recipe recipes/oxford.recipe --data-root DIR --out DIR
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -27,11 +26,9 @@
 #include "cli/experiment_inputs.h"
 #include "cli/recipe_options.h"
 #include "lib/common/arg_parser.h"
-#include "lib/common/lateral_pixels.h"
 #include "lib/eval/report.h"
 #include "lib/eval/run_method.h"
 #include "lib/model/embedder.h"
-#include "lib/model/network_config.h"
 #include "lib/radar/query_views.h"
 #include "lib/train/trainer.h"
 
@@ -116,26 +113,13 @@ int RunAblation(const std::vector<std::string>& args) {
     }
     model_options.resolutions.push_back(r);
   }
-  if (absl::Status s = CheckResolutions(model_options.resolutions, parser.Get("preset")); !s.ok()) {
-    return usage(std::string(s.message()));
-  }
   if (parser.Has("served-lateral")) {
     auto lateral = parser.GetDouble("served-lateral");
     if (!lateral.ok()) return usage(std::string(lateral.status().message()));
-    // Checked on the narrowest field the networks see (a composite's is wider); loading
-    // each model checks it again.
-    auto config = model::PresetConfig(parser.Get("preset"));
-    if (!config.ok()) return usage(std::string(config.status().message()));
-    double finest = config->metres_per_pixel;
-    if (!model_options.resolutions.empty()) {
-      finest = *std::min_element(model_options.resolutions.begin(),
-                                 model_options.resolutions.end());
-    }
-    if (!ValidLateralDistance(*lateral, config->width, finest)) {
-      return usage(absl::StrCat("--served-lateral: ",
-                                LateralDistanceError(*lateral, config->width, finest)));
-    }
     model_options.served_lateral_m = *lateral;
+  }
+  if (absl::Status s = CheckStrategyModelOptions(model_options, parser.Get("preset")); !s.ok()) {
+    return usage(std::string(s.message()));
   }
   // The recipe every strategy shares: its defaults, then the options given.
   train::TrainOptions recipe_options;

@@ -1,11 +1,13 @@
 #include "cli/ablation_models.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "lib/common/env.h"
+#include "lib/common/lateral_pixels.h"
 #include "lib/model/composite_embedder.h"
 #include "lib/model/model_manifest.h"
 #include "lib/model/network_config.h"
@@ -59,9 +61,11 @@ std::string MemberFolder(const std::string& strategy_dir, double resolution) {
   return absl::StrCat(strategy_dir, "-", absl::StrFormat("%g", resolution), "m");
 }
 
-absl::Status CheckResolutions(const std::vector<double>& resolutions, const std::string& preset) {
+absl::Status CheckStrategyModelOptions(const StrategyModelOptions& options,
+                                       const std::string& preset) {
   auto config = model::PresetConfig(preset);
   if (!config.ok()) return config.status();
+  const std::vector<double>& resolutions = options.resolutions;
   std::vector<model::ModelInfo> members;
   for (size_t k = 0; k < resolutions.size(); ++k) {
     const double r = resolutions[k];
@@ -83,10 +87,21 @@ absl::Status CheckResolutions(const std::vector<double>& resolutions, const std:
     info.dim = config->dim;
     members.push_back(std::move(info));
   }
-  if (members.size() < 2) return absl::OkStatus();
-  if (auto layout = model::PlanComposite(members); !layout.ok()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--resolutions: ", layout.status().message()));
+  if (members.size() >= 2) {
+    if (auto layout = model::PlanComposite(members); !layout.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--resolutions: ", layout.status().message()));
+    }
+  }
+  if (options.served_lateral_m) {
+    const double finest = resolutions.empty()
+                              ? config->metres_per_pixel
+                              : *std::min_element(resolutions.begin(), resolutions.end());
+    if (!ValidLateralDistance(*options.served_lateral_m, config->width, finest)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--served-lateral: ",
+          LateralDistanceError(*options.served_lateral_m, config->width, finest)));
+    }
   }
   return absl::OkStatus();
 }

@@ -33,10 +33,13 @@ struct StrategyModelOptions {
 // in a composite: "<strategy_dir>-<resolution>m", e.g. models/vT-2m.
 std::string MemberFolder(const std::string& strategy_dir, double resolution);
 
-// Checks `resolutions` before any training: each positive, none twice, and together
-// a composite that can be built from networks of `preset` (whole multiples of the
-// finest pixel size, centred fields, not too wide). Errors name the value at fault.
-absl::Status CheckResolutions(const std::vector<double>& resolutions, const std::string& preset);
+// Checks `options` before any training: each pixel size positive, none twice, and
+// together a composite that can be built from networks of `preset` (whole multiples of
+// the finest pixel size, centred fields, not too wide); a served lateral search that
+// the finest field can render (loading each model checks it again, on its own field).
+// Errors name the option and the value at fault.
+absl::Status CheckStrategyModelOptions(const StrategyModelOptions& options,
+                                       const std::string& preset);
 
 // Trains (or reuses) the model of `o.strategy` into `o.out_dir` as `options` says and
 // appends one report line per network trained or reused, and one for the composite, to
