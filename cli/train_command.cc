@@ -55,6 +55,9 @@ int RunTrain(const std::vector<std::string>& args) {
             "held-out query forays, paired with --val-map in order: Recall@1 pooled over the "
             "pairs, logged, best weights kept")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
+      .Option("served-lateral", "METRES",
+              "lateral search the finished model.json records, when the model is served with "
+              "another one than --query-lateral, which validation uses (default: the same)")
       .Option("init-from", "MODEL_DIR",
               "start from this model's weights (fine-tuning); its network must be this run's")
       .Option("look-alike-share", "P",
@@ -115,6 +118,11 @@ int RunTrain(const std::vector<std::string>& args) {
     seed = *v;
   }
   o.seed = static_cast<uint64_t>(seed);
+  if (parser.Has("served-lateral")) {
+    auto v = parser.GetDouble("served-lateral");
+    if (!v.ok()) return Usage(parser, std::string(v.status().message()));
+    o.served_lateral_m = *v;
+  }
 
   if (absl::Status s = train::ValidateTrainOptions(o); !s.ok()) {
     std::fprintf(stderr, "radarplace train: %s\n", std::string(s.message()).c_str());

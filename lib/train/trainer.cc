@@ -276,6 +276,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     result.best_recall1_rev = best->validation.recall1_rev;
   }
   model::ModelManifest manifest = served;
+  if (o.served_lateral_m) manifest.info.query_lateral_m = *o.served_lateral_m;
   json training = config;
   training["epochs"] = epochs_done;
   training["steps"] = static_cast<int64_t>(rows.size());

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -84,6 +85,10 @@ struct TrainOptions {
   int query_headings = 1;
   // ModelInfo::query_lateral_m: the lateral search of its queries (0 = none), likewise.
   double query_lateral_m = 0;
+  // The lateral search the finished model.json records when the model is served with
+  // another one than validation scores with (a wide search costs validation 3x, and the
+  // shipped networks are chosen without one). Unset: query_lateral_m.
+  std::optional<double> served_lateral_m;
   uint64_t seed = 1;               // same seed + same data ⇒ same model (on one device)
 
   std::string device = "cpu";      // "cpu" or "cuda"

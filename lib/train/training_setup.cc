@@ -76,6 +76,12 @@ absl::StatusOr<TrainingSetup> PrepareTrainingSetup(const TrainOptions& o) {
         "query-lateral: ",
         LateralDistanceError(o.query_lateral_m, config->width, config->metres_per_pixel)));
   }
+  if (o.served_lateral_m &&
+      !ValidLateralDistance(*o.served_lateral_m, config->width, config->metres_per_pixel)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "served-lateral: ",
+        LateralDistanceError(*o.served_lateral_m, config->width, config->metres_per_pixel)));
+  }
   if (!(o.learning_rate > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("lr: expected > 0, got ", o.learning_rate));
   }

@@ -81,6 +81,36 @@ TEST(TrainerTest, WritesModelFolderLogCurveAndCheckpoint) {
   EXPECT_EQ((*embedder)->info().width, 32);
 }
 
+// Validation scores with query_lateral_m; the finished model.json records the served
+// search when one is given, and a search the image cannot render is refused up front.
+TEST(TrainerTest, ModelJsonRecordsTheServedLateralSearch) {
+  const std::string out = Fresh("served_lateral");
+  auto o = Tiny(out);
+  o.query_lateral_m = 0;
+  o.served_lateral_m = 3;
+  auto result = Train(o);
+  ASSERT_TRUE(result.ok()) << result.status();
+  auto embedder = model::LoadEmbedder(out, {.threads = 1});
+  ASSERT_TRUE(embedder.ok()) << embedder.status();
+  EXPECT_DOUBLE_EQ((*embedder)->info().query_lateral_m, 3);
+
+  auto unset = Tiny(Fresh("served_lateral_unset"));
+  unset.query_lateral_m = 2;
+  auto plain = Train(unset);
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  auto plain_embedder = model::LoadEmbedder(unset.out_dir, {.threads = 1});
+  ASSERT_TRUE(plain_embedder.ok()) << plain_embedder.status();
+  EXPECT_DOUBLE_EQ((*plain_embedder)->info().query_lateral_m, 2);
+
+  auto too_far = Tiny(Fresh("served_lateral_bad"));
+  too_far.served_lateral_m = 20;  // 20 pixels of 1 m; a 32-pixel image allows 15
+  EXPECT_THAT(std::string(ValidateTrainOptions(too_far).message()),
+              testing::AllOf(testing::HasSubstr("served-lateral"),
+                             testing::HasSubstr("expected 0 or 1..15 pixels"),
+                             testing::HasSubstr("got 20 m")));
+  EXPECT_FALSE(fs::exists(too_far.out_dir));
+}
+
 TEST(TrainerTest, SeededRunsAreReproducibleAndResumeMatchesOneRun) {
   auto straight = Train(Tiny(Fresh("a")));
   auto again = Train(Tiny(Fresh("b")));
