@@ -7,6 +7,7 @@
 
 #include "cli/command.h"
 #include "lib/common/arg_parser.h"
+#include "lib/sim/city_settings.h"
 #include "lib/sim/radar_settings.h"
 #include "lib/sim/scenario.h"
 
@@ -24,6 +25,12 @@ int RunSimulate(const std::vector<std::string>& args) {
             "range_exponent=2 (settings: beam_width_deg, rays_per_azimuth, sensor_height_m, "
             "ground_range_m, noise_floor_counts, facade_20m_counts, doppler_beta_s, "
             "range_exponent, speckle, noise, artefacts; recorded in simulation.json)")
+      .List("city", "NAME=VALUE",
+            "a city generator other than the default builds the world, e.g. block_m=120 "
+            "curved_fraction=0.6 (settings: block_m, jitter_m, warp_m, remove_fraction, "
+            "diagonal_fraction, curved_fraction, roundabout_fraction, terrace_fraction, "
+            "commercial_fraction, park_fraction, wall_fraction, open_fraction; recorded in "
+            "simulation.json)")
       .Option("threads", "N", "render threads (0: all cores)", "0")
       .Flag("quiet", "no progress bar");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
@@ -54,6 +61,16 @@ int RunSimulate(const std::vector<std::string>& args) {
       std::fprintf(stderr, "radarplace simulate: --radar: %s\n", std::string(s.message()).c_str());
       return 2;
     }
+  }
+  for (const std::string& setting : parser.GetList("city")) {
+    if (absl::Status s = radarplace::sim::ApplyCitySetting(setting, &options.city); !s.ok()) {
+      std::fprintf(stderr, "radarplace simulate: --city: %s\n", std::string(s.message()).c_str());
+      return 2;
+    }
+  }
+  if (absl::Status s = radarplace::sim::CheckCityConfig(options.city); !s.ok()) {
+    std::fprintf(stderr, "radarplace simulate: --city: %s\n", std::string(s.message()).c_str());
+    return 2;
   }
   options.threads = *threads > 0 ? static_cast<int>(*threads)
                                  : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));

@@ -9,6 +9,7 @@ radarplace_library(radarplace_sim
     radar_artefacts.cc
     radar_model.cc
     radar_settings.cc
+    city_settings.cc
     road_network.cc
     scenario.cc
     scene.cc

@@ -9,6 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "lib/sim/city_settings.h"
 #include "lib/sim/radar_settings.h"
 #include "lib/sim/random.h"
 #include "lib/sim/world_image.h"
@@ -192,8 +193,7 @@ absl::StatusOr<SimulationPreset> PresetByName(const std::string& name) {
   return absl::InvalidArgumentError(absl::StrCat("unknown preset '", name, "' (expected tiny, demo or benchmark)"));
 }
 
-City MakeCity(const SimulationPreset& preset, uint64_t seed) {
-  CityConfig config;
+City MakeCity(const SimulationPreset& preset, uint64_t seed, CityConfig config) {
   config.roads.extent_m = preset.extent_m;
   return City::Generate(config, DeriveSeed(seed, 0xC1));
 }
@@ -307,7 +307,8 @@ absl::StatusOr<SimulationSummary> Simulate(const SimulationOptions& options) {
   using Clock = std::chrono::steady_clock;
   SimulationSummary summary;
   const auto t0 = Clock::now();
-  const City city = MakeCity(options.preset, options.seed);
+  if (auto s = CheckCityConfig(options.city); !s.ok()) return s;
+  const City city = MakeCity(options.preset, options.seed, options.city);
   const RadarModel model{options.radar};
   const auto plans = PlanForays(city, options.preset, options.seed, model);
   const auto t1 = Clock::now();
@@ -324,6 +325,7 @@ absl::StatusOr<SimulationSummary> Simulate(const SimulationOptions& options) {
   j["seed"] = options.seed;
   j["extent_m"] = options.preset.extent_m;
   j["radar"] = RadarSettings(options.radar);
+  j["city"] = CitySettings(options.city);
   j["world_png"] = "world.png";
   j["utm"] = {{"zone", "30U"}, {"northing_origin", kUtmNorthingOrigin}, {"easting_origin", kUtmEastingOrigin}};
   j["forays"] = nlohmann::json::array();
@@ -353,7 +355,8 @@ absl::StatusOr<SimulationSummary> Simulate(const SimulationOptions& options) {
                            {"noise_db", plan.scene.noise_db}, {"parked_cars", plan.scene.parked.size()},
                            {"moving_vehicles", plan.scene.moving.size()}});
   }
-  // No timings here: the whole output directory is a function of preset, seed and radar.
+  // No timings here: the whole output directory is a function of preset, seed, radar
+  // and city settings.
   std::ofstream out(options.out_dir + "/simulation.json");
   out << j.dump(2) << "\n";
   if (!out) return absl::InternalError(absl::StrCat("cannot write ", options.out_dir, "/simulation.json"));

@@ -49,6 +49,8 @@ struct SimulationOptions {
   SimulationPreset preset;
   uint64_t seed = 1;
   RadarConfig radar;  // the radar that renders every scan (lib/sim/radar_settings.h)
+  CityConfig city;    // the city generator's settings (lib/sim/city_settings.h); the
+                      // extent is the preset's
   int threads = 2;
   bool show_progress = true;
 };
@@ -69,6 +71,6 @@ struct SimulationSummary {
 absl::StatusOr<SimulationSummary> Simulate(const SimulationOptions& options);
 
 // The city a preset and seed produce (what Simulate draws in).
-City MakeCity(const SimulationPreset& preset, uint64_t seed);
+City MakeCity(const SimulationPreset& preset, uint64_t seed, CityConfig config = {});
 
 }  // namespace radarplace::sim

@@ -240,6 +240,22 @@ TEST(SimulateTest, TinyPresetWritesTheAgreedLayout) {
   for (const auto& r : RelateToMap(query->poses(), map->poses())) reversed += r.distance < 8 && r.heading_diff > 2.6;
   EXPECT_GE(reversed, static_cast<int>(query->size()) / 8);
   EXPECT_EQ(static_cast<int>(query->size()), j["forays"][3]["scans"].get<int>());
+  // The radar and city settings that made the world, as ApplyRadarSetting and
+  // ApplyCitySetting read them back.
+  EXPECT_EQ(j["radar"].size(), 11u);
+  ASSERT_EQ(j["city"].size(), 12u);
+  EXPECT_EQ(j["city"][0], "block_m=165");
+}
+
+TEST(SimulateTest, RefusesStreetSidesThatLeaveNoRoomForHouses) {
+  SimulationOptions options;
+  options.out_dir = FreshDir("too_many_sides");
+  options.preset = *PresetByName("tiny");
+  options.city.terrace_fraction = 0.9;
+  const absl::Status s = Simulate(options).status();
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(std::string(s.message()).find("must be at most 1"), std::string::npos) << s;
+  EXPECT_FALSE(fs::exists(options.out_dir + "/simulation.json"));
 }
 
 }  // namespace
