@@ -31,6 +31,9 @@ int RunSimulate(const std::vector<std::string>& args) {
             "diagonal_fraction, curved_fraction, roundabout_fraction, terrace_fraction, "
             "commercial_fraction, park_fraction, wall_fraction, open_fraction; recorded in "
             "simulation.json)")
+      .Option("train-forays", "N",
+              "training forays to write (default: the preset's; 0 for a world that is only "
+              "evaluated on: its map and query are the same either way)")
       .Option("threads", "N", "render threads (0: all cores)", "0")
       .Flag("quiet", "no progress bar");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
@@ -56,6 +59,15 @@ int RunSimulate(const std::vector<std::string>& args) {
   options.out_dir = parser.Get("out");
   options.preset = *preset;
   options.seed = static_cast<uint64_t>(*seed);
+  if (!parser.Get("train-forays").empty()) {
+    auto train = parser.GetInt("train-forays");
+    if (!train.ok() || *train < 0 || *train > 99) {
+      std::fprintf(stderr, "radarplace simulate: --train-forays: expected a whole number in [0, 99], "
+                   "got '%s'\n", parser.Get("train-forays").c_str());
+      return 2;
+    }
+    options.preset.train_forays = static_cast<int>(*train);
+  }
   for (const std::string& setting : parser.GetList("radar")) {
     if (absl::Status s = radarplace::sim::ApplyRadarSetting(setting, &options.radar); !s.ok()) {
       std::fprintf(stderr, "radarplace simulate: --radar: %s\n", std::string(s.message()).c_str());

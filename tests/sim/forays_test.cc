@@ -186,6 +186,31 @@ TEST_F(ForaysTest, ForaysReadBackWithTheOxfordReader) {
   EXPECT_EQ(chunk, 0);
 }
 
+// A world simulated without its training forays (simulate --train-forays 0, for a
+// world only evaluated on) has the very map and query the whole world has.
+TEST_F(ForaysTest, MapAndQueryDoNotDependOnTheTrainingForays) {
+  const auto all = PlanForays(*city_, *preset_, 12, *model_);
+  SimulationPreset none = *preset_;
+  none.train_forays = 0;
+  const auto test_only = PlanForays(*city_, none, 12, *model_);
+  ASSERT_EQ(test_only.size(), 2u);
+  ASSERT_EQ(all.size(), static_cast<size_t>(preset_->train_forays) + 2);
+  for (size_t k = 0; k < 2; ++k) {
+    const ForayPlan& a = all[all.size() - 2 + k];
+    const ForayPlan& b = test_only[k];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.seed, b.seed);
+    EXPECT_EQ(a.num_scans, b.num_scans);
+    ASSERT_EQ(a.drive.poses().size(), b.drive.poses().size());
+    for (size_t i = 0; i < a.drive.poses().size(); ++i) {
+      ASSERT_EQ(a.drive.poses()[i].position.x, b.drive.poses()[i].position.x) << a.name << " " << i;
+      ASSERT_EQ(a.drive.poses()[i].position.y, b.drive.poses()[i].position.y) << a.name << " " << i;
+    }
+    EXPECT_EQ(a.scene.parked.size(), b.scene.parked.size());
+    EXPECT_EQ(a.scene.foliage, b.scene.foliage);
+  }
+}
+
 TEST_F(ForaysTest, SameSeedSameBytesWhateverTheThreadCount) {
   auto plans = PlanForays(*city_, *preset_, 8, *model_);
   plans.erase(plans.begin() + 1, plans.end() - 1);  // one training foray and the query
