@@ -8,6 +8,7 @@
 #include <cmath>
 #include <functional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -32,15 +33,23 @@ inline std::string ShortestText(double v) {
   return std::string(buf, end);
 }
 
-// A real-valued setting in [lo, hi]. `field` maps a (const or not) Config* to the
-// member's address, e.g. [](auto* c) { return &c->roads.block_m; }.
-template <typename Config, typename Field>
-NamedSetting<Config> RealSetting(const char* name, Field field, double lo, double hi) {
-  return {name, [field](const Config& c) { return ShortestText(*field(&c)); },
+// A number in [lo, hi]: real for a double member, whole for an int one. `field` maps a
+// (const or not) Config* to the member's address, e.g. [](auto* c) { return &c->roads.block_m; }.
+template <typename Config, typename Field, typename Number>
+NamedSetting<Config> NumberSetting(const char* name, Field field, Number lo, Number hi) {
+  constexpr bool kReal = std::is_floating_point_v<Number>;
+  return {name,
+          [field](const Config& c) {
+            if constexpr (kReal) return ShortestText(*field(&c));
+            else return absl::StrCat(*field(&c));
+          },
           [field, lo, hi](const std::string& text, Config* c) -> std::string {
-            double v = 0;
-            if (!absl::SimpleAtod(text, &v) || !std::isfinite(v) || v < lo || v > hi) {
-              return absl::StrCat("a number in [", lo, ", ", hi, "]");
+            Number v = 0;
+            bool parsed = false;
+            if constexpr (kReal) parsed = absl::SimpleAtod(text, &v) && std::isfinite(v);
+            else parsed = absl::SimpleAtoi(text, &v);
+            if (!parsed || v < lo || v > hi) {
+              return absl::StrCat(kReal ? "a number in [" : "a whole number in [", lo, ", ", hi, "]");
             }
             *field(c) = v;
             return "";
@@ -48,16 +57,13 @@ NamedSetting<Config> RealSetting(const char* name, Field field, double lo, doubl
 }
 
 template <typename Config, typename Field>
+NamedSetting<Config> RealSetting(const char* name, Field field, double lo, double hi) {
+  return NumberSetting<Config>(name, field, lo, hi);
+}
+
+template <typename Config, typename Field>
 NamedSetting<Config> WholeSetting(const char* name, Field field, int lo, int hi) {
-  return {name, [field](const Config& c) { return absl::StrCat(*field(&c)); },
-          [field, lo, hi](const std::string& text, Config* c) -> std::string {
-            int v = 0;
-            if (!absl::SimpleAtoi(text, &v) || v < lo || v > hi) {
-              return absl::StrCat("a whole number in [", lo, ", ", hi, "]");
-            }
-            *field(c) = v;
-            return "";
-          }};
+  return NumberSetting<Config>(name, field, lo, hi);
 }
 
 template <typename Config, typename Field>
