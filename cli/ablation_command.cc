@@ -35,11 +35,6 @@
 namespace radarplace::cli {
 namespace {
 
-int Fail(const absl::Status& s) {
-  std::fprintf(stderr, "radarplace ablation: %s\n", std::string(s.message()).c_str());
-  return 1;
-}
-
 int RunAblation(const std::vector<std::string>& args) {
   ArgParser parser("radarplace ablation",
                    "Train every batch strategy with one budget and compare them with KL and "
@@ -78,16 +73,12 @@ int RunAblation(const std::vector<std::string>& args) {
       .Flag("quiet", "no progress output");
   AddRecipeOptions(parser, /*with_strategy=*/false);
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
-  auto usage = [&](const std::string& msg) {
-    std::fprintf(stderr, "radarplace ablation: %s\n\n%s", msg.c_str(), parser.Usage().c_str());
-    return 2;
-  };
 
   ExperimentInputs in;
   std::string usage_error;
   absl::Status error;
   if (!ReadExperimentInputs(parser, /*with_train=*/true, &in, &usage_error, &error)) {
-    return usage_error.empty() ? Fail(error) : usage(usage_error);
+    return usage_error.empty() ? parser.Failure(error) : parser.UsageError(usage_error);
   }
   const std::vector<std::string>& train = in.train_dirs;
   const std::string &map_dir = in.map_dir, &query_dir = in.query_dir;
@@ -101,25 +92,26 @@ int RunAblation(const std::vector<std::string>& args) {
   auto lr = parser.GetDouble("lr");
   for (const auto* v : {&epochs, &steps, &batch, &seed, &samples, &threads, &loader,
                         &validate_every}) {
-    if (!v->ok()) return usage(std::string(v->status().message()));
+    if (!v->ok()) return parser.UsageError(std::string(v->status().message()));
   }
-  if (!lr.ok()) return usage(std::string(lr.status().message()));
+  if (!lr.ok()) return parser.UsageError(std::string(lr.status().message()));
   StrategyModelOptions model_options;
   model_options.reuse = parser.GetBool("reuse-models");
   for (const std::string& text : parser.GetList("resolutions")) {
     double r = 0;
     if (!absl::SimpleAtod(text, &r)) {
-      return usage(absl::StrCat("--resolutions: expected metres per pixel, got '", text, "'"));
+      return parser.UsageError(
+          absl::StrCat("--resolutions: expected metres per pixel, got '", text, "'"));
     }
     model_options.resolutions.push_back(r);
   }
   if (parser.Has("served-lateral")) {
     auto lateral = parser.GetDouble("served-lateral");
-    if (!lateral.ok()) return usage(std::string(lateral.status().message()));
+    if (!lateral.ok()) return parser.UsageError(std::string(lateral.status().message()));
     model_options.served_lateral_m = *lateral;
   }
   if (absl::Status s = CheckStrategyModelOptions(model_options, parser.Get("preset")); !s.ok()) {
-    return usage(std::string(s.message()));
+    return parser.UsageError(std::string(s.message()));
   }
   // The recipe every strategy shares: its defaults, then the options given.
   train::TrainOptions recipe_options;
@@ -128,19 +120,18 @@ int RunAblation(const std::vector<std::string>& args) {
   if (absl::Status s = ReadRecipeOptions(parser, "radarplace ablation", /*with_strategy=*/false,
                                          &recipe_options, &recipe);
       !s.ok()) {
-    std::fprintf(stderr, "%s\n\n%s", std::string(s.message()).c_str(), parser.Usage().c_str());
-    return 2;
+    return parser.UsageError(s.message());
   }
   const bool quiet = parser.GetBool("quiet");
   const std::string out = parser.Get("out");
   const auto t0 = std::chrono::steady_clock::now();
 
   auto map = radar::Foray::Open(map_dir);
-  if (!map.ok()) return Fail(map.status());
+  if (!map.ok()) return parser.Failure(map.status());
   auto query = radar::Foray::Open(query_dir);
-  if (!query.ok()) return Fail(query.status());
-  if (auto s = eval::RequireGroundTruth(*map); !s.ok()) return Fail(s);
-  if (auto s = eval::RequireGroundTruth(*query); !s.ok()) return Fail(s);
+  if (!query.ok()) return parser.Failure(query.status());
+  if (auto s = eval::RequireGroundTruth(*map); !s.ok()) return parser.Failure(s);
+  if (auto s = eval::RequireGroundTruth(*query); !s.ok()) return parser.Failure(s);
 
   // Same seed, data and budget for every strategy: only the batch strategy differs.
   auto options_for = [&](const std::string& strategy) {
@@ -163,7 +154,9 @@ int RunAblation(const std::vector<std::string>& args) {
     return o;
   };
   for (const std::string& s : strategies) {  // fail fast, before hours of training
-    if (absl::Status st = train::ValidateTrainOptions(options_for(s)); !st.ok()) return Fail(st);
+    if (absl::Status st = train::ValidateTrainOptions(options_for(s)); !st.ok()) {
+      return parser.Failure(st);
+    }
   }
 
   std::vector<eval::MethodResult> results;
@@ -171,12 +164,12 @@ int RunAblation(const std::vector<std::string>& args) {
   for (const std::string& strategy : strategies) {
     train::TrainOptions o = options_for(strategy);
     auto model_dir = MakeStrategyModel(o, model_options, &training_lines);
-    if (!model_dir.ok()) return Fail(model_dir.status());
+    if (!model_dir.ok()) return parser.Failure(model_dir.status());
     model::RuntimeOptions rt;
     rt.device = o.device;
     rt.threads = o.threads;
     auto embedder = model::LoadEmbedder(*model_dir, rt);
-    if (!embedder.ok()) return Fail(embedder.status());
+    if (!embedder.ok()) return parser.Failure(embedder.status());
     std::vector<eval::NamedMetric> metrics = {{place::Metric::kCosine, strategy}};
     if (strategy == "vTR2") metrics.push_back({place::Metric::kKl, "KL-vTR2"});
     eval::EmbedForayOptions eo;
@@ -188,7 +181,7 @@ int RunAblation(const std::vector<std::string>& args) {
     eo.show_progress = !quiet;  // dropout masks from each scan's content, as the server
     std::fprintf(stderr, "== evaluating %s\n", strategy.c_str());
     auto evaluated = eval::EvaluateModel(*map, *query, **embedder, metrics, eo, options);
-    if (!evaluated.ok()) return Fail(evaluated.status());
+    if (!evaluated.ok()) return parser.Failure(evaluated.status());
     for (auto& r : *evaluated) results.push_back(std::move(r));
   }
   std::fprintf(stderr, "== evaluating Scan Context\n");
@@ -196,12 +189,14 @@ int RunAblation(const std::vector<std::string>& args) {
   sc.num_candidates = in.sc_candidates;
   auto sc_result = eval::EvaluateScanContext(*map, *query, sc, options, "SC",
                                              static_cast<int>(*loader), !quiet);
-  if (!sc_result.ok()) return Fail(sc_result.status());
+  if (!sc_result.ok()) return parser.Failure(sc_result.status());
   results.push_back(std::move(*sc_result));
 
   std::vector<const eval::MethodResult*> pointers;
   for (const auto& r : results) {
-    if (absl::Status s = eval::WriteEvalOutputs(r, out + "/" + r.name); !s.ok()) return Fail(s);
+    if (absl::Status s = eval::WriteEvalOutputs(r, out + "/" + r.name); !s.ok()) {
+      return parser.Failure(s);
+    }
     pointers.push_back(&r);
   }
   const double seconds =
@@ -231,7 +226,9 @@ int RunAblation(const std::vector<std::string>& args) {
       " ring-key candidates (others never retrieved)\n",
       "- total time ", static_cast<int>(seconds), " s\n\nTraining:\n\n",
       absl::StrJoin(training_lines, "\n"), "\n");
-  if (absl::Status s = eval::WriteAblationOutputs(pointers, out, preamble); !s.ok()) return Fail(s);
+  if (absl::Status s = eval::WriteAblationOutputs(pointers, out, preamble); !s.ok()) {
+    return parser.Failure(s);
+  }
   std::printf("%s\n", eval::MetricsTable(pointers, options.recall_at_n_boundary_m).c_str());
   std::printf("wrote %s/ablation.md, bar charts and per-method folders\n", out.c_str());
   return 0;

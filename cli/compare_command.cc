@@ -10,11 +10,6 @@
 namespace radarplace::cli {
 namespace {
 
-int Fail(const absl::Status& s) {
-  std::fprintf(stderr, "radarplace compare: %s\n", std::string(s.message()).c_str());
-  return 1;
-}
-
 int RunCompare(const std::vector<std::string>& args) {
   ArgParser parser("radarplace compare",
                    "Compare evaluation folders written by `radarplace eval` (their metrics.json).");
@@ -28,19 +23,19 @@ int RunCompare(const std::vector<std::string>& args) {
     if (!parser.Has(flag)) continue;
     for (const std::string& dir : parser.GetList(flag)) {
       auto s = eval::ReadMetricsSummary(dir);
-      if (!s.ok()) return Fail(s.status());
+      if (!s.ok()) return parser.Failure(s.status());
       out->push_back(std::move(*s));
     }
   }
   auto table = eval::CompareTable(runs, baselines);
-  if (!table.ok()) return Fail(table.status());
+  if (!table.ok()) return parser.Failure(table.status());
   std::fputs(table->c_str(), stdout);
   if (parser.Has("out")) {
     const std::string path = parser.Get("out");
     std::ofstream f(path, std::ios::trunc);
     f << *table;
     f.close();
-    if (!f) return Fail(absl::UnavailableError(path + ": cannot write"));
+    if (!f) return parser.Failure(absl::UnavailableError(path + ": cannot write"));
   }
   return 0;
 }

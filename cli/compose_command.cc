@@ -10,16 +10,6 @@
 namespace radarplace::cli {
 namespace {
 
-int Fail(const absl::Status& s) {
-  std::fprintf(stderr, "radarplace compose: %s\n", std::string(s.message()).c_str());
-  return 1;
-}
-
-int Usage(const std::string& message) {
-  std::fprintf(stderr, "radarplace compose: %s\n", message.c_str());
-  return 2;
-}
-
 int RunCompose(const std::vector<std::string>& args) {
   ArgParser parser("radarplace compose",
                    "Join model folders into one composite model: its input is one image at the "
@@ -34,26 +24,30 @@ int RunCompose(const std::vector<std::string>& args) {
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   const std::vector<std::string> members = parser.GetList("members");
   if (members.size() < 2) {
-    return Usage("--members: expected at least 2 model folders, got " +
-                 std::to_string(members.size()));
+    return parser.UsageError("--members: expected at least 2 model folders, got " +
+                             std::to_string(members.size()));
   }
   model::ComposeOptions options;
   if (parser.Has("query-headings")) {
     auto h = parser.GetInt("query-headings");
     if (!h.ok() || !model::ValidQueryHeadings(static_cast<int>(*h))) {
-      return Usage("--query-headings: expected 1, 2 or 4, got " + parser.Get("query-headings"));
+      return parser.UsageError("--query-headings: expected 1, 2 or 4, got " +
+                               parser.Get("query-headings"));
     }
     options.query_headings = static_cast<int>(*h);
   }
   if (parser.Has("query-lateral")) {
     auto m = parser.GetDouble("query-lateral");
-    if (!m.ok()) return Usage("--query-lateral: expected metres, got " + parser.Get("query-lateral"));
+    if (!m.ok()) {
+      return parser.UsageError("--query-lateral: expected metres, got " +
+                               parser.Get("query-lateral"));
+    }
     options.query_lateral_m = *m;
   }
   options.check = !parser.GetBool("no-check");
   const std::string out = parser.Get("out");
   auto manifest = model::WriteCompositeModel(members, out, options);
-  if (!manifest.ok()) return Fail(manifest.status());
+  if (!manifest.ok()) return parser.Failure(manifest.status());
   const model::ModelInfo& info = manifest->info;
   std::printf("composite:  %s (model %s)\n", out.c_str(), info.model_id.c_str());
   std::printf("input:      %d x %d pixels of %g m\n", info.width, info.width, info.metres_per_pixel);

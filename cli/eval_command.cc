@@ -35,11 +35,6 @@
 namespace radarplace::cli {
 namespace {
 
-int Fail(const absl::Status& s) {
-  std::fprintf(stderr, "radarplace eval: %s\n", std::string(s.message()).c_str());
-  return 1;
-}
-
 void PrintSummary(const eval::MethodResult& r) {
   const eval::Evaluation& e = r.evaluation;
   const double b = e.options.recall_at_n_boundary_m;
@@ -130,16 +125,12 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("seqslam-max-velocity", "V", "seqslam: fastest map scans per query scan", "2.0")
       .Flag("quiet", "no progress output");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
-  auto usage = [&](const std::string& msg) {
-    std::fprintf(stderr, "radarplace eval: %s\n\n%s", msg.c_str(), parser.Usage().c_str());
-    return 2;
-  };
 
   ExperimentInputs in;
   std::string usage_error;
   absl::Status error;
   if (!ReadExperimentInputs(parser, /*with_train=*/false, &in, &usage_error, &error)) {
-    return usage_error.empty() ? Fail(error) : usage(usage_error);
+    return usage_error.empty() ? parser.Failure(error) : parser.UsageError(usage_error);
   }
   const std::string &map_dir = in.map_dir, &query_dir = in.query_dir;
   eval::EvalOptions& options = in.options;
@@ -147,7 +138,9 @@ int RunEval(const std::vector<std::string>& args) {
     options.boundaries_m.clear();
     for (const std::string& v : parser.GetList("boundaries")) {
       double b;
-      if (!absl::SimpleAtod(v, &b) || !(b > 0)) return usage("--boundaries: expected metres > 0, got '" + v + "'");
+      if (!absl::SimpleAtod(v, &b) || !(b > 0)) {
+        return parser.UsageError("--boundaries: expected metres > 0, got '" + v + "'");
+      }
       options.boundaries_m.push_back(b);
     }
   }
@@ -155,46 +148,54 @@ int RunEval(const std::vector<std::string>& args) {
                                     std::pair{"rpt-max-heading", &options.rpt_max_heading_deg}}) {
     if (!parser.Has(flag)) continue;
     auto v = parser.GetDouble(flag);
-    if (!v.ok() || !(*v > 0)) return usage(std::string("--") + flag + ": expected a positive number");
+    if (!v.ok() || !(*v > 0)) {
+      return parser.UsageError(std::string("--") + flag + ": expected a positive number");
+    }
     *field = *v;
   }
   auto samples = parser.GetInt("samples"), batch = parser.GetInt("batch"),
        threads = parser.GetInt("threads"), model_threads = parser.GetInt("model-threads"),
        seed = parser.GetInt("seed"), headings = parser.GetInt("headings");
   for (const auto* v : {&samples, &batch, &threads, &model_threads, &seed, &headings}) {
-    if (!v->ok()) return usage(std::string(v->status().message()));
+    if (!v->ok()) return parser.UsageError(std::string(v->status().message()));
   }
   if (*headings != 0 && !model::ValidQueryHeadings(static_cast<int>(*headings))) {
-    return usage("--headings: expected 0, 1, 2 or 4, got " + std::to_string(*headings));
+    return parser.UsageError("--headings: expected 0, 1, 2 or 4, got " + std::to_string(*headings));
   }
   std::optional<double> lateral;  // absent: the model's
   if (parser.Has("lateral")) {
     auto v = parser.GetDouble("lateral");
     if (!v.ok() || !(*v >= 0) || !std::isfinite(*v)) {
-      return usage("--lateral: expected a distance >= 0 in metres, got " + parser.Get("lateral"));
+      return parser.UsageError("--lateral: expected a distance >= 0 in metres, got " +
+                               parser.Get("lateral"));
     }
     lateral = *v;
   }
   if (*samples < 0 || *batch < 1 || *threads < 1 || *model_threads < 0) {
-    return usage("--samples ≥ 0, --batch ≥ 1, --threads ≥ 1, --model-threads ≥ 0");
+    return parser.UsageError("--samples ≥ 0, --batch ≥ 1, --threads ≥ 1, --model-threads ≥ 0");
   }
   const bool quiet = parser.GetBool("quiet");
   const bool seqslam = parser.Get("method") == "seqslam";
   const bool sequence = parser.GetBool("sequence");
   if (sequence && parser.GetBool("normalize-variance-scale")) {
-    return usage("--normalize-variance-scale: the sequence filter scores the raw families; "
-                 "leave out one of the two");
+    return parser.UsageError(
+        "--normalize-variance-scale: the sequence filter scores the raw families; "
+        "leave out one of the two");
   }
   const std::string method = seqslam ? parser.Get("base") : parser.Get("method");
-  if (seqslam && sequence) return usage("--sequence and --method seqslam are two methods; pick one");
-  if (seqslam && method == "seqslam") return usage("--base: expected the method SeqSLAM searches, got seqslam");
+  if (seqslam && sequence) {
+    return parser.UsageError("--sequence and --method seqslam are two methods; pick one");
+  }
+  if (seqslam && method == "seqslam") {
+    return parser.UsageError("--base: expected the method SeqSLAM searches, got seqslam");
+  }
   eval::ScanContextRerankOptions rerank;
   {
     auto k = parser.GetInt("rerank-sc");
     auto w = parser.GetDouble("rerank-weight");
-    if (!k.ok() || *k < 0) return usage("--rerank-sc: expected an integer >= 0");
+    if (!k.ok() || *k < 0) return parser.UsageError("--rerank-sc: expected an integer >= 0");
     if (!w.ok() || !(*w >= 0) || !std::isfinite(*w)) {
-      return usage("--rerank-weight: expected a number >= 0");
+      return parser.UsageError("--rerank-weight: expected a number >= 0");
     }
     rerank.candidates = static_cast<int>(*k);
     rerank.weight = *w;
@@ -204,45 +205,51 @@ int RunEval(const std::vector<std::string>& args) {
   if (parser.Has("rerank-range")) {
     auto range = parser.GetDouble("rerank-range");
     if (!range.ok() || !(*range >= 0) || !std::isfinite(*range)) {
-      return usage("--rerank-range: expected metres >= 0");
+      return parser.UsageError("--rerank-range: expected metres >= 0");
     }
     rerank_range = *range;
   }
   auto combine_weight = parser.GetDouble("combine-weight");
   if (!combine_weight.ok() || !(*combine_weight >= 0 && *combine_weight <= 1)) {
-    return usage("--combine-weight: expected a share in [0, 1], got " +
-                 parser.Get("combine-weight"));
+    return parser.UsageError("--combine-weight: expected a share in [0, 1], got " +
+                             parser.Get("combine-weight"));
   }
   if (parser.Has("combine-model") && (method == "scancontext" || sequence)) {
-    return usage("--combine-model mixes two models' embedding distances; not with "
-                 "scancontext or --sequence (the filter scores one model's families)");
+    return parser.UsageError(
+        "--combine-model mixes two models' embedding distances; not with "
+        "scancontext or --sequence (the filter scores one model's families)");
   }
   if (rerank.candidates > 0 && method == "scancontext") {
-    return usage("--rerank-sc re-ranks an embedding method with Scan Context; not scancontext itself");
+    return parser.UsageError(
+        "--rerank-sc re-ranks an embedding method with Scan Context; not scancontext itself");
   }
   if (rerank.candidates > 0 && sequence) {
-    return usage("--rerank-sc and --sequence: the sequence filter scores places from the "
-                 "embeddings, not the re-ranked matrix; pick one (SeqSLAM takes it)");
+    return parser.UsageError(
+        "--rerank-sc and --sequence: the sequence filter scores places from the "
+        "embeddings, not the re-ranked matrix; pick one (SeqSLAM takes it)");
   }
   if (sequence && method == "scancontext") {
-    return usage("--sequence calibrates from embeddings; use it with kl, symmetric_kl, cosine or l2");
+    return parser.UsageError(
+        "--sequence calibrates from embeddings; use it with kl, symmetric_kl, cosine or l2");
   }
   auto accept = parser.GetDouble("sequence-accept");
   if (!accept.ok() || !(*accept >= 0 && *accept <= 1)) {
-    return usage("--sequence-accept: expected a confidence in [0, 1]");
+    return parser.UsageError("--sequence-accept: expected a confidence in [0, 1]");
   }
   std::string motion = parser.Get("sequence-motion");
   if (parser.GetBool("sequence-odometry")) motion = "truth";
   if (motion != "radar" && motion != "timestamps" && motion != "truth") {
-    return usage("--sequence-motion: expected radar, timestamps or truth, got '" + motion + "'");
+    return parser.UsageError("--sequence-motion: expected radar, timestamps or truth, got '" +
+                             motion + "'");
   }
   sequence::SeqSlamOptions seqslam_options;
   {
     auto w = parser.GetInt("seqslam-window");
     auto lo = parser.GetDouble("seqslam-min-velocity"), hi = parser.GetDouble("seqslam-max-velocity");
-    if (!w.ok() || *w < 1) return usage("--seqslam-window: expected an integer >= 1");
+    if (!w.ok() || *w < 1) return parser.UsageError("--seqslam-window: expected an integer >= 1");
     if (!lo.ok() || !hi.ok() || !(*lo >= 0 && *hi >= *lo)) {
-      return usage("--seqslam-min-velocity/--seqslam-max-velocity: expected 0 <= min <= max");
+      return parser.UsageError(
+          "--seqslam-min-velocity/--seqslam-max-velocity: expected 0 <= min <= max");
     }
     seqslam_options.window = static_cast<int>(*w);
     seqslam_options.min_velocity = *lo;
@@ -251,14 +258,14 @@ int RunEval(const std::vector<std::string>& args) {
   }
   if (method != "scancontext") {
     if (auto metric = place::ParseMetric(method); !metric.ok()) {
-      return usage(std::string(metric.status().message()) + " (or scancontext)");
+      return parser.UsageError(std::string(metric.status().message()) + " (or scancontext)");
     }
   }
 
   auto map = radar::Foray::Open(map_dir);
-  if (!map.ok()) return Fail(map.status());
+  if (!map.ok()) return parser.Failure(map.status());
   auto query = radar::Foray::Open(query_dir);
-  if (!query.ok()) return Fail(query.status());
+  if (!query.ok()) return parser.Failure(query.status());
 
   absl::StatusOr<eval::MethodResult> result;
   eval::ForayEmbeddings map_embeddings;
@@ -279,7 +286,7 @@ int RunEval(const std::vector<std::string>& args) {
     rt.threads = static_cast<int>(*model_threads);
     const std::string model_dir = parser.Has("model") ? parser.Get("model") : model::DefaultModelDir();
     auto embedder = model::LoadEmbedder(model_dir, rt);
-    if (!embedder.ok()) return Fail(embedder.status());
+    if (!embedder.ok()) return parser.Failure(embedder.status());
     model_geometry.width = (*embedder)->info().width;
     model_geometry.metres_per_pixel = (*embedder)->info().metres_per_pixel;
     eval::EmbedForayOptions eo;
@@ -291,16 +298,18 @@ int RunEval(const std::vector<std::string>& args) {
     if (auto s = radar::ValidateQuerySearch(eo.search, model_geometry.width,
                                             model_geometry.metres_per_pixel, "--lateral");
         !s.ok()) {
-      return usage(std::string(s.message()));
+      return parser.UsageError(std::string(s.message()));
     }
     eo.threads = static_cast<int>(*threads);
     eo.seed = static_cast<uint64_t>(*seed);
     eo.show_progress = !quiet;
     auto floor = parser.GetDouble("variance-floor");
-    if (!floor.ok() || !(*floor > 0)) return usage("--variance-floor: expected a positive number");
+    if (!floor.ok() || !(*floor > 0)) {
+      return parser.UsageError("--variance-floor: expected a positive number");
+    }
     auto prior = parser.GetDouble("variance-prior-samples");
     if (!prior.ok() || !(*prior >= 0) || !std::isfinite(*prior)) {
-      return usage("--variance-prior-samples: expected a number >= 0");
+      return parser.UsageError("--variance-prior-samples: expected a number >= 0");
     }
     eval::NamedMetric named{*metric, parser.Has("name") ? parser.Get("name") : method,
                             static_cast<float>(*floor)};
@@ -309,28 +318,28 @@ int RunEval(const std::vector<std::string>& args) {
 
     auto results = eval::EvaluateModel(*map, *query, **embedder, {named}, eo, options,
                                        sequence ? &map_embeddings : nullptr);
-    if (!results.ok()) return Fail(results.status());
+    if (!results.ok()) return parser.Failure(results.status());
     result = std::move(results->front());
     if (parser.Has("combine-model")) {
       // The second model with the query search its model.json records.
       auto second = model::LoadEmbedder(parser.Get("combine-model"), rt);
-      if (!second.ok()) return Fail(second.status());
+      if (!second.ok()) return parser.Failure(second.status());
       eval::EmbedForayOptions eo2 = eo;
       eo2.search = eval::ServedQuerySearch((*second)->info());
       eval::NamedMetric named2 = named;
       named2.name = parser.Get("combine-model");
       auto other = eval::EvaluateModel(*map, *query, **second, {named2}, eo2, options);
-      if (!other.ok()) return Fail(other.status());
+      if (!other.ok()) return parser.Failure(other.status());
       if (auto s = eval::CombineRankings(other->front(), *combine_weight, options, &*result);
           !s.ok()) {
-        return Fail(s);
+        return parser.Failure(s);
       }
     }
     metric_used = *metric;
     floor_used = named.variance_floor;
     prior_used = *prior;
   }
-  if (!result.ok()) return Fail(result.status());
+  if (!result.ok()) return parser.Failure(result.status());
   if (rerank.candidates > 0) {
     // The services' descriptor for this model, unless told another range.
     rerank.descriptor = baseline::ServiceScanContextOptions(model_geometry.width,
@@ -338,23 +347,25 @@ int RunEval(const std::vector<std::string>& args) {
     if (rerank_range) rerank.descriptor.max_range_m = *rerank_range;
     if (auto s = eval::RerankWithScanContext(*map, *query, rerank, options, &*result, !quiet);
         !s.ok()) {
-      return Fail(s);
+      return parser.Failure(s);
     }
   }
   const std::string out = parser.Get("out");
   if (!sequence && !seqslam) {
-    if (absl::Status s = eval::WriteEvalOutputs(*result, out); !s.ok()) return Fail(s);
+    if (absl::Status s = eval::WriteEvalOutputs(*result, out); !s.ok()) return parser.Failure(s);
     PrintSummary(*result);
     std::printf("wrote %s/{metrics.json,matches.csv,misses.csv,report.md,*.png}\n", out.c_str());
     return 0;
   }
   // Sequence methods: the method's own result beside them, in OUT/single.
-  if (absl::Status s = eval::WriteEvalOutputs(*result, out + "/single"); !s.ok()) return Fail(s);
+  if (absl::Status s = eval::WriteEvalOutputs(*result, out + "/single"); !s.ok()) {
+    return parser.Failure(s);
+  }
   PrintSummary(*result);
   if (seqslam) {
     auto ss = eval::EvaluateSeqSlam(*result, seqslam_options, options);
-    if (!ss.ok()) return Fail(ss.status());
-    if (absl::Status s = eval::WriteEvalOutputs(*ss, out); !s.ok()) return Fail(s);
+    if (!ss.ok()) return parser.Failure(ss.status());
+    if (absl::Status s = eval::WriteEvalOutputs(*ss, out); !s.ok()) return parser.Failure(s);
     PrintSummary(*ss);
   } else {
     std::vector<float> shrunk;  // the variances the method's KL used
@@ -364,14 +375,14 @@ int RunEval(const std::vector<std::string>& args) {
                                                         map_embeddings.dim,
                                                         map_embeddings.samples, prior_used);
           !s.ok()) {
-        return Fail(s);
+        return parser.Failure(s);
       }
     }
     eval::SequenceEvalOptions so;
     so.odometry_from_ground_truth = motion == "truth";
     if (motion == "radar") {
       auto odometry = radar::ForayOdometry(*query, model_geometry, {}, static_cast<int>(*threads));
-      if (!odometry.ok()) return Fail(odometry.status());
+      if (!odometry.ok()) return parser.Failure(odometry.status());
       so.scan_odometry = std::move(*odometry);
     }
     so.accept_confidence = *accept;
@@ -380,9 +391,13 @@ int RunEval(const std::vector<std::string>& args) {
         eval::EmbeddingTeachScorer(map_embeddings, metric_used, floor_used,
                                    shrunk.empty() ? nullptr : &shrunk),
         so, options);
-    if (!seq.ok()) return Fail(seq.status());
-    if (absl::Status s = eval::WriteEvalOutputs(seq->result, out); !s.ok()) return Fail(s);
-    if (absl::Status s = eval::WriteSequenceCsv(*seq, out + "/sequence.csv"); !s.ok()) return Fail(s);
+    if (!seq.ok()) return parser.Failure(seq.status());
+    if (absl::Status s = eval::WriteEvalOutputs(seq->result, out); !s.ok()) {
+      return parser.Failure(s);
+    }
+    if (absl::Status s = eval::WriteSequenceCsv(*seq, out + "/sequence.csv"); !s.ok()) {
+      return parser.Failure(s);
+    }
     PrintSummary(seq->result);
     const eval::SequenceSummary& sm = seq->summary;
     std::printf("  accepted %.1f%% of scans at confidence >= %.2f, precision %.2f%%; "

@@ -15,11 +15,6 @@
 namespace radarplace::cli {
 namespace {
 
-int Fail(const std::string& message, int code = 1) {
-  std::fprintf(stderr, "radarplace fit-projection: %s\n", message.c_str());
-  return code;
-}
-
 int RunFitProjection(const std::vector<std::string>& args) {
   ArgParser parser("radarplace fit-projection",
                    "Fits the PCA projection for compact route families (radarplace-server "
@@ -34,29 +29,31 @@ int RunFitProjection(const std::vector<std::string>& args) {
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   auto dim = parser.GetInt("dim");
   auto threads = parser.GetInt("threads");
-  if (!dim.ok() || *dim < 1) return Fail("--dim: expected a positive integer", 2);
-  if (!threads.ok() || *threads < 1) return Fail("--threads: expected a positive integer", 2);
+  if (!dim.ok() || *dim < 1) return parser.UsageError("--dim: expected a positive integer");
+  if (!threads.ok() || *threads < 1) {
+    return parser.UsageError("--threads: expected a positive integer");
+  }
   const std::string model_dir = parser.Has("model") ? parser.Get("model") : model::DefaultModelDir();
   auto embedder = model::LoadEmbedder(model_dir);
-  if (!embedder.ok()) return Fail(std::string(embedder.status().message()));
+  if (!embedder.ok()) return parser.Failure(embedder.status());
   const model::ModelInfo& info = (*embedder)->info();
   if (*dim > info.dim) {
-    return Fail("--dim: " + std::to_string(*dim) + " exceeds the model's embedding length " +
-                    std::to_string(info.dim), 2);
+    return parser.UsageError("--dim: " + std::to_string(*dim) +
+                             " exceeds the model's embedding length " + std::to_string(info.dim));
   }
 
   std::vector<float> means;
   int64_t rows = 0;
   for (const std::string& dir : parser.GetList("forays")) {
     auto foray = radar::Foray::Open(dir);
-    if (!foray.ok()) return Fail(std::string(foray.status().message()));
+    if (!foray.ok()) return parser.Failure(foray.status());
     eval::EmbedForayOptions eo;
     eo.search = eval::ServedQuerySearch(info);  // queries are projected at every view tried
     eo.threads = static_cast<int>(*threads);
     eo.show_progress = !parser.GetBool("quiet");
     eo.label = std::filesystem::path(dir).filename().string();
     auto embedded = eval::EmbedForay(*foray, **embedder, eo);
-    if (!embedded.ok()) return Fail(std::string(embedded.status().message()));
+    if (!embedded.ok()) return parser.Failure(embedded.status());
     means.insert(means.end(), embedded->mean.begin(), embedded->mean.end());
     rows += embedded->rows * embedded->views;
   }
@@ -64,12 +61,12 @@ int RunFitProjection(const std::vector<std::string>& args) {
   fit.out_dim = static_cast<int>(*dim);
   fit.whiten = parser.GetBool("whiten");
   auto projection = place::FamilyProjection::Fit(info.model_id, info.dim, means.data(), rows, fit);
-  if (!projection.ok()) return Fail(std::string(projection.status().message()));
+  if (!projection.ok()) return parser.Failure(projection.status());
   const std::string out = parser.Has("out")
                               ? parser.Get("out")
                               : (std::filesystem::path(model_dir) / place::FamilyProjection::kFileName)
                                     .string();
-  if (auto s = projection->Save(out); !s.ok()) return Fail(std::string(s.message()));
+  if (auto s = projection->Save(out); !s.ok()) return parser.Failure(s);
   std::printf("projection: %d → %d dims%s, fit on %lld embeddings, %.1f%% of their variance "
               "kept, model %s\nwrote %s\n",
               info.dim, projection->out_dim(), fit.whiten ? " (whitened)" : "",

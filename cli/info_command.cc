@@ -16,10 +16,7 @@ int RunInfo(const std::vector<std::string>& args) {
       .Flag("no-scan", "do not decode the first scan (skips the scan-shape line)");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   absl::StatusOr<radar::Foray> foray = radar::Foray::Open(parser.Get("foray"));
-  if (!foray.ok()) {
-    std::fprintf(stderr, "radarplace info: %s\n", std::string(foray.status().message()).c_str());
-    return 1;
-  }
+  if (!foray.ok()) return parser.Failure(foray.status());
   std::printf("foray:            %s\n", foray->dir().c_str());
   std::printf("format:           %s\n", radar::ForayFormatName(foray->format()));
   std::printf("scans:            %zu\n", foray->size());
@@ -36,10 +33,7 @@ int RunInfo(const std::vector<std::string>& args) {
   }
   if (!parser.GetBool("no-scan")) {
     absl::StatusOr<radar::PolarScan> scan = foray->ReadScan(0);
-    if (!scan.ok()) {
-      std::fprintf(stderr, "radarplace info: %s\n", std::string(scan.status().message()).c_str());
-      return 1;
-    }
+    if (!scan.ok()) return parser.Failure(scan.status());
     int valid = 0;
     for (int a = 0; a < scan->num_azimuths(); ++a) valid += scan->is_valid(a);
     std::printf("scan shape:       %d azimuths x %d bins (%.1f m), %d valid azimuths in scan 0\n",

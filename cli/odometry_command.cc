@@ -26,35 +26,29 @@ int RunOdometry(const std::vector<std::string>& args) {
       .Option("csv", "FILE", "write one line per scan pair to FILE")
       .Option("threads", "N", "worker threads", "2");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
-  auto usage = [](const std::string& m) {
-    std::fprintf(stderr, "radarplace odometry: %s\n", m.c_str());
-    return 2;
-  };
   auto width = parser.GetInt("width");
-  if (!width.ok() || *width < 16 || *width > 2048) return usage("--width: expected 16..2048");
+  if (!width.ok() || *width < 16 || *width > 2048) {
+    return parser.UsageError("--width: expected 16..2048");
+  }
   auto resolution = parser.GetDouble("resolution");
   if (!resolution.ok() || !(*resolution > 0) || *resolution > 100) {
-    return usage("--resolution: expected metres per pixel in (0, 100]");
+    return parser.UsageError("--resolution: expected metres per pixel in (0, 100]");
   }
   auto threads = parser.GetInt("threads");
-  if (!threads.ok() || *threads < 1 || *threads > 256) return usage("--threads: expected 1..256");
-  auto foray = radar::Foray::Open(parser.Get("foray"));
-  if (!foray.ok()) {
-    std::fprintf(stderr, "radarplace odometry: %s\n", std::string(foray.status().message()).c_str());
-    return 1;
+  if (!threads.ok() || *threads < 1 || *threads > 256) {
+    return parser.UsageError("--threads: expected 1..256");
   }
+  auto foray = radar::Foray::Open(parser.Get("foray"));
+  if (!foray.ok()) return parser.Failure(foray.status());
   radar::CartesianGeometry geometry;
   geometry.width = static_cast<int>(*width);
   geometry.metres_per_pixel = *resolution;
   auto motion = radar::ForayOdometry(*foray, geometry, {}, static_cast<int>(*threads));
-  if (!motion.ok()) {
-    std::fprintf(stderr, "radarplace odometry: %s\n", std::string(motion.status().message()).c_str());
-    return 1;
-  }
+  if (!motion.ok()) return parser.Failure(motion.status());
   std::ofstream csv;
   if (!parser.Get("csv").empty()) {
     csv.open(parser.Get("csv"));
-    if (!csv) return usage("--csv: cannot write " + parser.Get("csv"));
+    if (!csv) return parser.Failure("--csv: cannot write " + parser.Get("csv"));
     csv << "scan,timestamp_us,distance_m,forward_m,right_m,yaw_change_rad,response,"
            "truth_distance_m,truth_yaw_change_rad\n";
   }

@@ -2,6 +2,7 @@
 // scan side by side, so a person can check what the readers and the conversion see.
 #include <cstdio>
 
+#include "absl/strings/str_cat.h"
 #include "cli/command.h"
 #include "lib/common/arg_parser.h"
 #include "lib/radar/foray.h"
@@ -9,11 +10,6 @@
 
 namespace radarplace::cli {
 namespace {
-
-int Fail(const std::string& message) {
-  std::fprintf(stderr, "radarplace render: %s\n", message.c_str());
-  return 1;
-}
 
 int RunRender(const std::vector<std::string>& args) {
   ArgParser parser("radarplace render",
@@ -29,29 +25,24 @@ int RunRender(const std::vector<std::string>& args) {
   absl::StatusOr<int64_t> width = parser.GetInt("width");
   absl::StatusOr<double> resolution = parser.GetDouble("resolution");
   for (const absl::Status& s : {index.status(), width.status(), resolution.status()}) {
-    if (!s.ok()) {
-      std::fprintf(stderr, "radarplace render: %s\n", std::string(s.message()).c_str());
-      return 2;
-    }
+    if (!s.ok()) return parser.UsageError(s.message());
   }
   if (*width < 2 || *width > 4096 || !(*resolution > 0)) {
-    std::fprintf(stderr, "radarplace render: --width must be 2..4096 and --resolution > 0\n");
-    return 2;
+    return parser.UsageError("--width must be 2..4096 and --resolution > 0");
   }
   absl::StatusOr<radar::Foray> foray = radar::Foray::Open(parser.Get("foray"));
-  if (!foray.ok()) return Fail(std::string(foray.status().message()));
+  if (!foray.ok()) return parser.Failure(foray.status());
   if (*index < 0 || static_cast<size_t>(*index) >= foray->size()) {
-    std::fprintf(stderr, "radarplace render: --scan %lld is out of range: the foray has %zu scans\n",
-                 static_cast<long long>(*index), foray->size());
-    return 2;
+    return parser.UsageError(absl::StrCat("--scan ", *index, " is out of range: the foray has ",
+                                          foray->size(), " scans"));
   }
   absl::StatusOr<radar::PolarScan> scan = foray->ReadScan(static_cast<size_t>(*index));
-  if (!scan.ok()) return Fail(std::string(scan.status().message()));
+  if (!scan.ok()) return parser.Failure(scan.status());
   radar::CartesianGeometry geometry;
   geometry.width = static_cast<int>(*width);
   geometry.metres_per_pixel = *resolution;
   if (absl::Status s = radar::WriteScanPreview(*scan, geometry, parser.Get("out")); !s.ok()) {
-    return Fail(std::string(s.message()));
+    return parser.Failure(s);
   }
   std::printf("wrote %s: scan %lld (t = %lld us), polar %d x %d | Cartesian %d px at %.3f m/px\n",
               parser.Get("out").c_str(), static_cast<long long>(*index),

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "absl/strings/str_cat.h"
 #include "cli/command.h"
 #include "lib/common/arg_parser.h"
 #include "lib/sim/city_settings.h"
@@ -41,14 +42,10 @@ int RunSimulate(const std::vector<std::string>& args) {
   auto seed = parser.GetInt("seed");
   auto threads = parser.GetInt("threads");
   for (const absl::Status& s : {preset.status(), seed.status(), threads.status()}) {
-    if (!s.ok()) {
-      std::fprintf(stderr, "radarplace simulate: %s\n", std::string(s.message()).c_str());
-      return 2;
-    }
+    if (!s.ok()) return parser.UsageError(s.message());
   }
   if (*seed < 0 || *threads < 0) {
-    std::fprintf(stderr, "radarplace simulate: --seed and --threads must be non-negative\n");
-    return 2;
+    return parser.UsageError("--seed and --threads must be non-negative");
   }
   // Every scan allocates and frees a few MB; above glibc's default mmap threshold
   // each one is a fresh mapping that page-faults in again. Keeping them on the heap
@@ -62,36 +59,29 @@ int RunSimulate(const std::vector<std::string>& args) {
   if (!parser.Get("train-forays").empty()) {
     auto train = parser.GetInt("train-forays");
     if (!train.ok() || *train < 0 || *train > 99) {
-      std::fprintf(stderr, "radarplace simulate: --train-forays: expected a whole number in [0, 99], "
-                   "got '%s'\n", parser.Get("train-forays").c_str());
-      return 2;
+      return parser.UsageError("--train-forays: expected a whole number in [0, 99], got '" +
+                               parser.Get("train-forays") + "'");
     }
     options.preset.train_forays = static_cast<int>(*train);
   }
   for (const std::string& setting : parser.GetList("radar")) {
     if (absl::Status s = radarplace::sim::ApplyRadarSetting(setting, &options.radar); !s.ok()) {
-      std::fprintf(stderr, "radarplace simulate: --radar: %s\n", std::string(s.message()).c_str());
-      return 2;
+      return parser.UsageError(absl::StrCat("--radar: ", s.message()));
     }
   }
   for (const std::string& setting : parser.GetList("city")) {
     if (absl::Status s = radarplace::sim::ApplyCitySetting(setting, &options.city); !s.ok()) {
-      std::fprintf(stderr, "radarplace simulate: --city: %s\n", std::string(s.message()).c_str());
-      return 2;
+      return parser.UsageError(absl::StrCat("--city: ", s.message()));
     }
   }
   if (absl::Status s = radarplace::sim::CheckCityConfig(options.city); !s.ok()) {
-    std::fprintf(stderr, "radarplace simulate: --city: %s\n", std::string(s.message()).c_str());
-    return 2;
+    return parser.UsageError(absl::StrCat("--city: ", s.message()));
   }
   options.threads = *threads > 0 ? static_cast<int>(*threads)
                                  : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   options.show_progress = !parser.GetBool("quiet");
   auto summary = radarplace::sim::Simulate(options);
-  if (!summary.ok()) {
-    std::fprintf(stderr, "radarplace simulate: %s\n", std::string(summary.status().message()).c_str());
-    return 1;
-  }
+  if (!summary.ok()) return parser.Failure(summary.status());
   int total = 0;
   for (const auto& f : summary->forays) {
     std::fprintf(stdout, "%-9s %-5s %5d scans %7.1f s %7.0f m  reversed %d  other-lane %d  stationary %d\n",

@@ -11,12 +11,6 @@
 namespace radarplace::cli {
 namespace {
 
-int Usage(ArgParser& parser, const std::string& message) {
-  // ArgParser messages already name the program.
-  std::fprintf(stderr, "%s\n\n%s", message.c_str(), parser.Usage().c_str());
-  return 2;
-}
-
 int RunTrain(const std::vector<std::string>& args) {
   ArgParser parser("radarplace train",
                    "Trains the radar embedding network without labels from the temporal order "
@@ -79,7 +73,7 @@ int RunTrain(const std::vector<std::string>& args) {
   if (absl::Status s = ReadRecipeOptions(parser, "radarplace train", /*with_strategy=*/true, &o,
                                          &recipe);
       !s.ok()) {
-    return Usage(parser, std::string(s.message()));
+    return parser.UsageError(std::string(s.message()));
   }
   o.init_from = parser.Get("init-from");
   o.val_maps = parser.GetList("val-map");
@@ -99,7 +93,7 @@ int RunTrain(const std::vector<std::string>& args) {
                      IntOpt{"look-alikes-per-scan", &o.look_alikes.per_scan}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetInt(opt.name);
-    if (!v.ok()) return Usage(parser, std::string(v.status().message()));
+    if (!v.ok()) return parser.UsageError(std::string(v.status().message()));
     *opt.out = static_cast<int>(*v);
   }
   for (RealOpt opt : {RealOpt{"lr", &o.learning_rate}, RealOpt{"temperature", &o.temperature},
@@ -109,34 +103,31 @@ int RunTrain(const std::vector<std::string>& args) {
                       RealOpt{"look-alike-separation", &o.look_alikes.min_separation_m}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetDouble(opt.name);
-    if (!v.ok()) return Usage(parser, std::string(v.status().message()));
+    if (!v.ok()) return parser.UsageError(std::string(v.status().message()));
     *opt.out = *v;
   }
   if (auto v = parser.GetInt("seed"); !v.ok()) {
-    return Usage(parser, std::string(v.status().message()));
+    return parser.UsageError(std::string(v.status().message()));
   } else {
     seed = *v;
   }
   o.seed = static_cast<uint64_t>(seed);
   if (parser.Has("served-lateral")) {
     auto v = parser.GetDouble("served-lateral");
-    if (!v.ok()) return Usage(parser, std::string(v.status().message()));
+    if (!v.ok()) return parser.UsageError(std::string(v.status().message()));
     o.served_lateral_m = *v;
   }
 
   if (absl::Status s = train::ValidateTrainOptions(o); !s.ok()) {
-    std::fprintf(stderr, "radarplace train: %s\n", std::string(s.message()).c_str());
-    return s.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
+    return s.code() == absl::StatusCode::kInvalidArgument ? parser.UsageError(s.message())
+                                                          : parser.Failure(s);
   }
   if (!parser.GetBool("quiet")) {
     std::fprintf(stderr, "radarplace train: %s %s\n", o.strategy.c_str(),
                  DescribeRecipe(recipe, o).c_str());
   }
   auto result = train::Train(o);
-  if (!result.ok()) {
-    std::fprintf(stderr, "radarplace train: %s\n", std::string(result.status().message()).c_str());
-    return 1;
-  }
+  if (!result.ok()) return parser.Failure(result.status());
   std::printf("model:        %s (id %s)\n", result->model_dir.c_str(), result->model_id.c_str());
   std::printf("epochs:       %d (%lld steps)\n", result->epochs_done,
               static_cast<long long>(result->steps_done));

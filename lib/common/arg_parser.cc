@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 
@@ -132,6 +133,21 @@ std::optional<int> ArgParser::ParseOrExitCode(const std::vector<std::string>& ar
     return 0;
   }
   return std::nullopt;
+}
+
+std::string ArgParser::NamedByProgram(absl::string_view message) const {
+  if (absl::StartsWith(message, absl::StrCat(program_, ": "))) return std::string(message);
+  return absl::StrCat(program_, ": ", message);
+}
+
+int ArgParser::UsageError(absl::string_view message) const {
+  std::fprintf(stderr, "%s\n\n%s", NamedByProgram(message).c_str(), Usage().c_str());
+  return 2;
+}
+
+int ArgParser::Failure(absl::string_view message) const {
+  std::fprintf(stderr, "%s\n", NamedByProgram(message).c_str());
+  return 1;
 }
 
 std::string ArgParser::Usage() const {

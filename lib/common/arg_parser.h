@@ -15,6 +15,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 
 namespace radarplace {
 
@@ -46,6 +47,15 @@ class ArgParser {
   bool help_requested() const { return help_requested_; }
   std::string Usage() const;
 
+  // A command's own errors, after parsing. Each writes "<program>: <message>" to stderr,
+  // naming the program once (this parser's own messages already start with it).
+  // UsageError then prints the usage and returns 2: the command line asks for something
+  // that cannot be done as written. Failure returns 1: what was asked could not be done
+  // (a missing file, a failed write, a malformed foray).
+  int UsageError(absl::string_view message) const;
+  int Failure(absl::string_view message) const;
+  int Failure(const absl::Status& status) const { return Failure(status.message()); }
+
   bool Has(const std::string& name) const;  // given on the command line (or has a default)
   bool GetBool(const std::string& name) const;
   std::string Get(const std::string& name) const;
@@ -54,6 +64,9 @@ class ArgParser {
   absl::StatusOr<double> GetDouble(const std::string& name) const;
 
  private:
+  // `message` with "<program>: " in front unless it already starts so.
+  std::string NamedByProgram(absl::string_view message) const;
+
   enum class Kind { kFlag, kOption, kList };
   struct Spec {
     Kind kind;

@@ -74,5 +74,32 @@ TEST(ArgParserTest, ParseOrExitCodeTellsACommandWhetherToGoOn) {
   EXPECT_EQ(MakeParser().ParseOrExitCode({"--train", "a", "--out", "x"}), std::nullopt);
 }
 
+// A command's own errors name the program once, whether or not the message came from
+// this parser (whose messages already start with it), and carry the exit code.
+TEST(ArgParserTest, CommandErrorsNameTheProgramOnceWithTheirExitCode) {
+  ArgParser p = MakeParser();
+  ASSERT_TRUE(p.Parse({"--train", "a", "--out", "x", "--steps", "many"}).ok());
+  const absl::StatusOr<int64_t> steps = p.GetInt("steps");
+  ASSERT_FALSE(steps.ok());
+
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(p.UsageError(steps.status().message()), 2);
+  const std::string usage_error = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(usage_error.rfind("radarplace train: --steps expects an integer, got 'many'\n\n", 0), 0u)
+      << usage_error;
+  EXPECT_NE(usage_error.find("usage: radarplace train"), std::string::npos) << usage_error;
+
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(p.Failure(absl::NotFoundError("/data/map: no radar.timestamps")), 1);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(),
+            "radarplace train: /data/map: no radar.timestamps\n");
+
+  // A message that mentions the program later still gets the prefix.
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(p.Failure("cannot run radarplace train: twice"), 1);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(),
+            "radarplace train: cannot run radarplace train: twice\n");
+}
+
 }  // namespace
 }  // namespace radarplace
