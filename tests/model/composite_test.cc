@@ -15,6 +15,7 @@
 #include "lib/place/distances.h"
 #include "lib/radar/cartesian.h"
 #include "tests/common/scratch_dir.h"
+#include "tests/model/random_images.h"
 
 namespace radarplace::model {
 namespace {
@@ -44,12 +45,6 @@ std::string MemberFolder(const std::string& name, int width, double mpp, int see
   manifest.info.query_headings = query_headings;
   EXPECT_TRUE(SaveModelFolder(dir, *net, manifest).ok());
   return dir;
-}
-
-std::vector<float> RandomImages(int n, int w, int seed) {
-  torch::manual_seed(seed);
-  auto t = torch::rand({n, w, w});
-  return std::vector<float>(t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
 }
 
 TEST(CompositeLayoutTest, CentresEveryMemberOnTheFinestPixels) {

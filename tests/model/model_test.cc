@@ -12,6 +12,7 @@
 #include "lib/model/model_manifest.h"
 #include "lib/model/networks.h"
 #include "tests/common/scratch_dir.h"
+#include "tests/model/random_images.h"
 
 namespace radarplace::model {
 namespace {
@@ -24,12 +25,6 @@ NetworkConfig Tiny(const std::string& backbone, int width = 32, int dim = 16) {
   c.width = width;
   c.dim = dim;
   return c;
-}
-
-std::vector<float> RandomImages(int n, int w, int seed) {
-  torch::manual_seed(seed);
-  auto t = torch::rand({n, w, w});
-  return std::vector<float>(t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
 }
 
 TEST(NetworksTest, Vgg19TrunkMatchesTorchvisionCountsAndShapes) {
