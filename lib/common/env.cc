@@ -117,6 +117,11 @@ class PosixEnv final : public Env {
     std::error_code ec;
     return std::filesystem::is_directory(path, ec);
   }
+
+  bool IsFile(const std::string& path) override {
+    std::error_code ec;
+    return std::filesystem::is_regular_file(path, ec);
+  }
 };
 
 std::atomic<Env*> default_override{nullptr};

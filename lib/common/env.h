@@ -49,6 +49,8 @@ class Env {
   // The entries of a folder (not "." or ".."), in no particular order.
   virtual absl::StatusOr<std::vector<DirEntry>> ListDir(const std::string& path) = 0;
   virtual bool IsDirectory(const std::string& path) = 0;
+  // Whether `path` is a regular file (following links); false when it cannot be told.
+  virtual bool IsFile(const std::string& path) = 0;
 
   // Writes "<path>.tmp.<pid>.<n>" with sync, renames it over `path`, syncs the parent folder:
   // readers see the old content or the new, never a torn file. A failure before the

@@ -46,6 +46,7 @@ class FaultInjectingEnv final : public Env {
     return base_->ListDir(path);
   }
   bool IsDirectory(const std::string& path) override { return base_->IsDirectory(path); }
+  bool IsFile(const std::string& path) override { return base_->IsFile(path); }
 
  private:
   // Counts an operation; returns the fault to inject now, if any.

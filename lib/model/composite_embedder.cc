@@ -272,7 +272,9 @@ absl::StatusOr<std::unique_ptr<Embedder>> LoadCompositeEmbedder(const std::strin
 absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>& member_dirs,
                                                   const std::string& out_dir,
                                                   const ComposeOptions& options) {
-  // Everything that can be checked is checked before anything is written.
+  // Everything that can be checked is checked before anything is written. Every file
+  // system call goes through the Env seam (lib/common/env.h).
+  Env* env = Env::Default();
   std::vector<ModelManifest> manifests;
   std::vector<ModelInfo> infos;
   std::string members_named;  // "1 = DIR, 2 = DIR" for layout errors, which name indices
@@ -285,9 +287,9 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
           absl::StrCat(d, ": a composite's member must be a single network, got a composite"));
     }
     for (const std::string& file : {m->weights_file, m->torchscript_file}) {
-      std::error_code ec;
-      if (!file.empty() && !fs::is_regular_file(fs::path(d) / file, ec)) {
-        return absl::NotFoundError(absl::StrCat((fs::path(d) / file).string(), ": missing"));
+      const std::string path = (fs::path(d) / file).string();
+      if (!file.empty() && !env->IsFile(path)) {
+        return absl::NotFoundError(absl::StrCat(path, ": missing"));
       }
     }
     absl::StrAppend(&members_named, k ? ", " : "", k + 1, " = ", d);
@@ -308,21 +310,20 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
   if (options.query_lateral_m) out.info.query_lateral_m = *options.query_lateral_m;
   if (auto s = ValidateQuerySearch(out.info); !s.ok()) return s;
 
-  std::error_code ec;
-  if (fs::exists(out_dir, ec)) {
-    const bool empty = fs::is_empty(out_dir, ec);
-    if (ec) return absl::InternalError(absl::StrCat(out_dir, ": ", ec.message()));
-    if (!empty) {
+  if (env->IsDirectory(out_dir)) {
+    auto entries = env->ListDir(out_dir);
+    if (!entries.ok()) return entries.status();
+    if (!entries->empty()) {
       return absl::AlreadyExistsError(absl::StrCat(
           out_dir, ": exists and is not empty; a composite is written to a new folder"));
     }
-  } else if (ec) {
-    return absl::InternalError(absl::StrCat(out_dir, ": ", ec.message()));
+  } else if (env->IsFile(out_dir)) {
+    return absl::AlreadyExistsError(
+        absl::StrCat(out_dir, ": is a file; a composite is written to a new folder"));
   }
   // Built beside its destination and renamed into place once it loads and embeds, so a
-  // failure at any step leaves no folder that looks like a model. Every write goes
-  // through the Env seam (lib/common/env.h), each file synced before the rename.
-  Env* env = Env::Default();
+  // failure at any step leaves no folder that looks like a model. Each file is synced
+  // before the rename.
   const std::string staging = out_dir + ".partial";
   if (auto s = env->RemoveAll(staging); !s.ok()) return s;
   auto fail = [env, &staging](absl::Status s) {
@@ -342,7 +343,7 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
     }
     for (const std::string& file : files) {
       const std::string source = (fs::path(member_dirs[k]) / file).string();
-      if (!fs::exists(source, ec)) continue;  // the optional training record
+      if (!env->IsFile(source)) continue;  // the optional training record
       std::string bytes;
       if (auto s = env->ReadFile(source, &bytes); !s.ok()) return fail(s);
       if (auto s = env->WriteFile(target + "/" + file, bytes, /*sync=*/true); !s.ok()) {

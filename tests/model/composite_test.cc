@@ -403,6 +403,15 @@ TEST_F(CompositeEmbedderTest, ComposeCommandWritesAFolderEveryToolLoads) {
   EXPECT_EQ(code, 1);
   EXPECT_NE(again.find("exists and is not empty"), std::string::npos) << again;
   EXPECT_TRUE(LoadEmbedder(out, {.threads = 1}).ok());
+  // So is a destination that is a file, even an empty one, which stays as it was.
+  const std::string file = out + "-file";
+  { std::ofstream touch(file); }
+  const std::string onto_file =
+      RunCompose("--members " + fine_ + " " + wide_ + " --out " + file, &code);
+  EXPECT_EQ(code, 1);
+  EXPECT_NE(onto_file.find(file + ": is a file"), std::string::npos) << onto_file;
+  EXPECT_TRUE(std::filesystem::is_regular_file(file));
+  EXPECT_FALSE(std::filesystem::exists(file + ".partial"));
 }
 
 TEST(CompositeManifestTest, MembersMustBeSubFolderNames) {
