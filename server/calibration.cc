@@ -40,7 +40,9 @@ absl::StatusOr<Calibration> CalibrateFromRun(const std::vector<place::Place>& pl
     for (const place::Candidate& c : *found) {
       if (c.place_id == i) continue;
       if (std::llabs(c.timestamp_us - p.timestamp_us) <= options.exclusion_us) continue;
-      others.push_back(ViewCandidate{.candidate = c});
+      ViewCandidate other;
+      other.candidate = c;
+      others.push_back(other);
       // Only the shortlist is re-ranked; beyond it the first is the nearest.
       if (options.scan_context.candidates <= 0 || p.scan_context.empty() ||
           others.size() >= static_cast<size_t>(options.scan_context.candidates)) {
