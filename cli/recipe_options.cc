@@ -23,6 +23,10 @@ void AddRecipeOptions(ArgParser& parser, bool with_strategy) {
               "temporal positives only; default: the recipe's, which turns them off for forays "
               "without ground truth)")
       .Option("cross-drive-share", "P", "share of positives drawn from other drives (default 0.5)")
+      .Option("weight-average", "DECAY",
+              "validate and keep a moving average of the weights, updated every step with "
+              "this decay in (0, 1), e.g. 0.998 for about the last 500 steps (0: off, the "
+              "weights of one step; default 0)")
       .Flag("augment", "condition augmentation of every training image: gain within +-3 dB, "
                        "contrast within +-25 %, up to 6 occluders of 2-10 m (what differs "
                        "between two drives past one place; on in the shipped recipe)")
@@ -72,7 +76,8 @@ absl::Status ReadRecipeOptions(const ArgParser& parser, const std::string& progr
   struct RealOpt { const char* name; double* out; };
   for (RealOpt opt : {RealOpt{"offset", &o->offset_m}, RealOpt{"query-lateral", &o->query_lateral_m},
                       RealOpt{"cross-drive-radius", &o->cross_drive_radius_m},
-                      RealOpt{"cross-drive-share", &o->cross_drive_share}}) {
+                      RealOpt{"cross-drive-share", &o->cross_drive_share},
+                      RealOpt{"weight-average", &o->weight_average_decay}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetDouble(opt.name);
     if (!v.ok()) return v.status();
@@ -89,7 +94,8 @@ std::string DescribeRecipe(train::TrainingRecipe recipe, const train::TrainOptio
       ", offset ", o.offset_m, " m, cross-drive radius ", o.cross_drive_radius_m, " m",
       o.cross_drive_optional && o.cross_drive_radius_m > 0 ? " (where the forays have poses)" : "",
       o.augment.enabled() ? ", condition augmentation" : "",
-      o.one_foray_per_batch ? ", one-foray batches" : "");
+      o.one_foray_per_batch ? ", one-foray batches" : "",
+      o.weight_average_decay > 0 ? absl::StrCat(", weight average ", o.weight_average_decay) : "");
 }
 
 }  // namespace radarplace::cli

@@ -18,7 +18,8 @@ absl::Status Checkpoint::Save(model::EmbeddingNetImpl& net, torch::optim::Adam& 
                               const json& config, int epochs_done,
                               const std::vector<double>& epoch_losses,
                               const std::vector<StepRow>& rows,
-                              const std::optional<ValidationScore>& initial) {
+                              const std::optional<ValidationScore>& initial,
+                              const WeightAverage* average) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec) return absl::InternalError(absl::StrCat(dir_, ": ", ec.message()));
@@ -26,6 +27,9 @@ absl::Status Checkpoint::Save(model::EmbeddingNetImpl& net, torch::optim::Adam& 
   if (fs::exists(best_)) {
     fs::copy_file(best_, dir_ + "/best_weights.pt", fs::copy_options::overwrite_existing, ec);
     if (ec) return absl::InternalError(absl::StrCat(dir_, "/best_weights.pt: ", ec.message()));
+  }
+  if (average != nullptr) {
+    if (auto s = average->Save(dir_ + "/weight_average.pt"); !s.ok()) return s;
   }
   try {
     torch::save(optimizer, dir_ + "/optimizer.pt");
@@ -44,7 +48,8 @@ absl::Status Checkpoint::Save(model::EmbeddingNetImpl& net, torch::optim::Adam& 
 absl::Status Checkpoint::Load(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer,
                               const json& config, int* epochs_done,
                               std::vector<double>* epoch_losses, std::vector<StepRow>* rows,
-                              std::optional<ValidationScore>* initial) {
+                              std::optional<ValidationScore>* initial,
+                              WeightAverage* average) {
   const std::string path = dir_ + "/state.json";
   std::ifstream in(path);
   json j;
@@ -65,6 +70,9 @@ absl::Status Checkpoint::Load(model::EmbeddingNetImpl& net, torch::optim::Adam& 
     return absl::InvalidArgumentError(absl::StrCat(path, ": unreadable checkpoint state: ", e.what()));
   }
   if (auto s = model::LoadWeights(net, dir_ + "/weights.pt"); !s.ok()) return s;
+  if (average != nullptr) {
+    if (auto s = average->Load(dir_ + "/weight_average.pt"); !s.ok()) return s;
+  }
   std::error_code ec;
   if (fs::exists(dir_ + "/best_weights.pt")) {
     fs::copy_file(dir_ + "/best_weights.pt", best_, fs::copy_options::overwrite_existing, ec);

@@ -14,6 +14,7 @@
 #include "lib/model/networks.h"
 #include "lib/train/training_log.h"
 #include "lib/train/validation.h"
+#include "lib/train/weight_average.h"
 
 namespace radarplace::train {
 
@@ -27,17 +28,20 @@ class Checkpoint {
 
   // state.json is written last, so a checkpoint without it is incomplete. `initial` is
   // the initial weights' validation score of a validated run, kept so that a resumed
-  // run still records and draws it.
+  // run still records and draws it. `average` (optional) is the run's weight average,
+  // which Load then needs too (the config records whether a run averages).
   absl::Status Save(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer,
                     const nlohmann::json& config, int epochs_done,
                     const std::vector<double>& epoch_losses, const std::vector<StepRow>& rows,
-                    const std::optional<ValidationScore>& initial);
+                    const std::optional<ValidationScore>& initial,
+                    const WeightAverage* average = nullptr);
   // FAILED_PRECONDITION when the checkpoint was made with another config. `initial` is
   // left empty for a checkpoint that has none (an unvalidated run, or an older format).
   absl::Status Load(model::EmbeddingNetImpl& net, torch::optim::Adam& optimizer,
                     const nlohmann::json& config, int* epochs_done,
                     std::vector<double>* epoch_losses, std::vector<StepRow>* rows,
-                    std::optional<ValidationScore>* initial);
+                    std::optional<ValidationScore>* initial,
+                    WeightAverage* average = nullptr);
 
  private:
   std::string dir_;

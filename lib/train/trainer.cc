@@ -31,6 +31,7 @@
 #include "lib/train/training_log.h"
 #include "lib/train/training_setup.h"
 #include "lib/train/validation.h"
+#include "lib/train/weight_average.h"
 
 namespace radarplace::train {
 namespace {
@@ -101,6 +102,8 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   net->to(device);
   net->train();
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate));
+  std::optional<WeightAverage> average;
+  if (o.weight_average_decay > 0) average.emplace(*net, o.weight_average_decay);
 
   const json config = TrainingConfigJson(o, setup);
   Checkpoint checkpoint(o.out_dir);
@@ -113,7 +116,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   std::optional<ValidationScore> initial_score;
   if (o.resume && checkpoint.exists()) {
     if (auto s = checkpoint.Load(*net, optimizer, config, &epochs_done, &epoch_losses, &rows,
-                                 &initial_score);
+                                 &initial_score, average ? &*average : nullptr);
         !s.ok()) {
       return s;
     }
@@ -153,15 +156,19 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     return score;
   };
   // Scores into `row`; keeps the weights in best_weights.pt when they beat every earlier
-  // validation of this run.
+  // validation of this run. With weight averaging both are the average's.
   auto validate = [&](StepRow* row) -> absl::Status {
     const StepRow* previous_best = BestRow(rows);
     const double to_beat = previous_best ? previous_best->validation.recall1_all : -1;
+    if (average) average->Swap(*net);
     auto score = score_now();
-    if (!score.ok()) return score.status();
-    if (score->recall1_all > to_beat) {
-      if (auto s = model::SaveWeights(*net, best_weights); !s.ok()) return s;
+    absl::Status kept = absl::OkStatus();
+    if (score.ok() && score->recall1_all > to_beat) {
+      kept = model::SaveWeights(*net, best_weights);
     }
+    if (average) average->Swap(*net);
+    if (!score.ok()) return score.status();
+    if (!kept.ok()) return kept;
     row->validated = true;
     row->validation = *score;
     ++result.validations;
@@ -210,6 +217,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
       optimizer.zero_grad();
       loss.backward();
       optimizer.step();
+      if (average) average->Update(*net);
       const double value = loss.item<double>();
       const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       train_seconds += dt;
@@ -247,7 +255,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
         epoch_count = 0;
         epochs_done = epoch + 1;
         if (auto s = checkpoint.Save(*net, optimizer, config, epochs_done, epoch_losses, rows,
-                                    initial_score);
+                                    initial_score, average ? &*average : nullptr);
             !s.ok()) {
           return s;
         }
@@ -274,6 +282,8 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     result.best_recall1_all = best->validation.recall1_all;
     result.best_recall1_rpt = best->validation.recall1_rpt;
     result.best_recall1_rev = best->validation.recall1_rev;
+  } else if (average) {
+    average->Swap(*net);  // an unvalidated run keeps its last average
   }
   model::ModelManifest manifest = served;
   if (o.served_lateral_m) manifest.info.query_lateral_m = *o.served_lateral_m;

@@ -47,6 +47,12 @@ struct TrainOptions {
   int steps_per_epoch = 0;         // 0 = ceil(scans in all forays / batch)
   int batch = 12;                  // instances per batch (2·batch images through the net)
   double learning_rate = 3e-4;     // Adam
+  // Weight averaging (an addition to the paper; weight_average.h): 0 = off; else the
+  // decay in (0, 1) of a moving average of the weights, updated after every step. The
+  // average is what validation scores and what the model folder keeps (the best
+  // validated average; the last one without validation). 0.998 averages about the last
+  // 500 steps.
+  double weight_average_decay = 0;
   double temperature = 0.1;        // τ of the instance loss
   double d_min_s = 2.0;            // vT/vTR positive window (0, d_min], vTR2 partner [d_min, d_max]
   double d_max_s = 6.0;

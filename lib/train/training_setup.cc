@@ -85,6 +85,10 @@ absl::StatusOr<TrainingSetup> PrepareTrainingSetup(const TrainOptions& o) {
   if (!(o.learning_rate > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("lr: expected > 0, got ", o.learning_rate));
   }
+  if (!(o.weight_average_decay >= 0 && o.weight_average_decay < 1)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "weight-average: expected a decay in [0, 1) (0: off), got ", o.weight_average_decay));
+  }
   if (!(o.temperature > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("temperature: expected > 0, got ", o.temperature));
   }
@@ -183,6 +187,7 @@ nlohmann::json TrainingConfigJson(const TrainOptions& o, const TrainingSetup& s)
                         {"per_scan", o.look_alikes.per_scan},
                         {"per_instance", BatchSampler::kLookAlikesPerInstance}};
   }
+  if (o.weight_average_decay > 0) j["weight_average_decay"] = o.weight_average_decay;
   if (o.augment.enabled()) {
     j["augment"] = {{"gain_db", o.augment.gain_db},
                     {"contrast", o.augment.contrast},

@@ -136,6 +136,49 @@ TEST(TrainerTest, SeededRunsAreReproducibleAndResumeMatchesOneRun) {
   EXPECT_NE(different->model_id, straight->model_id);
 }
 
+// Averaging changes which weights are kept but not how training goes (the same losses),
+// is recorded in model.json, and resumes exactly: the average is checkpointed.
+TEST(TrainerTest, WeightAverageIsKeptRecordedAndResumedExactly) {
+  const std::string plain_out = Fresh("wa_plain");
+  auto plain = Train(Tiny(plain_out));
+  auto averaged_options = Tiny(Fresh("wa_straight"));
+  averaged_options.weight_average_decay = 0.5;
+  auto averaged = Train(averaged_options);
+  ASSERT_TRUE(plain.ok() && averaged.ok()) << averaged.status();
+  EXPECT_EQ(averaged->epoch_losses, plain->epoch_losses);
+  EXPECT_NE(averaged->model_id, plain->model_id);
+  std::ifstream manifest(averaged_options.out_dir + "/model.json");
+  std::stringstream text;
+  text << manifest.rdbuf();
+  EXPECT_THAT(text.str(), testing::ContainsRegex("\"weight_average_decay\": ?0\\.5"));
+  EXPECT_TRUE(fs::exists(averaged_options.out_dir + "/checkpoint/weight_average.pt"));
+
+  const std::string out = Fresh("wa_resumed");
+  auto first = Tiny(out);
+  first.weight_average_decay = 0.5;
+  first.epochs = 1;
+  ASSERT_TRUE(Train(first).ok());
+  auto second = first;
+  second.epochs = 2;
+  second.resume = true;
+  auto resumed = Train(second);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  EXPECT_EQ(resumed->model_id, averaged->model_id);
+
+  // A checkpoint made without averaging does not resume into a run that averages.
+  auto switched = Tiny(plain_out);
+  switched.weight_average_decay = 0.5;
+  switched.resume = true;
+  EXPECT_EQ(Train(switched).status().code(), absl::StatusCode::kFailedPrecondition);
+
+  for (double decay : {-0.1, 1.0}) {
+    auto bad = Tiny(Fresh("wa_bad"));
+    bad.weight_average_decay = decay;
+    EXPECT_THAT(std::string(ValidateTrainOptions(bad).message()),
+                testing::HasSubstr("weight-average: expected a decay in [0, 1)"));
+  }
+}
+
 // By default the cache holds every training scan, so each is decoded once; with 0 every
 // read decodes. Either way the model is the same.
 TEST(TrainerTest, ScanCacheHoldsEveryScanByDefaultAndCanBeTurnedOff) {
