@@ -155,7 +155,8 @@ int RunAblation(const std::vector<std::string>& args) {
   };
   for (const std::string& s : strategies) {  // fail fast, before hours of training
     if (absl::Status st = train::ValidateTrainOptions(options_for(s)); !st.ok()) {
-      return parser.Failure(st);
+      return st.code() == absl::StatusCode::kInvalidArgument ? parser.UsageError(st.message())
+                                                             : parser.Failure(st);
     }
   }
 

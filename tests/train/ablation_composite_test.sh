@@ -31,6 +31,7 @@ refused "1 is given twice" --resolutions 1 2 1
 refused "expected metres per pixel > 0, got -2" --resolutions 1 -2
 refused "expected metres per pixel, got 'wide'" --resolutions 1 wide
 refused "served-lateral: expected 0 or 1..63 pixels" --served-lateral 0.2
+refused "weight-average: expected a decay in" --weight-average 1
 
 out="$work/two-scale"
 ablation --out "$out" --strategies vT --resolutions 1 2 --query-lateral 0 --served-lateral 3 \
