@@ -67,10 +67,16 @@ std::vector<QueryOutcome> ClassifyRecallAtOne(const MatrixInput& input, Category
 
 MissBreakdown BreakDownMisses(const MatrixInput& input, Category category,
                               const EvalOptions& options) {
+  return BreakDownMisses(ClassifyRecallAtOne(input, category, options), category,
+                         options.recall_at_n_boundary_m);
+}
+
+MissBreakdown BreakDownMisses(const std::vector<QueryOutcome>& outcomes, Category category,
+                              double boundary_m) {
   MissBreakdown out;
   out.category = category;
-  out.boundary_m = options.recall_at_n_boundary_m;
-  for (const QueryOutcome& o : ClassifyRecallAtOne(input, category, options)) {
+  out.boundary_m = boundary_m;
+  for (const QueryOutcome& o : outcomes) {
     if (o.outcome == RecallAtOneOutcome::kNotCounted) continue;
     ++out.queries;
     if (!IsMiss(o.outcome)) continue;

@@ -60,8 +60,11 @@ struct MissBreakdown {
   int64_t at_truth_edge = 0;
 };
 
-// The counts of ClassifyRecallAtOne's outcomes.
+// The counts of ClassifyRecallAtOne's outcomes: from the matrix, or from outcomes it
+// already gave for `category` at `boundary_m`.
 MissBreakdown BreakDownMisses(const MatrixInput& input, Category category,
                               const EvalOptions& options);
+MissBreakdown BreakDownMisses(const std::vector<QueryOutcome>& outcomes, Category category,
+                              double boundary_m);
 
 }  // namespace radarplace::eval

@@ -41,9 +41,24 @@ double RecallN(const Evaluation& e, Category c, int n) {
   return r->recall[std::min<size_t>(n, r->recall.size()) - 1];
 }
 
-}  // namespace
+// Each category's Recall@1 outcomes, in kAllCategories order. One evaluation's outputs
+// (metrics.json, misses.csv, the miss maps, report.md) share one classification.
+using CategoryOutcomes = std::vector<std::vector<QueryOutcome>>;
 
-absl::Status WriteMetricsJson(const MethodResult& r, const std::string& path) {
+CategoryOutcomes ClassifyEveryCategory(const MethodResult& r) {
+  CategoryOutcomes out;
+  for (Category c : kAllCategories) {
+    out.push_back(ClassifyRecallAtOne(r.input(), c, r.evaluation.options));
+  }
+  return out;
+}
+
+const std::vector<QueryOutcome>& OutcomesOf(const CategoryOutcomes& outcomes, Category c) {
+  return outcomes[static_cast<size_t>(c)];
+}
+
+absl::Status MetricsJson(const MethodResult& r, const CategoryOutcomes& outcomes,
+                         const std::string& path) {
   const Evaluation& e = r.evaluation;
   nlohmann::json j;
   j["name"] = r.name;
@@ -63,7 +78,8 @@ absl::Status WriteMetricsJson(const MethodResult& r, const std::string& path) {
       j["recall_at_n"][cat] = rn->recall;
       j["recall_at_n_queries"][cat] = rn->num_queries;
     }
-    const MissBreakdown m = BreakDownMisses(r.input(), c, e.options);
+    const MissBreakdown m =
+        BreakDownMisses(OutcomesOf(outcomes, c), c, e.options.recall_at_n_boundary_m);
     j["recall_at_1_misses"][cat] = {{"misses", m.misses},
                                     {"answered_by_other_category", m.answered_by_other_category},
                                     {"answer_near", m.answer_near},
@@ -85,31 +101,13 @@ absl::Status WriteMetricsJson(const MethodResult& r, const std::string& path) {
   return WriteText(path, j.dump(2) + "\n");
 }
 
-absl::Status WriteMatchesCsv(const MethodResult& r, const std::string& path, int top_n) {
-  std::ostringstream out;
-  out << "query_timestamp,rank,map_timestamp,distance\n";
-  const MatrixInput in = r.input();
-  const auto top = TopMatches(in, top_n);
-  const int64_t nm = in.num_map();
-  for (size_t i = 0; i < top.size(); ++i) {
-    for (size_t k = 0; k < top[i].size(); ++k) {
-      const int64_t j = top[i][k];
-      char d[32];
-      std::snprintf(d, sizeof d, "%.9g", r.distances[i * nm + j]);
-      out << r.query_timestamps[i] << ',' << (k + 1) << ',' << r.map_timestamps[j] << ',' << d
-          << '\n';
-    }
-  }
-  return WriteText(path, out.str());
-}
-
-absl::Status WriteMissesCsv(const MethodResult& r, const std::string& path) {
+absl::Status MissesCsv(const MethodResult& r, const CategoryOutcomes& category_outcomes,
+                       const std::string& path) {
   std::ostringstream out;
   out << "category,query_timestamp,outcome,answer_map_timestamp,answer_error_m,"
          "nearest_true_m\n";
-  const MatrixInput in = r.input();
   for (Category c : kAllCategories) {
-    const std::vector<QueryOutcome> outcomes = ClassifyRecallAtOne(in, c, r.evaluation.options);
+    const std::vector<QueryOutcome>& outcomes = OutcomesOf(category_outcomes, c);
     for (size_t i = 0; i < outcomes.size(); ++i) {
       const QueryOutcome& o = outcomes[i];
       if (o.outcome == RecallAtOneOutcome::kNotCounted) continue;
@@ -124,7 +122,8 @@ absl::Status WriteMissesCsv(const MethodResult& r, const std::string& path) {
   return WriteText(path, out.str());
 }
 
-absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir) {
+absl::Status MethodFigures(const MethodResult& r, const CategoryOutcomes& outcomes,
+                           const std::string& dir) {
   const Evaluation& e = r.evaluation;
   const MatrixInput in = r.input();
   const double b = e.options.recall_at_n_boundary_m;
@@ -166,7 +165,7 @@ absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir) {
   }
   for (Category c : kAllCategories) {
     const std::string cat = CategoryName(c);
-    if (auto s = WriteMissMapFigure(in, ClassifyRecallAtOne(in, c, e.options),
+    if (auto s = WriteMissMapFigure(in, OutcomesOf(outcomes, c),
                                     absl::StrCat(r.name, " Recall@1 (", NumberKey(b), " m), ", cat,
                                                  " queries"),
                                     dir + "/misses_" + cat + ".png");
@@ -177,35 +176,8 @@ absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir) {
   return absl::OkStatus();
 }
 
-std::string MetricsTable(const std::vector<const MethodResult*>& results, double boundary_m) {
-  if (results.empty()) return "";
-  const EvalOptions& o = results[0]->evaluation.options;
-  std::ostringstream t;
-  t << "| method | R@1 | R@5 | R@10 | R@25 |";
-  for (double p : o.precisions) t << " R@P" << PercentKey(p) << " |";
-  t << " F0.5 | F1 | F2 | AUC | rpt R@1 | rev R@1 | rpt AUC | rev AUC |\n|---|";
-  for (size_t k = 0; k < 4 + o.precisions.size() + 8; ++k) t << "---:|";
-  t << "\n";
-  for (const MethodResult* r : results) {
-    const Evaluation& e = r->evaluation;
-    const PrSummary* all = e.Pr(Category::kAll, boundary_m);
-    const PrSummary* rpt = e.Pr(Category::kRpt, boundary_m);
-    const PrSummary* rev = e.Pr(Category::kRev, boundary_m);
-    t << "| " << r->name << " | " << Percent2(RecallN(e, Category::kAll, 1)) << " | "
-      << Percent2(RecallN(e, Category::kAll, 5)) << " | " << Percent2(RecallN(e, Category::kAll, 10))
-      << " | " << Percent2(RecallN(e, Category::kAll, 25)) << " |";
-    for (size_t k = 0; k < o.precisions.size(); ++k) {
-      t << " " << (all ? Percent2(all->recall_at_p[k]) : "-") << " |";
-    }
-    t << " " << (all ? Fixed3(all->f0_5) : "-") << " | " << (all ? Fixed3(all->f1) : "-") << " | "
-      << (all ? Fixed3(all->f2) : "-") << " | " << (all ? Fixed3(all->auc) : "-") << " | "
-      << Percent2(RecallN(e, Category::kRpt, 1)) << " | " << Percent2(RecallN(e, Category::kRev, 1))
-      << " | " << (rpt ? Fixed3(rpt->auc) : "-") << " | " << (rev ? Fixed3(rev->auc) : "-") << " |\n";
-  }
-  return t.str();
-}
-
-absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
+absl::Status MethodReport(const MethodResult& r, const CategoryOutcomes& outcomes,
+                          const std::string& path) {
   const Evaluation& e = r.evaluation;
   std::ostringstream md;
   md << "# Evaluation: " << r.name << " (" << r.method << ")\n\n"
@@ -260,7 +232,7 @@ absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
      << " m | farther | nearest truth over " << NumberKey(rb / 2) << " m |\n"
      << "|---|---:|---:|---:|---:|---:|---:|\n";
   for (Category c : kAllCategories) {
-    const MissBreakdown m = BreakDownMisses(r.input(), c, e.options);
+    const MissBreakdown m = BreakDownMisses(OutcomesOf(outcomes, c), c, rb);
     md << "| " << CategoryName(c) << " | " << m.queries << " | " << m.misses << " | "
        << m.answered_by_other_category << " | " << m.answer_near << " | " << m.answer_far << " | "
        << m.at_truth_edge << " |\n";
@@ -276,13 +248,78 @@ absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
   return WriteText(path, md.str());
 }
 
+}  // namespace
+
+absl::Status WriteMatchesCsv(const MethodResult& r, const std::string& path, int top_n) {
+  std::ostringstream out;
+  out << "query_timestamp,rank,map_timestamp,distance\n";
+  const MatrixInput in = r.input();
+  const auto top = TopMatches(in, top_n);
+  const int64_t nm = in.num_map();
+  for (size_t i = 0; i < top.size(); ++i) {
+    for (size_t k = 0; k < top[i].size(); ++k) {
+      const int64_t j = top[i][k];
+      char d[32];
+      std::snprintf(d, sizeof d, "%.9g", r.distances[i * nm + j]);
+      out << r.query_timestamps[i] << ',' << (k + 1) << ',' << r.map_timestamps[j] << ',' << d
+          << '\n';
+    }
+  }
+  return WriteText(path, out.str());
+}
+
+std::string MetricsTable(const std::vector<const MethodResult*>& results, double boundary_m) {
+  if (results.empty()) return "";
+  const EvalOptions& o = results[0]->evaluation.options;
+  std::ostringstream t;
+  t << "| method | R@1 | R@5 | R@10 | R@25 |";
+  for (double p : o.precisions) t << " R@P" << PercentKey(p) << " |";
+  t << " F0.5 | F1 | F2 | AUC | rpt R@1 | rev R@1 | rpt AUC | rev AUC |\n|---|";
+  for (size_t k = 0; k < 4 + o.precisions.size() + 8; ++k) t << "---:|";
+  t << "\n";
+  for (const MethodResult* r : results) {
+    const Evaluation& e = r->evaluation;
+    const PrSummary* all = e.Pr(Category::kAll, boundary_m);
+    const PrSummary* rpt = e.Pr(Category::kRpt, boundary_m);
+    const PrSummary* rev = e.Pr(Category::kRev, boundary_m);
+    t << "| " << r->name << " | " << Percent2(RecallN(e, Category::kAll, 1)) << " | "
+      << Percent2(RecallN(e, Category::kAll, 5)) << " | " << Percent2(RecallN(e, Category::kAll, 10))
+      << " | " << Percent2(RecallN(e, Category::kAll, 25)) << " |";
+    for (size_t k = 0; k < o.precisions.size(); ++k) {
+      t << " " << (all ? Percent2(all->recall_at_p[k]) : "-") << " |";
+    }
+    t << " " << (all ? Fixed3(all->f0_5) : "-") << " | " << (all ? Fixed3(all->f1) : "-") << " | "
+      << (all ? Fixed3(all->f2) : "-") << " | " << (all ? Fixed3(all->auc) : "-") << " | "
+      << Percent2(RecallN(e, Category::kRpt, 1)) << " | " << Percent2(RecallN(e, Category::kRev, 1))
+      << " | " << (rpt ? Fixed3(rpt->auc) : "-") << " | " << (rev ? Fixed3(rev->auc) : "-") << " |\n";
+  }
+  return t.str();
+}
+
+absl::Status WriteMetricsJson(const MethodResult& r, const std::string& path) {
+  return MetricsJson(r, ClassifyEveryCategory(r), path);
+}
+
+absl::Status WriteMissesCsv(const MethodResult& r, const std::string& path) {
+  return MissesCsv(r, ClassifyEveryCategory(r), path);
+}
+
+absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir) {
+  return MethodFigures(r, ClassifyEveryCategory(r), dir);
+}
+
+absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
+  return MethodReport(r, ClassifyEveryCategory(r), path);
+}
+
 absl::Status WriteEvalOutputs(const MethodResult& r, const std::string& dir) {
   if (auto s = MakeDir(dir); !s.ok()) return s;
-  if (auto s = WriteMetricsJson(r, dir + "/metrics.json"); !s.ok()) return s;
+  const CategoryOutcomes outcomes = ClassifyEveryCategory(r);
+  if (auto s = MetricsJson(r, outcomes, dir + "/metrics.json"); !s.ok()) return s;
   if (auto s = WriteMatchesCsv(r, dir + "/matches.csv"); !s.ok()) return s;
-  if (auto s = WriteMissesCsv(r, dir + "/misses.csv"); !s.ok()) return s;
-  if (auto s = WriteMethodFigures(r, dir); !s.ok()) return s;
-  return WriteMethodReport(r, dir + "/report.md");
+  if (auto s = MissesCsv(r, outcomes, dir + "/misses.csv"); !s.ok()) return s;
+  if (auto s = MethodFigures(r, outcomes, dir); !s.ok()) return s;
+  return MethodReport(r, outcomes, dir + "/report.md");
 }
 
 absl::Status WriteAblationOutputs(const std::vector<const MethodResult*>& results,
