@@ -92,9 +92,9 @@ int RunAblation(const std::vector<std::string>& args) {
   auto lr = parser.GetDouble("lr");
   for (const auto* v : {&epochs, &steps, &batch, &seed, &samples, &threads, &loader,
                         &validate_every}) {
-    if (!v->ok()) return parser.UsageError(std::string(v->status().message()));
+    if (!v->ok()) return parser.UsageError(v->status().message());
   }
-  if (!lr.ok()) return parser.UsageError(std::string(lr.status().message()));
+  if (!lr.ok()) return parser.UsageError(lr.status().message());
   StrategyModelOptions model_options;
   model_options.reuse = parser.GetBool("reuse-models");
   for (const std::string& text : parser.GetList("resolutions")) {
@@ -107,11 +107,11 @@ int RunAblation(const std::vector<std::string>& args) {
   }
   if (parser.Has("served-lateral")) {
     auto lateral = parser.GetDouble("served-lateral");
-    if (!lateral.ok()) return parser.UsageError(std::string(lateral.status().message()));
+    if (!lateral.ok()) return parser.UsageError(lateral.status().message());
     model_options.served_lateral_m = *lateral;
   }
   if (absl::Status s = CheckStrategyModelOptions(model_options, parser.Get("preset")); !s.ok()) {
-    return parser.UsageError(std::string(s.message()));
+    return parser.UsageError(s.message());
   }
   // The recipe every strategy shares: its defaults, then the options given.
   train::TrainOptions recipe_options;

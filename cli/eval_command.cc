@@ -157,7 +157,7 @@ int RunEval(const std::vector<std::string>& args) {
        threads = parser.GetInt("threads"), model_threads = parser.GetInt("model-threads"),
        seed = parser.GetInt("seed"), headings = parser.GetInt("headings");
   for (const auto* v : {&samples, &batch, &threads, &model_threads, &seed, &headings}) {
-    if (!v->ok()) return parser.UsageError(std::string(v->status().message()));
+    if (!v->ok()) return parser.UsageError(v->status().message());
   }
   if (*headings != 0 && !model::ValidQueryHeadings(static_cast<int>(*headings))) {
     return parser.UsageError("--headings: expected 0, 1, 2 or 4, got " + std::to_string(*headings));
@@ -298,7 +298,7 @@ int RunEval(const std::vector<std::string>& args) {
     if (auto s = radar::ValidateQuerySearch(eo.search, model_geometry.width,
                                             model_geometry.metres_per_pixel, "--lateral");
         !s.ok()) {
-      return parser.UsageError(std::string(s.message()));
+      return parser.UsageError(s.message());
     }
     eo.threads = static_cast<int>(*threads);
     eo.seed = static_cast<uint64_t>(*seed);

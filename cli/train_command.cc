@@ -73,7 +73,7 @@ int RunTrain(const std::vector<std::string>& args) {
   if (absl::Status s = ReadRecipeOptions(parser, "radarplace train", /*with_strategy=*/true, &o,
                                          &recipe);
       !s.ok()) {
-    return parser.UsageError(std::string(s.message()));
+    return parser.UsageError(s.message());
   }
   o.init_from = parser.Get("init-from");
   o.val_maps = parser.GetList("val-map");
@@ -93,7 +93,7 @@ int RunTrain(const std::vector<std::string>& args) {
                      IntOpt{"look-alikes-per-scan", &o.look_alikes.per_scan}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetInt(opt.name);
-    if (!v.ok()) return parser.UsageError(std::string(v.status().message()));
+    if (!v.ok()) return parser.UsageError(v.status().message());
     *opt.out = static_cast<int>(*v);
   }
   for (RealOpt opt : {RealOpt{"lr", &o.learning_rate}, RealOpt{"temperature", &o.temperature},
@@ -103,18 +103,18 @@ int RunTrain(const std::vector<std::string>& args) {
                       RealOpt{"look-alike-separation", &o.look_alikes.min_separation_m}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetDouble(opt.name);
-    if (!v.ok()) return parser.UsageError(std::string(v.status().message()));
+    if (!v.ok()) return parser.UsageError(v.status().message());
     *opt.out = *v;
   }
   if (auto v = parser.GetInt("seed"); !v.ok()) {
-    return parser.UsageError(std::string(v.status().message()));
+    return parser.UsageError(v.status().message());
   } else {
     seed = *v;
   }
   o.seed = static_cast<uint64_t>(seed);
   if (parser.Has("served-lateral")) {
     auto v = parser.GetDouble("served-lateral");
-    if (!v.ok()) return parser.UsageError(std::string(v.status().message()));
+    if (!v.ok()) return parser.UsageError(v.status().message());
     o.served_lateral_m = *v;
   }
 

@@ -300,18 +300,6 @@ absl::Status WriteMetricsJson(const MethodResult& r, const std::string& path) {
   return MetricsJson(r, ClassifyEveryCategory(r), path);
 }
 
-absl::Status WriteMissesCsv(const MethodResult& r, const std::string& path) {
-  return MissesCsv(r, ClassifyEveryCategory(r), path);
-}
-
-absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir) {
-  return MethodFigures(r, ClassifyEveryCategory(r), dir);
-}
-
-absl::Status WriteMethodReport(const MethodResult& r, const std::string& path) {
-  return MethodReport(r, ClassifyEveryCategory(r), path);
-}
-
 absl::Status WriteEvalOutputs(const MethodResult& r, const std::string& dir) {
   if (auto s = MakeDir(dir); !s.ok()) return s;
   const CategoryOutcomes outcomes = ClassifyEveryCategory(r);

@@ -43,27 +43,19 @@ struct MethodResult {
 
 absl::Status WriteMetricsJson(const MethodResult& r, const std::string& path);
 absl::Status WriteMatchesCsv(const MethodResult& r, const std::string& path, int top_n = 25);
-// misses.csv: each category's counted queries with their Recall@1 outcome
-// (miss_breakdown.h), the answer's map timestamp and its error (both empty when no
-// unmasked map scan was scored) and the distance to the query's nearest true map scan of
-// the category, in metres.
-absl::Status WriteMissesCsv(const MethodResult& r, const std::string& path);
-
-// ground_truth.png, ground_truth_rpt.png, ground_truth_rev.png, distance_matrix.png,
-// matches_recall_at_p80.png, matches_recall_at_n25.png, pr_curves.png (25 m and 50 m,
-// all/rpt/rev), recall_at_n.png (all/rpt/rev), misses_{all,rpt,rev}.png (miss_figure.h),
-// written into `dir`.
-absl::Status WriteMethodFigures(const MethodResult& r, const std::string& dir);
 
 // A Markdown table, one row per method: Recall@1/5/10/25, Recall@P at each precision,
 // F0.5/F1/F2, AUC (all, at `boundary_m`), and rpt / rev Recall@1 and AUC.
 std::string MetricsTable(const std::vector<const MethodResult*>& results, double boundary_m);
 
-// report.md for one method: the inputs, tables per boundary and category, figure links.
-absl::Status WriteMethodReport(const MethodResult& r, const std::string& path);
-
-// metrics.json + matches.csv + misses.csv + figures + report.md into `dir` (created if
-// missing).
+// Into `dir` (created if missing): metrics.json; matches.csv; misses.csv, each category's
+// counted queries with their Recall@1 outcome (miss_breakdown.h), the answer's map
+// timestamp and its error (both empty when no unmasked map scan was scored) and the
+// distance to the query's nearest true map scan of the category, in metres; the figures
+// ground_truth.png, ground_truth_rpt.png, ground_truth_rev.png, distance_matrix.png,
+// matches_recall_at_p80.png, matches_recall_at_n25.png, pr_curves.png (25 m and 50 m,
+// all/rpt/rev), recall_at_n.png (all/rpt/rev), misses_{all,rpt,rev}.png (miss_figure.h);
+// and report.md, the inputs, tables per boundary and category and figure links.
 absl::Status WriteEvalOutputs(const MethodResult& r, const std::string& dir);
 
 // Ablation: bar charts across methods (ablation_recall_at_p.png, ablation_recall_at_n.png,

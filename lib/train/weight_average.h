@@ -35,7 +35,6 @@ class WeightAverage {
   // scores the average and leaves training where it was.
   void Swap(model::EmbeddingNetImpl& net);
 
-  double decay() const { return decay_; }
   int64_t updates() const { return updates_; }
   // The decay the next Update uses.
   double DecayOfNextUpdate() const;
