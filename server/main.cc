@@ -91,11 +91,6 @@ ArgParser MakeParser() {
   return p;
 }
 
-int Fail(const std::string& message) {
-  std::fprintf(stderr, "radarplace-server: %s\n", message.c_str());
-  return 2;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -110,7 +105,7 @@ int main(int argc, char** argv) {
   }
   auto level = spdlog::level::from_str(parser.Get("log-level"));
   if (level == spdlog::level::off && parser.Get("log-level") != "off") {
-    return Fail("--log-level: expected trace, debug, info, warn, error or off, got " +
+    return parser.UsageError("--log-level: expected trace, debug, info, warn, error or off, got " +
                 parser.Get("log-level"));
   }
   spdlog::set_default_logger(spdlog::stderr_color_mt("radarplace"));  // stdout stays clean
@@ -127,7 +122,7 @@ int main(int argc, char** argv) {
     } else if (service == "map") {
       o.map_service = true;
     } else {
-      return Fail("--services: unknown service \"" + std::string(service) + "\" (embedding, map)");
+      return parser.UsageError("--services: unknown service \"" + std::string(service) + "\" (embedding, map)");
     }
   }
   o.model_dir = parser.Has("model-dir") ? parser.Get("model-dir") : radarplace::model::DefaultModelDir();
@@ -166,7 +161,7 @@ int main(int argc, char** argv) {
   };
   for (const IntFlag& flag : ints) {
     auto value = parser.GetInt(flag.name);
-    if (!value.ok()) return Fail(std::string(value.status().message()));
+    if (!value.ok()) return parser.UsageError(value.status().message());
     if (flag.out64) *flag.out64 = *value;
     if (flag.out) *flag.out = static_cast<int>(*value);
   }
@@ -179,14 +174,14 @@ int main(int argc, char** argv) {
   auto sc_weight = parser.GetDouble("rerank-scan-context-weight");
   for (const auto* v :
        {&max_kl, &max_uncertainty, &exclusion, &grace, &accept_confidence, &sc_weight}) {
-    if (!v->ok()) return Fail(std::string(v->status().message()));
+    if (!v->ok()) return parser.UsageError(v->status().message());
   }
   if (o.scan_context_rerank.candidates < 0 || o.scan_context_rerank.candidates > 100) {
-    return Fail("--rerank-scan-context: expected 0..100 places, got " +
+    return parser.UsageError("--rerank-scan-context: expected 0..100 places, got " +
                 std::to_string(o.scan_context_rerank.candidates));
   }
   if (!(*sc_weight >= 0) || !std::isfinite(*sc_weight)) {
-    return Fail("--rerank-scan-context-weight: expected a number >= 0");
+    return parser.UsageError("--rerank-scan-context-weight: expected a number >= 0");
   }
   o.scan_context_rerank.weight = *sc_weight;
   const std::string rank_by = parser.Get("rank-by");
@@ -195,22 +190,22 @@ int main(int argc, char** argv) {
   } else if (rank_by == "cosine") {
     o.rank_by = radarplace::place::Rerank::kCosine;
   } else {
-    return Fail("--rank-by: expected kl or cosine, got '" + rank_by + "'");
+    return parser.UsageError("--rank-by: expected kl or cosine, got '" + rank_by + "'");
   }
   if (const std::string kind = parser.Get("route-index"); kind != "auto") {
     auto parsed = radarplace::place::ParseSearchKind(kind);
-    if (!parsed.ok()) return Fail("--route-index: expected auto, flat, hnsw or ivf, got '" + kind + "'");
+    if (!parsed.ok()) return parser.UsageError("--route-index: expected auto, flat, hnsw or ivf, got '" + kind + "'");
     o.route_index.forced = *parsed;
     o.route_index.approximate.kind = *parsed;
   }
   if (o.route_index.approximate.hnsw_ef_search < 1 || o.route_index.approximate.ivf_nprobe < 1 ||
       o.route_index.approximate_above < 1) {
-    return Fail("--approximate-above, --hnsw-ef-search and --ivf-nprobe: expected >= 1");
+    return parser.UsageError("--approximate-above, --hnsw-ef-search and --ivf-nprobe: expected >= 1");
   }
   o.compact_families = parser.GetBool("compact-families");
   o.projection_file = parser.Get("projection");
   if (!o.projection_file.empty() && !o.compact_families) {
-    return Fail("--projection: only used with --compact-families");
+    return parser.UsageError("--projection: only used with --compact-families");
   }
   o.stream_accept_confidence = *accept_confidence;
   o.stream_sequence = !parser.GetBool("no-stream-sequence");
