@@ -20,6 +20,9 @@ int RunCompose(const std::vector<std::string>& args) {
       .Option("query-headings", "H", "the composite's query headings (default: the first member's)")
       .Option("query-lateral", "M",
               "the composite's lateral search in metres (default: the first member's)")
+      .Option("families", "KIND",
+              "the composite's default families: sampled or closed_form (default: the first "
+              "member's)")
       .Flag("no-check", "do not load the composite and embed one image before moving it into place");
   if (auto exit_code = parser.ParseOrExitCode(args)) return *exit_code;
   const std::vector<std::string> members = parser.GetList("members");
@@ -44,6 +47,13 @@ int RunCompose(const std::vector<std::string>& args) {
     }
     options.query_lateral_m = *m;
   }
+  if (parser.Has("families")) {
+    if (!model::ValidFamilies(parser.Get("families"))) {
+      return parser.UsageError("--families: expected sampled or closed_form, got " +
+                               parser.Get("families"));
+    }
+    options.families = parser.Get("families");
+  }
   options.check = !parser.GetBool("no-check");
   const std::string out = parser.Get("out");
   auto manifest = model::WriteCompositeModel(members, out, options);
@@ -53,6 +63,7 @@ int RunCompose(const std::vector<std::string>& args) {
   std::printf("input:      %d x %d pixels of %g m\n", info.width, info.width, info.metres_per_pixel);
   std::printf("dimensions: %d\n", info.dim);
   std::printf("query:      %d heading(s), lateral %g m\n", info.query_headings, info.query_lateral_m);
+  std::printf("families:   %s\n", info.families.c_str());
   for (size_t k = 0; k < manifest->members.size(); ++k) {
     std::printf("member %zu:   %s/%s (from %s)\n", k + 1, out.c_str(), manifest->members[k].c_str(),
                 members[k].c_str());

@@ -72,6 +72,9 @@ int RunEval(const std::vector<std::string>& args) {
       .Option("model", "DIR", "trained model folder (all methods but scancontext; default: the "
                               "shipped model, $RADARPLACE_MODEL_DIR or models/default)")
       .Option("samples", "T", "MC-dropout samples per family (0: the model's default)", "0")
+      .Flag("closed-form",
+            "families in closed form (exact variances, no sampling), whatever the model's "
+            "default; projection-head networks only")
       .Option("out", "DIR", "output folder", "", true)
       .Option("name", "TEXT", "method name in tables and legends (default: the method)")
       .Option("recipe", "FILE", "experiment recipe (recipes/*.recipe) giving forays and settings")
@@ -173,6 +176,10 @@ int RunEval(const std::vector<std::string>& args) {
   }
   if (*samples < 0 || *batch < 1 || *threads < 1 || *model_threads < 0) {
     return parser.UsageError("--samples ≥ 0, --batch ≥ 1, --threads ≥ 1, --model-threads ≥ 0");
+  }
+  if (parser.GetBool("closed-form") && *samples > 0) {
+    return parser.UsageError("--closed-form families take no --samples (got " +
+                             std::to_string(*samples) + ")");
   }
   const bool quiet = parser.GetBool("quiet");
   const bool seqslam = parser.Get("method") == "seqslam";
@@ -291,6 +298,7 @@ int RunEval(const std::vector<std::string>& args) {
     model_geometry.metres_per_pixel = (*embedder)->info().metres_per_pixel;
     eval::EmbedForayOptions eo;
     eo.samples = static_cast<int>(*samples);
+    eo.closed_form = parser.GetBool("closed-form");
     eo.batch_size = static_cast<int>(*batch);
     eo.search = eval::ServedQuerySearch((*embedder)->info());
     if (*headings != 0) eo.search.headings = static_cast<int>(*headings);

@@ -20,6 +20,7 @@ v1::ModelInfo ToProto(const model::ModelInfo& info, int bins_needed_oxford) {
   out.set_bins_needed_oxford(bins_needed_oxford);
   out.set_query_headings(info.query_headings);
   out.set_query_lateral_search_m(info.query_lateral_m);
+  out.set_families(info.families);
   return out;
 }
 

@@ -274,9 +274,10 @@ absl::StatusOr<std::unique_ptr<Server>> StartServer(ServerOptions options) {
         options.max_message_bytes);
     ctx.embedding = server->embedding_.get();
     const auto& info = embedder->info();
-    spdlog::info("model: {} ({}, W={} at {} m/px, d={}, T={}), batching max {} images / {} us",
+    spdlog::info("model: {} ({}, W={} at {} m/px, d={}, families {}, T={}), batching max {} "
+                 "images / {} us",
                  info.model_id, info.backbone, info.width, info.metres_per_pixel, info.dim,
-                 info.default_samples, options.batching.max_batch,
+                 info.families, info.default_samples, options.batching.max_batch,
                  options.batching.max_queue_delay_us);
   }
   if (options.map_service) {

@@ -1,5 +1,5 @@
-// Cost of an MC-dropout family (T = the models' default, 48) over one deterministic pass
-// through the Embedder, same model, same run; what a query scan costs at the views the
+// Cost of an MC-dropout family (T = the models' default, 48) and of a closed-form family
+// (projection head) over one deterministic pass through the Embedder, same model, same run; what a query scan costs at the views the
 // query search embeds (1 view; 2 headings; 2 headings × 3 lateral views, the shipped
 // model's), side by side; and the paper preset's embedding time on this CPU.
 //
@@ -46,13 +46,18 @@ void Compare(const std::string& label, const NetworkConfig& config, int n, int r
   auto& e = **embedder;
   (void)e.Embed(images.data(), n, {.deterministic_only = true});  // warm-up
   // Alternate the two so that load from other processes affects both alike.
-  std::vector<double> dets, fams;
+  std::vector<double> dets, fams, closed;
+  const bool projection = config.head == "projection";
   for (int r = 0; r < reps; ++r) {
     dets.push_back(Median(1, [&] { (void)e.Embed(images.data(), n, {.deterministic_only = true}); }));
     fams.push_back(Median(1, [&] { (void)e.Embed(images.data(), n, {.samples = ModelInfo{}.default_samples}); }));
+    if (projection) {
+      closed.push_back(Median(1, [&] { (void)e.Embed(images.data(), n, {.closed_form = true}); }));
+    }
   }
   std::sort(dets.begin(), dets.end());
   std::sort(fams.begin(), fams.end());
+  std::sort(closed.begin(), closed.end());
   const double det = dets[reps / 2], fam = fams[reps / 2];
 
   std::printf("%s, %d images, %d threads, median of %d\n", label.c_str(), n, threads, reps);
@@ -60,6 +65,11 @@ void Compare(const std::string& label, const NetworkConfig& config, int n, int r
   std::printf("  T=%-2d family          %9.2f ms  (%.2f ms/image)\n", ModelInfo{}.default_samples, fam * 1e3,
               fam * 1e3 / n);
   std::printf("  ratio family/deterministic  %.3fx  (target < 1.2x)\n", fam / det);
+  if (projection) {
+    const double cf = closed[reps / 2];
+    std::printf("  closed-form family   %9.2f ms  (%.2f ms/image), %.3fx deterministic, %.3fx T=%d\n",
+                cf * 1e3, cf * 1e3 / n, cf / det, cf / fam, ModelInfo{}.default_samples);
+  }
   std::printf("  (fastest: deterministic %.2f ms, family %.2f ms, ratio %.3fx)\n", dets[0] * 1e3,
               fams[0] * 1e3, fams[0] / dets[0]);
   std::filesystem::remove_all(dir);
@@ -115,7 +125,9 @@ void CompareQueryViews(const NetworkConfig& config, int scans, int reps, int thr
 
 int main(int argc, char** argv) {
   radarplace::ArgParser parser(
-      "family_bench", "Cost of an MC-dropout family (the default T) over one deterministic pass, same run.");
+      "family_bench",
+      "Cost of an MC-dropout family (the default T) and of a closed-form family over one "
+      "deterministic pass, same run.");
   parser.Option("threads", "N", "libtorch intra-op threads", "2")
       .Option("reps", "N", "timed repetitions per side", "9")
       .Flag("paper", "also time the paper preset (VGG-19, W=256, d=4096)");
@@ -137,6 +149,7 @@ int main(int argc, char** argv) {
   Compare("lite (W=128, d=256)", lite, 16, reps, threads);
   NetworkConfig shipped = lite;  // the shipped model's head
   shipped.head = "projection";
+  Compare("lite, projection head (W=128, d=256)", shipped, 16, reps, threads);
   CompareQueryViews(shipped, 4, reps, threads);
   if (paper) {
     const NetworkConfig vgg = radarplace::model::PresetConfig("paper").value();

@@ -77,6 +77,7 @@ absl::StatusOr<ForayEmbeddings> EmbedForay(const radar::Foray& foray, model::Emb
   model::EmbedOptions eo;
   eo.samples = options.samples;
   eo.deterministic_only = options.deterministic_only;
+  eo.closed_form = options.closed_form;
   std::future<absl::StatusOr<std::vector<float>>> pending;
   if (n > 0) pending = std::async(std::launch::async, prepare, 0, static_cast<int>(std::min<int64_t>(bs, n)));
   for (int64_t first = 0; first < n; first += bs) {

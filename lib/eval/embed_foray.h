@@ -38,6 +38,7 @@ struct ForayEmbeddings {
 struct EmbedForayOptions {
   int samples = 0;               // T; 0 = the model's default
   bool deterministic_only = false;
+  bool closed_form = false;      // closed-form families (model::EmbedOptions::closed_form)
   // The views each scan is embedded at (radar::QuerySearch): headings 1 (as driven), 2
   // (and turned 180°) or 4 (every quarter turn), each also seen from one lane to either
   // side when lateral_m > 0. A query tried at several views matches a place revisited at

@@ -36,9 +36,15 @@ class CompositeEmbedder : public Embedder {
                                                      const EmbedOptions& options) override {
     if (n < 0) return absl::InvalidArgumentError(absl::StrCat("Embed: n must be >= 0, got ", n));
     if (n > 0 && images == nullptr) return absl::InvalidArgumentError("Embed: images is null");
+    auto closed_form = UsesClosedForm(info_, options);
+    if (!closed_form.ok()) return closed_form.status();
     EmbedOptions member_options = options;
-    // Every member draws the same T, so the joined family is of T samples.
-    member_options.samples = options.samples > 0 ? options.samples : info_.default_samples;
+    // Every member draws the same T, so the joined family is of T samples; or every
+    // member's family is in closed form, and so is the joined one.
+    member_options.closed_form = *closed_form;
+    member_options.samples = *closed_form           ? 0
+                             : options.samples > 0 ? options.samples
+                                                   : info_.default_samples;
     const float scale = 1.0f / std::sqrt(static_cast<float>(members_.size()));
     const float variance_scale = scale * scale;
     std::vector<EmbeddingFamily> joined(n);
@@ -105,6 +111,24 @@ absl::Status ValidateQuerySearch(const ModelInfo& info) {
   if (info.default_samples < 1) {
     return absl::InvalidArgumentError(
         absl::StrCat("default_samples: expected >= 1, got ", info.default_samples));
+  }
+  return absl::OkStatus();
+}
+
+// Closed-form families are joined from the members' own, so every member must be able
+// to make them.
+absl::Status ValidateFamilies(const ModelInfo& info, const std::vector<ModelInfo>& members) {
+  if (!ValidFamilies(info.families)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("families: expected sampled or closed_form, got ", info.families));
+  }
+  if (info.families != "closed_form") return absl::OkStatus();
+  for (size_t k = 0; k < members.size(); ++k) {
+    if (members[k].head != "projection") {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "families: closed_form needs every member to have the projection head; ",
+          Describe(members, k), " has head ", members[k].head));
+    }
   }
   return absl::OkStatus();
 }
@@ -265,6 +289,9 @@ absl::StatusOr<std::unique_ptr<Embedder>> LoadCompositeEmbedder(const std::strin
   if (auto s = ValidateQuerySearch(made); !s.ok()) {
     return absl::InvalidArgumentError(where + std::string(s.message()));
   }
+  if (auto s = ValidateFamilies(made, infos); !s.ok()) {
+    return absl::InvalidArgumentError(where + std::string(s.message()));
+  }
   return std::unique_ptr<Embedder>(
       new CompositeEmbedder(made, *std::move(layout), std::move(members)));
 }
@@ -308,7 +335,9 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
   out.info = CompositeInfo(infos[0], infos, *layout);
   if (options.query_headings) out.info.query_headings = *options.query_headings;
   if (options.query_lateral_m) out.info.query_lateral_m = *options.query_lateral_m;
+  if (options.families) out.info.families = *options.families;
   if (auto s = ValidateQuerySearch(out.info); !s.ok()) return s;
+  if (auto s = ValidateFamilies(out.info, infos); !s.ok()) return s;
 
   if (env->IsDirectory(out_dir)) {
     auto entries = env->ListDir(out_dir);
@@ -370,7 +399,7 @@ absl::StatusOr<ModelManifest> WriteCompositeModel(const std::vector<std::string>
     if (!loaded.ok()) return fail(loaded.status());
     const std::vector<float> blank(static_cast<size_t>(layout->width) * layout->width, 0.f);
     EmbedOptions embed;
-    embed.samples = 2;
+    embed.samples = out.info.families == "closed_form" ? 0 : 2;  // the default's kind, cheaply
     auto families = (*loaded)->Embed(blank.data(), 1, embed);
     if (!families.ok()) return fail(families.status());
   }

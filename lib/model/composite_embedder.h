@@ -75,6 +75,8 @@ struct ComposeOptions {
   // The composite's query search; unset: the first member's.
   std::optional<int> query_headings;
   std::optional<double> query_lateral_m;
+  // The composite's default families (ModelInfo::families); unset: the first member's.
+  std::optional<std::string> families;
   // Load the composite and embed one image before it is moved into place.
   bool check = true;
 };

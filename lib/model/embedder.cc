@@ -80,7 +80,11 @@ class EmbedderBase : public Embedder {
                                                      const EmbedOptions& options) override {
     if (n < 0) return absl::InvalidArgumentError(absl::StrCat("Embed: n must be >= 0, got ", n));
     if (n > 0 && images == nullptr) return absl::InvalidArgumentError("Embed: images is null");
-    const int samples = options.samples > 0 ? options.samples : info_.default_samples;
+    auto closed_form = UsesClosedForm(info_, options);
+    if (!closed_form.ok()) return closed_form.status();
+    const int samples = *closed_form ? 0
+                        : options.samples > 0 ? options.samples
+                                              : info_.default_samples;
     const int w = info_.width;
     std::vector<EmbeddingFamily> families(n);
     std::optional<at::Generator> generator;
@@ -95,20 +99,29 @@ class EmbedderBase : public Embedder {
                                   {count, 1, w, w}, torch::kFloat32)
                      .to(device_);
         std::vector<uint64_t> image_seeds;
-        if (options.seed == 0) {
+        if (options.seed == 0 && !*closed_form) {  // closed form draws no masks
           for (int i = 0; i < count; ++i) {
             image_seeds.push_back(Fnv1a(images + (start + i) * pixels, pixels * sizeof(float),
                                         model_hash));
           }
         }
-        torch::Tensor det, stoch;
-        Run(x, options.deterministic_only ? 0 : samples, generator, image_seeds, &det, &stoch);
+        torch::Tensor det, stoch, variance;
+        if (*closed_form) {
+          if (auto s = RunClosedForm(x, &det, &variance); !s.ok()) return s;
+          variance = variance.to(torch::kCPU).contiguous();
+        } else {
+          Run(x, options.deterministic_only ? 0 : samples, generator, image_seeds, &det, &stoch);
+        }
         det = det.to(torch::kCPU).contiguous();
         if (stoch.defined()) stoch = stoch.to(torch::kCPU).contiguous();
         for (int i = 0; i < count; ++i) {
           auto& f = families[start + i];
           CopyRow(det, i, &f.deterministic);
-          if (stoch.defined()) {
+          if (*closed_form) {
+            f.mean = f.deterministic;
+            CopyRow(variance, i, &f.variance);
+            f.samples = 0;
+          } else if (stoch.defined()) {
             FamilyStatistics(stoch.data_ptr<float>() + static_cast<size_t>(i) * samples * stoch.size(1),
                              samples, static_cast<int>(stoch.size(1)), &f);
           }
@@ -127,6 +140,10 @@ class EmbedderBase : public Embedder {
   virtual void Run(const torch::Tensor& x, int samples, std::optional<at::Generator> generator,
                    const std::vector<uint64_t>& image_seeds, torch::Tensor* det,
                    torch::Tensor* stoch) = 0;
+  // det: [n, d] deterministic embeddings (the families' centres); variance: [n, d], the
+  // closed-form variances (EmbeddingNetImpl::ClosedFormVariance).
+  virtual absl::Status RunClosedForm(const torch::Tensor& x, torch::Tensor* det,
+                                     torch::Tensor* variance) = 0;
 
   ModelInfo info_;
   torch::Device device_;
@@ -154,6 +171,19 @@ class NativeEmbedder : public EmbedderBase {
     }
   }
 
+  absl::Status RunClosedForm(const torch::Tensor& x, torch::Tensor* det,
+                             torch::Tensor* variance) override {
+    if (info_.head != "projection") {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "model ", info_.model_id, ": closed-form families need the projection head, got head ",
+          info_.head));
+    }
+    const auto hidden = net_->HeadPre(net_->Trunk(x));
+    *det = net_->HeadPost(hidden, false);
+    *variance = net_->ClosedFormVariance(hidden);
+    return absl::OkStatus();
+  }
+
  private:
   EmbeddingNet net_;
 };
@@ -171,6 +201,13 @@ class ScriptedEmbedder : public EmbedderBase {
   }
 
  protected:
+  // The module's head is opaque, so its dropout cannot be followed through it.
+  absl::Status RunClosedForm(const torch::Tensor&, torch::Tensor*, torch::Tensor*) override {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "model ", info_.model_id,
+        ": closed-form families need a native projection-head network, this is TorchScript"));
+  }
+
   void Run(const torch::Tensor& x, int samples, std::optional<at::Generator>,
            const std::vector<uint64_t>&, torch::Tensor* det, torch::Tensor* stoch) override {
     const auto features = module_.get_method("trunk")({x}).toTensor();
@@ -189,6 +226,16 @@ class ScriptedEmbedder : public EmbedderBase {
 };
 
 }  // namespace
+
+absl::StatusOr<bool> UsesClosedForm(const ModelInfo& info, const EmbedOptions& options) {
+  if (options.closed_form && options.samples > 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "closed-form families take no dropout samples: expected samples 0, got ",
+        options.samples));
+  }
+  if (options.deterministic_only) return false;
+  return options.closed_form || (options.samples == 0 && info.families == "closed_form");
+}
 
 absl::StatusOr<std::unique_ptr<Embedder>> LoadEmbedder(const std::string& model_dir,
                                                        const RuntimeOptions& options) {

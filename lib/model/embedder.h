@@ -38,7 +38,15 @@ struct ModelInfo {
   // the teach run still matches; 0 = off. Costs 3× the query's embedding work. Valid
   // values: lib/common/lateral_pixels.h.
   double query_lateral_m = 0;
+  // How a request for the default families (samples 0) is answered: "sampled" (T =
+  // default_samples dropout passes) or "closed_form" (the variances that infinitely many
+  // passes would estimate, computed exactly; needs a native projection-head network or a
+  // composite of them). A request for T > 0 samples is sampled either way.
+  std::string families = "sampled";
 };
+
+// Whether `f` is a valid ModelInfo::families.
+inline bool ValidFamilies(const std::string& f) { return f == "sampled" || f == "closed_form"; }
 
 // Whether `h` is a valid ModelInfo::query_headings.
 inline bool ValidQueryHeadings(int h) { return h == 1 || h == 2 || h == 4; }
@@ -46,6 +54,7 @@ inline bool ValidQueryHeadings(int h) { return h == 1 || h == 2 || h == 4; }
 // A scan's family: T embeddings with dropout active, as per-dimension mean and
 // variance, and the deterministic (dropout off) embedding. All L2-normalised before
 // the statistics are taken. mean/variance are empty when only deterministic was asked.
+// A closed-form family has samples 0, mean = deterministic and the exact variances.
 struct EmbeddingFamily {
   std::vector<float> mean;
   std::vector<float> variance;
@@ -54,14 +63,22 @@ struct EmbeddingFamily {
 };
 
 struct EmbedOptions {
-  int samples = 0;               // T; 0 = ModelInfo::default_samples
+  int samples = 0;               // T; 0 = the model's default (ModelInfo::families)
   bool deterministic_only = false;
+  // Closed-form families whatever the model's default; samples must then be 0. An
+  // error for networks without a projection head.
+  bool closed_form = false;
   // Dropout masks. 0: each image's masks derive from a hash of its pixels and the model
   // id, so a scan's family is a function of the scan (the same answer on every call,
   // server and restart, whatever else shares its batch). Non-zero: drawn from this seed
   // for the whole call (reproducible for the same batch).
   uint64_t seed = 0;
 };
+
+// Whether a call with `options` gets closed-form families from a model described by
+// `info`: asked for, or the model's default when no T is given (never for
+// deterministic_only). An error when closed_form is asked for with samples > 0.
+absl::StatusOr<bool> UsesClosedForm(const ModelInfo& info, const EmbedOptions& options);
 
 struct RuntimeOptions {
   std::string device = "cpu";    // "cpu" or "cuda" (when libtorch was built with it)
@@ -74,7 +91,8 @@ class Embedder {
   virtual ~Embedder() = default;
   virtual const ModelInfo& info() const = 0;
   // `images` holds n × W × W floats in [0, 1], row-major, W = info().width.
-  // Returns n families in order. The trunk runs once per image; the head T times.
+  // Returns n families in order. The trunk runs once per image; the head T times
+  // (sampled) or once (closed form).
   virtual absl::StatusOr<std::vector<EmbeddingFamily>> Embed(const float* images, int n,
                                                              const EmbedOptions& options) = 0;
 };

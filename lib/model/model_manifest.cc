@@ -53,6 +53,7 @@ absl::Status WriteManifest(const std::string& dir, const ModelManifest& m) {
   j["strategy"] = m.info.strategy;
   j["query_headings"] = m.info.query_headings;
   j["query_lateral_m"] = m.info.query_lateral_m;
+  j["families"] = m.info.families;
   j["input"] = {{"channels", 1}, {"layout", "NCHW"}, {"range", {0.0, 1.0}},
                 {"cartesian", "Oxford SDK radar_polar_to_cartesian, row 0 = ahead"}};
   try {
@@ -116,6 +117,19 @@ absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {
     return absl::InvalidArgumentError(absl::StrCat(
         path, ": query_lateral_m ",
         LateralDistanceError(m.info.query_lateral_m, m.info.width, m.info.metres_per_pixel)));
+  }
+  m.info.families = "sampled";  // folders written before closed-form families
+  if (auto s = Field(j, "families", path, &m.info.families, false); !s.ok()) return s;
+  if (!ValidFamilies(m.info.families)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": families expected sampled or closed_form, got ", m.info.families));
+  }
+  if (m.info.families == "closed_form" &&
+      !(m.runtime == "composite" || (m.runtime == "native" && m.info.head == "projection"))) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": families closed_form needs a native network with the projection head (or a "
+              "composite of them), got runtime ",
+        m.runtime, ", head ", m.info.head));
   }
   if (m.runtime == "native" && m.weights_file.empty()) {
     return absl::InvalidArgumentError(absl::StrCat(path, ": runtime native needs 'weights'"));

@@ -263,6 +263,24 @@ torch::Tensor EmbeddingNetImpl::HeadTail(
   return x / x.norm(2, {1}, true).clamp_min(1e-12);
 }
 
+torch::Tensor EmbeddingNetImpl::ClosedFormVariance(const torch::Tensor& hidden) {
+  TORCH_CHECK(config_.head == "projection",
+              "closed-form family variances need the projection head, got head ", config_.head);
+  const double c = config_.dropout / (1.0 - config_.dropout);
+  const auto& w = fc7_->weight;  // [d, h]
+  const auto z = fc7_(hidden);   // z0, [n, d]
+  const auto norm2 = (z * z).sum(1, true).clamp_min(1e-24);
+  const auto y = z / norm2.sqrt();
+  const auto h2 = hidden * hidden;  // [n, h]
+  // (J Σ Jᵀ)_jj |z0|² = Σ_jj − 2 y_j (Σ y)_j + y_j² yᵀΣy, with Σ = c W diag(h²) Wᵀ:
+  const auto sigma_diag = torch::matmul(h2, (w * w).t());  // Σ_jj / c
+  const auto u = torch::matmul(y, w);                      // Wᵀ y, [n, h]
+  const auto sigma_y = torch::matmul(h2 * u, w.t());       // (Σ y)_j / c
+  const auto y_sigma_y = (h2 * u * u).sum(1, true);        // yᵀΣy / c
+  const auto v = (sigma_diag - 2 * y * sigma_y + y * y * y_sigma_y) * (c / norm2);
+  return v.clamp_min(0);  // exactly ≥ 0 in exact arithmetic; rounding can dip below
+}
+
 torch::Tensor EmbeddingNetImpl::HeadPost(const torch::Tensor& hidden, bool stochastic,
                                          std::optional<at::Generator> generator) {
   return HeadTail(hidden, [&](torch::Tensor x, int) {

@@ -57,6 +57,15 @@ class EmbeddingNetImpl : public torch::nn::Module {
   // its rows and its seed, not on the other groups in the batch (CPU only).
   torch::Tensor HeadPostSeeded(const torch::Tensor& hidden,
                                const std::vector<uint64_t>& group_seeds);
+  // The per-dimension variances of HeadPost(hidden, true) in closed form, [n, d]: the
+  // family's spread as infinitely many dropout samples would estimate it, with no
+  // sampling noise. Projection head only (its one dropout sits before fc7); throws
+  // c10::Error for the classifier head. With m the dropout mask, z = W (h ⊙ m) + b has
+  // mean z0 = W h + b and covariance Σ = c · W diag(h²) Wᵀ, c = p / (1 − p); the
+  // L2-normalised output y = z / |z| is linearised about y0 = z0 / |z0|, whose Jacobian
+  // is J = (I − y0 y0ᵀ) / |z0|, so Var(y_j) ≈ (J Σ Jᵀ)_jj. The family's centre is y0,
+  // HeadPost(hidden, false).
+  torch::Tensor ClosedFormVariance(const torch::Tensor& hidden);
   // The whole head: HeadPost(HeadPre(features)).
   torch::Tensor Head(const torch::Tensor& features, bool stochastic,
                      std::optional<at::Generator> generator = std::nullopt);

@@ -240,8 +240,9 @@ absl::Status NaiveDistanceMatrix(Metric metric, const EmbeddingView& queries,
 absl::Status ShrinkFamilyVariances(float* variance, int64_t rows, int dim, int samples,
                                    double prior_samples) {
   if (samples < 2) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("variance shrinkage: families of ", samples, " samples have no variance"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "variance shrinkage: families of ", samples,
+        " samples have no sampling noise to shrink (deterministic or closed-form families)"));
   }
   if (!(prior_samples >= 0) || !std::isfinite(prior_samples)) {
     return absl::InvalidArgumentError(

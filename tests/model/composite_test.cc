@@ -31,7 +31,7 @@ ModelInfo Info(int width, double mpp, int dim, const std::string& id) {
 
 // A tiny trained-looking model folder: a lite network of `width` pixels of `mpp` metres.
 std::string MemberFolder(const std::string& name, int width, double mpp, int seed,
-                         int query_headings) {
+                         int query_headings, const std::string& head = "projection") {
   const std::string dir = testing_util::ScratchDir(name);
   torch::manual_seed(seed);
   NetworkConfig c;
@@ -39,7 +39,7 @@ std::string MemberFolder(const std::string& name, int width, double mpp, int see
   c.width = width;
   c.metres_per_pixel = mpp;
   c.dim = 8;
-  c.head = "projection";
+  c.head = head;
   EmbeddingNet net(c);
   ModelManifest manifest;
   manifest.info.query_headings = query_headings;
@@ -255,6 +255,56 @@ TEST_F(CompositeEmbedderTest, JoinsTheMembersFamiliesSoKlAddsUp) {
   ASSERT_TRUE(det.ok());
   EXPECT_EQ((*det)[0].deterministic.size(), 16u);
   EXPECT_TRUE((*det)[0].mean.empty());
+}
+
+TEST_F(CompositeEmbedderTest, ClosedFormFamiliesAreTheMembersClosedFormsJoined) {
+  const std::string out = testing_util::ScratchPath("composite-closed");
+  ComposeOptions options;
+  options.families = "closed_form";
+  auto written = WriteCompositeModel({fine_, wide_}, out, options);
+  ASSERT_TRUE(written.ok()) << written.status();
+  auto composite = LoadEmbedder(out, {.threads = 1});
+  ASSERT_TRUE(composite.ok()) << composite.status();
+  EXPECT_EQ((*composite)->info().families, "closed_form");
+  auto fine = LoadEmbedder(fine_, {.threads = 1});
+  auto wide = LoadEmbedder(wide_, {.threads = 1});
+  ASSERT_TRUE(fine.ok() && wide.ok());
+  const int n = 2;
+  const auto images = RandomImages(n, 64, 12);
+  auto joined = (*composite)->Embed(images.data(), n, {});
+  ASSERT_TRUE(joined.ok()) << joined.status();
+  std::vector<float> centre(n * 32 * 32), whole(n * 32 * 32);
+  MemberImages(images.data(), n, 64, {.factor = 1, .offset = 16, .width = 32, .dim = 8},
+               centre.data());
+  MemberImages(images.data(), n, 64, {.factor = 2, .offset = 0, .width = 32, .dim = 8},
+               whole.data());
+  // The members sample by default; asked for closed form, they give what the composite joins.
+  auto a = (*fine)->Embed(centre.data(), n, {.closed_form = true});
+  auto b = (*wide)->Embed(whole.data(), n, {.closed_form = true});
+  ASSERT_TRUE(a.ok() && b.ok());
+  for (int i = 0; i < n; ++i) {
+    const EmbeddingFamily& j = (*joined)[i];
+    EXPECT_EQ(j.samples, 0);
+    ASSERT_EQ(j.variance.size(), 16u);
+    EXPECT_EQ(j.mean, j.deterministic);
+    for (int k = 0; k < 8; ++k) {
+      EXPECT_FLOAT_EQ(j.variance[k], (*a)[i].variance[k] * 0.5f);
+      EXPECT_FLOAT_EQ(j.variance[8 + k], (*b)[i].variance[k] * 0.5f);
+    }
+  }
+  // A request for T samples still samples every member.
+  auto sampled = (*composite)->Embed(images.data(), 1, {.samples = 4});
+  ASSERT_TRUE(sampled.ok());
+  EXPECT_EQ((*sampled)[0].samples, 4);
+  // A member whose head has no closed form is refused by name before anything is written.
+  const std::string classifier = MemberFolder("composite-classifier", 32, 2.0, 5, 1, "classifier");
+  const std::string refused_out = testing_util::ScratchPath("composite-closed-refused");
+  auto refused = WriteCompositeModel({fine_, classifier}, refused_out, options);
+  EXPECT_NE(refused.status().message().find("families: closed_form needs every member to have "
+                                            "the projection head; member 2"),
+            std::string::npos)
+      << refused.status();
+  EXPECT_FALSE(std::filesystem::exists(refused_out));
 }
 
 TEST_F(CompositeEmbedderTest, WritesANewFolderAndNamesWhatIsWrong) {

@@ -106,6 +106,122 @@ TEST(HeadTest, ProjectionFamiliesVaryInEveryDimensionClassifierOnesDoNot) {
   }
 }
 
+TEST(HeadTest, ClosedFormVarianceIsWhatManyDropoutSamplesEstimate) {
+  torch::manual_seed(3);
+  EmbeddingNet net(Config("lite", "projection", 32, 64));  // dropout 0.2
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const auto hidden = net->HeadPre(net->Trunk(BlobImages(2, 32, 5)));
+  const auto exact = net->ClosedFormVariance(hidden);
+  ASSERT_EQ(exact.sizes(), (std::vector<int64_t>{2, 64}));
+
+  // The algebra: the diagonal of J Σ Jᵀ built from whole matrices.
+  const double c = 0.2 / 0.8;
+  const auto& w = net->named_parameters()["classifier.3.weight"];
+  const auto& b = net->named_parameters()["classifier.3.bias"];
+  for (int i = 0; i < 2; ++i) {
+    const auto h = hidden[i].to(torch::kFloat64);
+    const auto w64 = w.to(torch::kFloat64);
+    const auto z = torch::matmul(w64, h) + b.to(torch::kFloat64);
+    const auto y = z / z.norm();
+    const auto jacobian = (torch::eye(64, torch::kFloat64) - torch::outer(y, y)) / z.norm();
+    const auto sigma = torch::matmul(w64 * (h * h).unsqueeze(0), w64.t()) * c;
+    const auto want = torch::matmul(torch::matmul(jacobian, sigma), jacobian.t()).diagonal();
+    EXPECT_LT(((exact[i].to(torch::kFloat64) - want).abs() / want).max().item<double>(), 1e-4);
+  }
+
+  // The meaning: 40,000 dropout samples per image. Their estimate is within about 1 %
+  // (one mask drives every output, so the dimensions' errors do not average out), and
+  // the form is first order in the dropout noise: this untrained head's samples spread
+  // over 0.2 of the unit sphere's radius, where the normalisation shrinks them by about
+  // 2 % more. A wrong factor for the mask's variance (p instead of p/(1−p)) is 20 % off.
+  const int t = 40000;
+  const auto samples = net->HeadPost(hidden.repeat_interleave(t, 0), true,
+                                     at::make_generator<at::CPUGeneratorImpl>(11));
+  const auto sampled = samples.view({2, t, -1}).var(1, /*unbiased=*/false);
+  const auto relative = (exact - sampled).abs() / sampled;
+  EXPECT_LT(relative.mean().item<double>(), 0.05);
+  EXPECT_LT(relative.max().item<double>(), 0.15);
+  EXPECT_LT(((exact.sum(1) - sampled.sum(1)).abs() / sampled.sum(1)).max().item<double>(), 0.04);
+
+  // The classifier head has a second dropout after a ReLU: no closed form is offered.
+  EmbeddingNet classifier(Config("lite", "classifier", 32, 64));
+  EXPECT_THROW(classifier->ClosedFormVariance(classifier->HeadPre(classifier->Trunk(
+                   BlobImages(1, 32, 5)))),
+               c10::Error);
+}
+
+TEST(EmbedderTest, ClosedFormFamiliesAreExactRepeatableAndTheModelsDefaultWhenAsked) {
+  const std::string dir = testing_util::ScratchDir("closed_form");
+  torch::manual_seed(4);
+  EmbeddingNet net(Config("lite", "projection", 32, 16));
+  ModelManifest manifest;
+  manifest.info.families = "closed_form";
+  ASSERT_TRUE(SaveModelFolder(dir, *net, manifest).ok());
+  auto embedder = LoadEmbedder(dir, {.threads = 1});
+  ASSERT_TRUE(embedder.ok()) << embedder.status();
+  EXPECT_EQ((*embedder)->info().families, "closed_form");
+  const auto t = BlobImages(3, 32, 6).contiguous();
+  auto families = (*embedder)->Embed(t.data_ptr<float>(), 3, {});
+  ASSERT_TRUE(families.ok()) << families.status();
+  torch::Tensor expected;
+  {
+    torch::NoGradGuard no_grad;
+    net->eval();
+    expected = net->ClosedFormVariance(net->HeadPre(net->Trunk(t)));
+  }
+  for (int i = 0; i < 3; ++i) {
+    const EmbeddingFamily& f = (*families)[i];
+    EXPECT_EQ(f.samples, 0);
+    EXPECT_EQ(f.mean, f.deterministic);
+    ASSERT_EQ(f.variance.size(), 16u);
+    for (int k = 0; k < 16; ++k) {
+      EXPECT_NEAR(f.variance[k], expected[i][k].item<float>(), 1e-6 * expected[i][k].item<float>() + 1e-12);
+      EXPECT_GT(f.variance[k], 0.f);
+    }
+  }
+  auto again = (*embedder)->Embed(t.data_ptr<float>() + 32 * 32, 1, {});
+  ASSERT_TRUE(again.ok());
+  for (int k = 0; k < 16; ++k) {
+    EXPECT_NEAR((*again)[0].variance[k], (*families)[1].variance[k],
+                1e-5 * (*families)[1].variance[k] + 1e-12);
+  }
+  // Asking for T samples still samples; closed form with samples is refused.
+  auto sampled = (*embedder)->Embed(t.data_ptr<float>(), 1, {.samples = 8});
+  ASSERT_TRUE(sampled.ok());
+  EXPECT_EQ((*sampled)[0].samples, 8);
+  EXPECT_NE((*sampled)[0].variance, (*families)[0].variance);
+  auto both = (*embedder)->Embed(t.data_ptr<float>(), 1, {.samples = 8, .closed_form = true});
+  EXPECT_EQ(both.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(both.status().message().find("expected samples 0, got 8"), std::string::npos)
+      << both.status();
+
+  // A classifier-head model cannot declare closed-form families, nor be asked for them.
+  const std::string classifier_dir = testing_util::ScratchDir("closed_form_classifier");
+  EmbeddingNet classifier(Config("lite", "classifier", 32, 16));
+  ASSERT_TRUE(SaveModelFolder(classifier_dir, *classifier, manifest).ok());
+  auto refused = ReadManifest(classifier_dir);
+  EXPECT_NE(refused.status().message().find("model.json: families closed_form needs a native "
+                                            "network with the projection head"),
+            std::string::npos)
+      << refused.status();
+  manifest.info.families = "sampled";
+  ASSERT_TRUE(SaveModelFolder(classifier_dir, *classifier, manifest).ok());
+  auto loaded = LoadEmbedder(classifier_dir, {.threads = 1});
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  auto asked = (*loaded)->Embed(t.data_ptr<float>(), 1, {.closed_form = true});
+  EXPECT_EQ(asked.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(asked.status().message().find("need the projection head, got head classifier"),
+            std::string::npos)
+      << asked.status();
+  // An unknown kind is refused by name.
+  manifest.info.families = "exact";
+  ASSERT_TRUE(SaveModelFolder(classifier_dir, *classifier, manifest).ok());
+  EXPECT_NE(ReadManifest(classifier_dir).status().message().find(
+                "families expected sampled or closed_form, got exact"),
+            std::string::npos);
+}
+
 TEST(EmbedderTest, ContentSeededFamilyIsAFunctionOfItsScan) {
   const std::string dir = testing_util::ScratchDir("content_seeded");
   EmbeddingNet net(Config("ring", "projection", 64, 16));
@@ -138,7 +254,7 @@ TEST(EmbedderTest, ContentSeededFamilyIsAFunctionOfItsScan) {
   EXPECT_NE((*seeded)[0].variance, (*alone)[0].variance);
 }
 
-TEST(ModelFolderTest, HeadIsWrittenAndOlderFoldersReadAsClassifier) {
+TEST(ModelFolderTest, HeadIsWrittenAndOlderFoldersReadAsClassifierThatSamples) {
   const std::string dir = testing_util::ScratchDir("head_manifest");
   EmbeddingNet net(Config("lite", "projection", 32, 8));
   ASSERT_TRUE(SaveModelFolder(dir, *net, {}).ok());
@@ -159,9 +275,15 @@ TEST(ModelFolderTest, HeadIsWrittenAndOlderFoldersReadAsClassifier) {
   const auto end = text.find('\n', at);
   text.erase(at, end - at + 1);
   std::ofstream(dir + "/model.json") << text;
+  // Nor one without "families" (written before closed-form families): it samples.
+  const auto families_at = text.find("\"families\"");
+  ASSERT_NE(families_at, std::string::npos);
+  text.erase(families_at, text.find('\n', families_at) - families_at + 1);
+  std::ofstream(dir + "/model.json") << text;
   auto read = ReadManifest(dir);
   ASSERT_TRUE(read.ok()) << read.status() << "\n" << text;
   EXPECT_EQ(read->info.head, "classifier");
+  EXPECT_EQ(read->info.families, "sampled");
 }
 
 }  // namespace

@@ -85,6 +85,7 @@ TEST(QuerySearchTest, MapServiceFindsAReversedScanAtTheModelsHeadings) {
   v1::ModelInfo info;
   ASSERT_TRUE(t->embedding().GetModelInfo(Context().get(), {}, &info).ok());
   EXPECT_EQ(info.query_headings(), 2u);
+  EXPECT_EQ(info.families(), "sampled");  // the model's default families, reported
   ASSERT_TRUE(UploadScans(t->map(), {}).ok());
 
   v1::LocalizeResponse answer;
