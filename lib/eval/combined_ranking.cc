@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "lib/eval/number_format.h"
 
 namespace radarplace::eval {
 
@@ -24,6 +25,23 @@ double NearestDistanceScale(const std::vector<float>& distances, int64_t num_que
   std::nth_element(nearest.begin(), nearest.begin() + nearest.size() / 2, nearest.end());
   return nearest[nearest.size() / 2];
 }
+
+namespace {
+
+// "all 97.53 / rpt 97.57 / rev 84.40 %" at the evaluation's Recall@N boundary; a
+// category without queries reads "–".
+std::string RecallAtOneText(const Evaluation& e) {
+  std::string out;
+  for (Category c : {Category::kAll, Category::kRpt, Category::kRev}) {
+    const RecallAtNResult* r = e.RecallN(c);
+    absl::StrAppend(&out, out.empty() ? "" : " / ", CategoryName(c), " ",
+                    r && r->num_queries > 0 && !r->recall.empty() ? Percent2(r->recall[0])
+                                                                  : std::string("–"));
+  }
+  return out + " %";
+}
+
+}  // namespace
 
 absl::Status CombineRankings(const MethodResult& second, double weight,
                              const EvalOptions& options, MethodResult* first) {
@@ -61,6 +79,10 @@ absl::Status CombineRankings(const MethodResult& second, double weight,
   first->notes.push_back(absl::StrCat("ranking combined with '", second.name, "': (1 − ", weight,
                                       ") · distance / ", sa, " + ", weight, " · its distance / ",
                                       sb, " (each scale the median nearest distance)"));
+  // Each method's own Recall@1, which the combined evaluation replaces.
+  first->notes.push_back(absl::StrCat("Recall@1 alone: '", first->name, "' ",
+                                      RecallAtOneText(first->evaluation), "; '", second.name,
+                                      "' ", RecallAtOneText(second.evaluation)));
   first->evaluation = Evaluate(first->input(), options);
   first->seconds += second.seconds;
   return absl::OkStatus();

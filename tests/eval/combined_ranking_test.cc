@@ -42,8 +42,12 @@ TEST(CombinedRanking, MixesScaledDistancesSoEitherMethodCanWin) {
   EXPECT_FLOAT_EQ(a.distances[5], 4.5f);
   EXPECT_FLOAT_EQ(a.distances[0], 1.0f);  // 0.5·1 + 0.5·1
   EXPECT_DOUBLE_EQ(a.evaluation.RecallN(Category::kAll)->recall[0], 1.0);
-  ASSERT_FALSE(a.notes.empty());
-  EXPECT_NE(a.notes.back().find("combined with 'b'"), std::string::npos);
+  ASSERT_EQ(a.notes.size(), 2u);
+  EXPECT_NE(a.notes[0].find("combined with 'b'"), std::string::npos);
+  // Each method's own Recall@1 is kept beside the combination's: a 50 %, b 100 %. The
+  // queries all lie on the same-direction pass (no reversed ones).
+  EXPECT_EQ(a.notes[1], "Recall@1 alone: 'a' all 50.00 / rpt 50.00 / rev – %; 'b' all 100.00 / "
+                        "rpt 100.00 / rev – %");
 }
 
 TEST(CombinedRanking, WeightsAtTheEndsKeepOneMethodsOrder) {
