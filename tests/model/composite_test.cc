@@ -171,6 +171,17 @@ class CompositeEmbedderTest : public ::testing::Test {
     fine_ = MemberFolder("composite-fine", 32, 1.0, 3, 2);
     wide_ = MemberFolder("composite-wide", 32, 2.0, 4, 1);
   }
+  // What each member sees of n 64-px composite images: the fine member the centre 32 px,
+  // the wide one the whole image averaged 2 × 2.
+  static std::pair<std::vector<float>, std::vector<float>> MemberViews(
+      const std::vector<float>& images, int n) {
+    std::vector<float> centre(n * 32 * 32), whole(n * 32 * 32);
+    MemberImages(images.data(), n, 64, {.factor = 1, .offset = 16, .width = 32, .dim = 8},
+                 centre.data());
+    MemberImages(images.data(), n, 64, {.factor = 2, .offset = 0, .width = 32, .dim = 8},
+                 whole.data());
+    return {centre, whole};
+  }
   std::string fine_, wide_;
 };
 
@@ -198,11 +209,7 @@ TEST_F(CompositeEmbedderTest, JoinsTheMembersFamiliesSoKlAddsUp) {
   auto joined = (*composite)->Embed(images.data(), n, {.samples = 5});
   ASSERT_TRUE(joined.ok()) << joined.status();
   // What each member makes of its own view of the same scans.
-  std::vector<float> centre(n * 32 * 32), whole(n * 32 * 32);
-  MemberImages(images.data(), n, 64, {.factor = 1, .offset = 16, .width = 32, .dim = 8},
-               centre.data());
-  MemberImages(images.data(), n, 64, {.factor = 2, .offset = 0, .width = 32, .dim = 8},
-               whole.data());
+  const auto [centre, whole] = MemberViews(images, n);
   auto a = (*fine)->Embed(centre.data(), n, {.samples = 5});
   auto b = (*wide)->Embed(whole.data(), n, {.samples = 5});
   ASSERT_TRUE(a.ok() && b.ok());
@@ -273,11 +280,7 @@ TEST_F(CompositeEmbedderTest, ClosedFormFamiliesAreTheMembersClosedFormsJoined) 
   const auto images = RandomImages(n, 64, 12);
   auto joined = (*composite)->Embed(images.data(), n, {});
   ASSERT_TRUE(joined.ok()) << joined.status();
-  std::vector<float> centre(n * 32 * 32), whole(n * 32 * 32);
-  MemberImages(images.data(), n, 64, {.factor = 1, .offset = 16, .width = 32, .dim = 8},
-               centre.data());
-  MemberImages(images.data(), n, 64, {.factor = 2, .offset = 0, .width = 32, .dim = 8},
-               whole.data());
+  const auto [centre, whole] = MemberViews(images, n);
   // The members sample by default; asked for closed form, they give what the composite joins.
   auto a = (*fine)->Embed(centre.data(), n, {.closed_form = true});
   auto b = (*wide)->Embed(whole.data(), n, {.closed_form = true});
