@@ -27,6 +27,10 @@ void AddRecipeOptions(ArgParser& parser, bool with_strategy) {
               "validate and keep a moving average of the weights, updated every step with "
               "this decay in (0, 1), e.g. 0.998 for about the last 500 steps (0: off, the "
               "weights of one step; default 0)")
+      .Option("family-loss", "W",
+              "add W times a loss on the families: the instance loss on negative KL between "
+              "the batch's closed-form MC-dropout families, so training shapes the variances "
+              "KL ranks by (projection head only; 0: off, the default)")
       .Flag("augment", "condition augmentation of every training image: gain within +-3 dB, "
                        "contrast within +-25 %, up to 6 occluders of 2-10 m (what differs "
                        "between two drives past one place; on in the shipped recipe)")
@@ -77,7 +81,8 @@ absl::Status ReadRecipeOptions(const ArgParser& parser, const std::string& progr
   for (RealOpt opt : {RealOpt{"offset", &o->offset_m}, RealOpt{"query-lateral", &o->query_lateral_m},
                       RealOpt{"cross-drive-radius", &o->cross_drive_radius_m},
                       RealOpt{"cross-drive-share", &o->cross_drive_share},
-                      RealOpt{"weight-average", &o->weight_average_decay}}) {
+                      RealOpt{"weight-average", &o->weight_average_decay},
+                      RealOpt{"family-loss", &o->family_loss_weight}}) {
     if (parser.Get(opt.name).empty()) continue;
     auto v = parser.GetDouble(opt.name);
     if (!v.ok()) return v.status();
@@ -95,7 +100,8 @@ std::string DescribeRecipe(train::TrainingRecipe recipe, const train::TrainOptio
       o.cross_drive_optional && o.cross_drive_radius_m > 0 ? " (where the forays have poses)" : "",
       o.augment.enabled() ? ", condition augmentation" : "",
       o.one_foray_per_batch ? ", one-foray batches" : "",
-      o.weight_average_decay > 0 ? absl::StrCat(", weight average ", o.weight_average_decay) : "");
+      o.weight_average_decay > 0 ? absl::StrCat(", weight average ", o.weight_average_decay) : "",
+      o.family_loss_weight > 0 ? absl::StrCat(", family loss ", o.family_loss_weight) : "");
 }
 
 }  // namespace radarplace::cli

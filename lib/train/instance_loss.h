@@ -21,4 +21,8 @@ inline constexpr double kDefaultTemperature = 0.1;
 // number of rows ≥ 4 (m ≥ 2); throws c10::Error otherwise.
 torch::Tensor InstanceLoss(const torch::Tensor& embeddings, double temperature = kDefaultTemperature);
 
+// The same loss on given [2m, 2m] logits (s_ik/τ above; larger = more alike; the diagonal
+// is ignored). Gradient flows wherever `logits` carries it.
+torch::Tensor InstanceLossOfLogits(const torch::Tensor& logits);
+
 }  // namespace radarplace::train

@@ -25,6 +25,7 @@
 #include "lib/train/batch_loader.h"
 #include "lib/train/batch_sampler.h"
 #include "lib/train/checkpoint.h"
+#include "lib/train/family_loss.h"
 #include "lib/train/instance_loss.h"
 #include "lib/train/look_alike_mining.h"
 #include "lib/train/loss_curve.h"
@@ -212,8 +213,17 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
       torch::manual_seed(StepSeed(o.seed ^ 0x5eedull, step));  // dropout masks of this step
       auto x = torch::from_blob(batch->images.data(), {batch->count, 1, w, w}, torch::kFloat32)
                    .to(device);
-      auto embeddings = net->forward(x, /*stochastic=*/true);
-      auto loss = InstanceLoss(embeddings, o.temperature);
+      torch::Tensor loss;
+      if (o.family_loss_weight > 0) {
+        // fc6 once; the dropout samples and the closed-form families from it.
+        const auto hidden = net->HeadPre(net->Trunk(x));
+        loss = InstanceLoss(net->HeadPost(hidden, /*stochastic=*/true), o.temperature) +
+               o.family_loss_weight *
+                   FamilyInstanceLoss(net->HeadPost(hidden, /*stochastic=*/false),
+                                      net->ClosedFormVariance(hidden), o.temperature);
+      } else {
+        loss = InstanceLoss(net->forward(x, /*stochastic=*/true), o.temperature);
+      }
       optimizer.zero_grad();
       loss.backward();
       optimizer.step();

@@ -53,6 +53,10 @@ struct TrainOptions {
   // validated average; the last one without validation). 0.998 averages about the last
   // 500 steps.
   double weight_average_decay = 0;
+  // A loss on the families (an addition to the paper; family_loss.h): this weight times
+  // the instance loss on negative KL between the batch's closed-form families, added to
+  // the instance loss on the embeddings. 0 = off. Needs the projection head.
+  double family_loss_weight = 0;
   double temperature = 0.1;        // τ of the instance loss
   double d_min_s = 2.0;            // vT/vTR positive window (0, d_min], vTR2 partner [d_min, d_max]
   double d_max_s = 6.0;

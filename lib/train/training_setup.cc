@@ -89,6 +89,15 @@ absl::StatusOr<TrainingSetup> PrepareTrainingSetup(const TrainOptions& o) {
     return absl::InvalidArgumentError(absl::StrCat(
         "weight-average: expected a decay in [0, 1) (0: off), got ", o.weight_average_decay));
   }
+  if (!(o.family_loss_weight >= 0) || !std::isfinite(o.family_loss_weight)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "family-loss: expected a weight >= 0 (0: off), got ", o.family_loss_weight));
+  }
+  if (o.family_loss_weight > 0 && config->head != "projection") {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "family-loss: the families' closed form needs the projection head, got head ",
+        config->head));
+  }
   if (!(o.temperature > 0)) {
     return absl::InvalidArgumentError(absl::StrCat("temperature: expected > 0, got ", o.temperature));
   }
@@ -188,6 +197,7 @@ nlohmann::json TrainingConfigJson(const TrainOptions& o, const TrainingSetup& s)
                         {"per_instance", BatchSampler::kLookAlikesPerInstance}};
   }
   if (o.weight_average_decay > 0) j["weight_average_decay"] = o.weight_average_decay;
+  if (o.family_loss_weight > 0) j["family_loss_weight"] = o.family_loss_weight;
   if (o.augment.enabled()) {
     j["augment"] = {{"gain_db", o.augment.gain_db},
                     {"contrast", o.augment.contrast},

@@ -179,6 +179,38 @@ TEST(TrainerTest, WeightAverageIsKeptRecordedAndResumedExactly) {
   }
 }
 
+TEST(TrainerTest, FamilyLossTrainsIsRecordedAndNeedsTheProjectionHead) {
+  auto plain_options = Tiny(Fresh("family_plain"));
+  plain_options.head = "projection";
+  auto family_options = plain_options;
+  family_options.out_dir = Fresh("family_loss");
+  family_options.family_loss_weight = 1.0;
+  auto plain = Train(plain_options);
+  auto family = Train(family_options);
+  ASSERT_TRUE(plain.ok() && family.ok()) << family.status();
+  // Same batches and masks; the added term changes the loss and so the weights.
+  ASSERT_EQ(family->epoch_losses.size(), plain->epoch_losses.size());
+  EXPECT_NE(family->epoch_losses, plain->epoch_losses);
+  EXPECT_NE(family->model_id, plain->model_id);
+  for (double loss : family->epoch_losses) EXPECT_TRUE(std::isfinite(loss));
+  std::ifstream manifest(family_options.out_dir + "/model.json");
+  std::stringstream text;
+  text << manifest.rdbuf();
+  EXPECT_THAT(text.str(), testing::ContainsRegex("\"family_loss_weight\": ?1"));
+
+  auto classifier = Tiny(Fresh("family_classifier"));
+  classifier.head = "classifier";
+  classifier.family_loss_weight = 1.0;
+  EXPECT_THAT(std::string(ValidateTrainOptions(classifier).message()),
+              testing::HasSubstr("family-loss: the families' closed form needs the projection "
+                                 "head, got head classifier"));
+  auto negative = Tiny(Fresh("family_negative"));
+  negative.head = "projection";
+  negative.family_loss_weight = -1;
+  EXPECT_THAT(std::string(ValidateTrainOptions(negative).message()),
+              testing::HasSubstr("family-loss: expected a weight >= 0"));
+}
+
 // By default the cache holds every training scan, so each is decoded once; with 0 every
 // read decodes. Either way the model is the same.
 TEST(TrainerTest, ScanCacheHoldsEveryScanByDefaultAndCanBeTurnedOff) {
