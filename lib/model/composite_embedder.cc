@@ -12,6 +12,7 @@
 #include "lib/common/env.h"
 #include "lib/common/fnv1a.h"
 #include "lib/common/lateral_pixels.h"
+#include "lib/model/network_config.h"
 
 namespace radarplace::model {
 namespace {
@@ -124,7 +125,7 @@ absl::Status ValidateFamilies(const ModelInfo& info, const std::vector<ModelInfo
   }
   if (info.families != "closed_form") return absl::OkStatus();
   for (size_t k = 0; k < members.size(); ++k) {
-    if (members[k].head != "projection") {
+    if (!HeadHasClosedFormFamilies(members[k].head)) {
       return absl::InvalidArgumentError(absl::StrCat(
           "families: closed_form needs every member to have the projection head; ",
           Describe(members, k), " has head ", members[k].head));

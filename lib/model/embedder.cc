@@ -13,6 +13,7 @@
 #include "lib/model/composite_embedder.h"
 #include "lib/model/model_folder.h"
 #include "lib/model/model_manifest.h"
+#include "lib/model/network_config.h"
 #include "lib/model/tensor_memory_pool.h"
 
 namespace radarplace::model {
@@ -173,7 +174,7 @@ class NativeEmbedder : public EmbedderBase {
 
   absl::Status RunClosedForm(const torch::Tensor& x, torch::Tensor* det,
                              torch::Tensor* variance) override {
-    if (info_.head != "projection") {
+    if (!HeadHasClosedFormFamilies(info_.head)) {
       return absl::FailedPreconditionError(absl::StrCat(
           "model ", info_.model_id, ": closed-form families need the projection head, got head ",
           info_.head));

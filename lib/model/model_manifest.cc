@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "lib/common/lateral_pixels.h"
 #include "lib/common/env.h"
+#include "lib/model/network_config.h"
 
 namespace radarplace::model {
 namespace {
@@ -125,7 +126,7 @@ absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {
         path, ": families expected sampled or closed_form, got ", m.info.families));
   }
   if (m.info.families == "closed_form" &&
-      !(m.runtime == "composite" || (m.runtime == "native" && m.info.head == "projection"))) {
+      !(m.runtime == "composite" || (m.runtime == "native" && HeadHasClosedFormFamilies(m.info.head)))) {
     return absl::InvalidArgumentError(absl::StrCat(
         path, ": families closed_form needs a native network with the projection head (or a "
               "composite of them), got runtime ",

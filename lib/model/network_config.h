@@ -26,6 +26,12 @@ struct NetworkConfig {
   absl::Status Validate() const;
 };
 
+// Whether a head's MC-dropout families have a closed form (EmbeddingNetImpl::
+// ClosedFormVariance): the projection head's one dropout feeds its last linear layer, so a
+// family's spread is a linear map of the mask's; the classifier's ReLU → Dropout after fc7
+// has none. The one test every caller (network, manifest, composite, embedder, trainer) uses.
+inline bool HeadHasClosedFormFamilies(const std::string& head) { return head == "projection"; }
+
 // "ring" (the default for fleets): the lite trunk's widths on a polar resampling of the
 // W=128, 1.0 m/px image, azimuth-circular convolutions and pooling over azimuth, so the
 // embedding is invariant to the vehicle's heading by construction; d=256, projection

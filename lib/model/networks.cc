@@ -264,7 +264,7 @@ torch::Tensor EmbeddingNetImpl::HeadTail(
 }
 
 torch::Tensor EmbeddingNetImpl::ClosedFormVariance(const torch::Tensor& hidden) {
-  TORCH_CHECK(config_.head == "projection",
+  TORCH_CHECK(HeadHasClosedFormFamilies(config_.head),
               "closed-form family variances need the projection head, got head ", config_.head);
   const double c = config_.dropout / (1.0 - config_.dropout);
   const auto& w = fc7_->weight;  // [d, h]

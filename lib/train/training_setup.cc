@@ -93,7 +93,7 @@ absl::StatusOr<TrainingSetup> PrepareTrainingSetup(const TrainOptions& o) {
     return absl::InvalidArgumentError(absl::StrCat(
         "family-loss: expected a weight >= 0 (0: off), got ", o.family_loss_weight));
   }
-  if (o.family_loss_weight > 0 && config->head != "projection") {
+  if (o.family_loss_weight > 0 && !model::HeadHasClosedFormFamilies(config->head)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "family-loss: the families' closed form needs the projection head, got head ",
         config->head));
