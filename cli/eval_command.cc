@@ -2,7 +2,8 @@
 // the paper's metrics, and write metrics.json, matches.csv, the figures and report.md.
 //
 // A stable contract (scripted by other tools):
-//   radarplace eval --map FORAY --query FORAY --method kl|cosine|l2|symmetric_kl|scancontext
+//   radarplace eval --map FORAY --query FORAY
+//                   --method kl|cosine|l2|symmetric_kl|expected_cosine|scancontext
 //                   [--model DIR] [--samples T] --out DIR
 // or with the forays and settings from a recipe:
 //   radarplace eval --recipe recipes/oxford.recipe --data-root DIR --method ... --out DIR
@@ -67,7 +68,8 @@ int RunEval(const std::vector<std::string>& args) {
                    "Evaluate a place-recognition method (paper metrics, figures, report).");
   parser.Option("map", "FORAY", "map foray (or from --recipe)")
       .Option("query", "FORAY", "query foray (or from --recipe)")
-      .Option("method", "NAME", "kl, symmetric_kl, cosine, l2, scancontext or seqslam", "", true)
+      .Option("method", "NAME",
+              "kl, symmetric_kl, expected_cosine, cosine, l2, scancontext or seqslam", "", true)
       .Option("base", "NAME", "seqslam: the method whose distance matrix it searches", "kl")
       .Option("model", "DIR", "trained model folder (all methods but scancontext; default: the "
                               "shipped model, $RADARPLACE_MODEL_DIR or models/default)")
@@ -237,7 +239,8 @@ int RunEval(const std::vector<std::string>& args) {
   }
   if (sequence && method == "scancontext") {
     return parser.UsageError(
-        "--sequence calibrates from embeddings; use it with kl, symmetric_kl, cosine or l2");
+        "--sequence calibrates from embeddings; use it with kl, symmetric_kl, expected_cosine, "
+        "cosine or l2");
   }
   auto accept = parser.GetDouble("sequence-accept");
   if (!accept.ok() || !(*accept >= 0 && *accept <= 1)) {

@@ -53,7 +53,8 @@ void MatrixBench(int n, int m, int d) {
   RandomFamilies(n, d, 1, &qm, &qv);
   RandomFamilies(m, d, 2, &pm, &pv);
   radarplace::place::EmbeddingView q{qm.data(), qv.data(), n, d}, p{pm.data(), pv.data(), m, d};
-  for (Metric metric : {Metric::kCosine, Metric::kEuclidean, Metric::kKl, Metric::kSymmetricKl}) {
+  for (Metric metric : {Metric::kCosine, Metric::kEuclidean, Metric::kKl, Metric::kSymmetricKl,
+                        Metric::kExpectedCosine}) {
     std::vector<float> a, b;
     auto t0 = Clock::now();
     (void)radarplace::place::NaiveDistanceMatrix(metric, q, p, &a);
@@ -65,7 +66,7 @@ void MatrixBench(int n, int m, int d) {
     for (size_t k = 0; k < a.size(); ++k) {
       max_rel = std::max(max_rel, std::abs(double(a[k]) - b[k]) / (1e-6 + std::abs(double(a[k]))));
     }
-    std::printf("%-13s %5d x %5d x %4d  naive %9.1f ms  blocked %8.1f ms  speed-up %6.1fx  max rel diff %.1e\n",
+    std::printf("%-15s %5d x %5d x %4d  naive %9.1f ms  blocked %8.1f ms  speed-up %6.1fx  max rel diff %.1e\n",
                 radarplace::place::MetricName(metric), n, m, d, naive, blocked, naive / blocked,
                 max_rel);
   }

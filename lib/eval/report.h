@@ -30,7 +30,7 @@ namespace radarplace::eval {
 // One evaluated method with everything needed to report it.
 struct MethodResult {
   std::string name;    // shown in tables and legends, e.g. "KL-vTR2", "SC"
-  std::string method;  // kl | cosine | l2 | symmetric_kl | scancontext
+  std::string method;  // kl | cosine | l2 | symmetric_kl | expected_cosine | scancontext
   std::string map_dir, query_dir;
   std::vector<int64_t> map_timestamps, query_timestamps;
   std::vector<radar::Pose2D> map_poses, query_poses;

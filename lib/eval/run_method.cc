@@ -100,7 +100,9 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
       r.notes.push_back(absl::StrCat("every family's variances scaled to the map's geometric-mean "
                                      "variance ", target));
     }
-    r.notes.push_back(absl::StrCat("variance floor ", variance_floor));
+    if (place::MetricIsKl(metric)) {
+      r.notes.push_back(absl::StrCat("variance floor ", variance_floor));
+    }
     r.notes.push_back("map " + DescribeVariances(map_embeddings, variance_floor));
     r.notes.push_back("query " + DescribeVariances(query_embeddings, variance_floor));
   }

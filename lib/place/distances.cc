@@ -15,6 +15,7 @@ const char* MetricName(Metric metric) {
     case Metric::kEuclidean: return "l2";
     case Metric::kKl: return "kl";
     case Metric::kSymmetricKl: return "symmetric_kl";
+    case Metric::kExpectedCosine: return "expected_cosine";
   }
   return "unknown";
 }
@@ -24,12 +25,15 @@ absl::StatusOr<Metric> ParseMetric(const std::string& name) {
   if (name == "l2" || name == "euclidean") return Metric::kEuclidean;
   if (name == "kl") return Metric::kKl;
   if (name == "symmetric_kl") return Metric::kSymmetricKl;
-  return absl::InvalidArgumentError(
-      absl::StrCat("metric: expected cosine|l2|kl|symmetric_kl, got '", name, "'"));
+  if (name == "expected_cosine") return Metric::kExpectedCosine;
+  return absl::InvalidArgumentError(absl::StrCat(
+      "metric: expected cosine|l2|kl|symmetric_kl|expected_cosine, got '", name, "'"));
 }
 
+bool MetricIsKl(Metric metric) { return metric == Metric::kKl || metric == Metric::kSymmetricKl; }
+
 bool MetricUsesVariance(Metric metric) {
-  return metric == Metric::kKl || metric == Metric::kSymmetricKl;
+  return MetricIsKl(metric) || metric == Metric::kExpectedCosine;
 }
 
 float CosineDistance(const float* a, const float* b, int d) {
@@ -70,6 +74,16 @@ float SymmetricKlDivergence(const float* mean_q, const float* var_q, const float
                  KlDivergence(mean_p, var_p, mean_q, var_q, d, variance_floor));
 }
 
+float ExpectedCosineDistance(const float* mean_q, const float* var_q, const float* mean_p,
+                             const float* var_p, int d) {
+  double s = 0;
+  for (int k = 0; k < d; ++k) {
+    const double dm = double(mean_q[k]) - mean_p[k];
+    s += dm * dm + std::max(var_q[k], 0.0f) + std::max(var_p[k], 0.0f);
+  }
+  return static_cast<float>(0.5 * s);
+}
+
 float PairDistance(Metric metric, const float* mean_q, const float* var_q, const float* mean_p,
                    const float* var_p, int d, float variance_floor) {
   switch (metric) {
@@ -78,6 +92,7 @@ float PairDistance(Metric metric, const float* mean_q, const float* var_q, const
     case Metric::kKl: return KlDivergence(mean_q, var_q, mean_p, var_p, d, variance_floor);
     case Metric::kSymmetricKl:
       return SymmetricKlDivergence(mean_q, var_q, mean_p, var_p, d, variance_floor);
+    case Metric::kExpectedCosine: return ExpectedCosineDistance(mean_q, var_q, mean_p, var_p, d);
   }
   return 0;
 }
@@ -141,12 +156,18 @@ void KlFeatures(const EmbeddingView& v, int64_t first, int count, bool as_map, f
   }
 }
 
-void SquaredNorms(const EmbeddingView& v, int64_t first, int count, std::vector<double>* out) {
+// ‖μ‖² per row, plus Σ σ² when `with_variance` (the expected cosine distance's rows).
+void SquaredNorms(const EmbeddingView& v, int64_t first, int count, bool with_variance,
+                  std::vector<double>* out) {
   out->resize(count);
   for (int r = 0; r < count; ++r) {
     const float* x = v.mean + (first + r) * v.dim;
     double s = 0;
     for (int k = 0; k < v.dim; ++k) s += double(x[k]) * x[k];
+    if (with_variance) {
+      const float* var = v.variance + (first + r) * v.dim;
+      for (int k = 0; k < v.dim; ++k) s += std::max(var[k], 0.0f);
+    }
     (*out)[r] = s;
   }
 }
@@ -170,16 +191,17 @@ absl::Status DistanceMatrix(Metric metric, const EmbeddingView& queries, const E
   // features are rebuilt per tile, which is O(d) per row and small next to the GEMM.
   for (int64_t j0 = 0; j0 < m; j0 += bc) {
     const int cols = static_cast<int>(std::min<int64_t>(bc, m - j0));
-    if (MetricUsesVariance(metric)) {
+    const bool expected = metric == Metric::kExpectedCosine;
+    if (MetricIsKl(metric)) {
       KlFeatures(map, j0, cols, /*as_map=*/true, floor, &pfeat, &ps);
       if (metric == Metric::kSymmetricKl) KlFeatures(map, j0, cols, false, floor, &pfeat2, &ps2);
     } else {
-      SquaredNorms(map, j0, cols, &ps);
+      SquaredNorms(map, j0, cols, expected, &ps);
     }
     for (int64_t i0 = 0; i0 < n; i0 += br) {
       const int rows = static_cast<int>(std::min<int64_t>(br, n - i0));
       tile.resize(static_cast<size_t>(rows) * cols);
-      if (MetricUsesVariance(metric)) {
+      if (MetricIsKl(metric)) {
         KlFeatures(queries, i0, rows, /*as_map=*/false, floor, &qfeat, &qs);
         GemmABt(qfeat.data(), rows, pfeat.data(), cols, 2 * d, tile.data(), cols);
         if (metric == Metric::kSymmetricKl) {
@@ -201,7 +223,7 @@ absl::Status DistanceMatrix(Metric metric, const EmbeddingView& queries, const E
           }
         }
       } else {
-        SquaredNorms(queries, i0, rows, &qs);
+        SquaredNorms(queries, i0, rows, expected, &qs);
         GemmABt(queries.mean + i0 * d, rows, map.mean + j0 * d, cols, d, tile.data(), cols);
         for (int r = 0; r < rows; ++r) {
           float* o = out->data() + (i0 + r) * m + j0;
@@ -210,6 +232,8 @@ absl::Status DistanceMatrix(Metric metric, const EmbeddingView& queries, const E
             if (metric == Metric::kCosine) {
               const double nn = qs[r] * ps[c];
               o[c] = nn > 0 ? static_cast<float>(1.0 - dot / std::sqrt(nn)) : 1.0f;
+            } else if (expected) {
+              o[c] = static_cast<float>(std::max(0.0, 0.5 * (qs[r] + ps[c] - 2 * dot)));
             } else {
               o[c] = static_cast<float>(std::sqrt(std::max(0.0, qs[r] + ps[c] - 2 * dot)));
             }

@@ -8,6 +8,14 @@
 // whole query×map matrix becomes one matrix product. The symmetric form
 // ½ (KL(q‖p) + KL(p‖q)) is offered as Metric::kSymmetricKl.
 //
+// The expected cosine distance (Metric::kExpectedCosine) scores the same families the
+// other way round: ½ E‖x_q − x_p‖² over independent samples x_q, x_p of the two families,
+//   ½ ( ‖μq − μp‖² + Σ_d σq² + Σ_d σp² ),
+// which is 1 − E[cos(x_q, x_p)] when every sample has unit length (sampled families of an
+// L2-normalised embedding: then Σ σ² = 1 − ‖μ‖²). A wide family counts as farther from
+// everything, where KL(q‖p), dividing by the place's variances, draws every query closer to
+// a wide place. It needs no variance floor.
+//
 // Every variance is clamped below at `variance_floor` before use: a dimension that
 // dropout never touches has σ² = 0 and would make the divergence infinite.
 //
@@ -28,14 +36,18 @@ enum class Metric {
   kEuclidean,     // ‖a − b‖₂ on deterministic embeddings (or means)
   kKl,            // KL(query ‖ map) between diagonal Gaussians
   kSymmetricKl,   // ½ (KL(q‖p) + KL(p‖q))
+  kExpectedCosine,  // ½ E‖x_q − x_p‖² over independent family samples
 };
 
-// "cosine", "l2", "kl", "symmetric_kl".
+// "cosine", "l2", "kl", "symmetric_kl", "expected_cosine".
 const char* MetricName(Metric metric);
 // Accepts the names above (and "euclidean" for kEuclidean). Error names the bad value.
 absl::StatusOr<Metric> ParseMetric(const std::string& name);
 // Whether the metric needs variances (families) rather than single vectors.
 bool MetricUsesVariance(Metric metric);
+// Whether it is one of the KL divergences (the metrics that divide by variances, so
+// floor them).
+bool MetricIsKl(Metric metric);
 
 inline constexpr float kDefaultVarianceFloor = 1e-6f;
 
@@ -57,6 +69,9 @@ float KlDivergence(const float* mean_q, const float* var_q, const float* mean_p,
 float SymmetricKlDivergence(const float* mean_q, const float* var_q, const float* mean_p,
                             const float* var_p, int d,
                             float variance_floor = kDefaultVarianceFloor);
+// ½ (‖μq − μp‖² + Σ σq² + Σ σp²); negative variances (rounding) count as 0.
+float ExpectedCosineDistance(const float* mean_q, const float* var_q, const float* mean_p,
+                             const float* var_p, int d);
 // Dispatches on `metric`; variances are ignored by kCosine/kEuclidean.
 float PairDistance(Metric metric, const float* mean_q, const float* var_q, const float* mean_p,
                    const float* var_p, int d, float variance_floor = kDefaultVarianceFloor);
@@ -70,7 +85,8 @@ struct DistanceMatrixOptions {
 };
 
 // out[i·map.rows + j] = distance(query i, map j), computed tile by tile with BLAS sgemm:
-//   cosine/L2 from dot products and norms; KL from the expansion
+//   cosine/L2 from dot products and norms (the expected cosine distance adds each row's
+//   variance sum to its squared norm); KL from the expansion
 //   Σ (μq−μp)²/σp² = Σ μq²/σp² − 2 μq·(μp/σp²) + Σ μp²/σp²  and  Σ σq²/σp² = σq²·(1/σp²),
 // i.e. one product of [σq²+μq², μq] with [1/σp²; −2μp/σp²] per tile.
 // Errors: mismatched dims, missing variances for a KL metric, empty inputs.

@@ -175,6 +175,42 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
 
 // Heading search: a query's distance to a place is the nearest over its headings, which
 // finds the reversed stretch with an embedding that is not rotation-invariant.
+TEST_F(PipelineTest, ExpectedCosineScoresTheFamiliesAndCountsWidthAsDistance) {
+  auto map = radar::Foray::Open(*root_ + "/map");
+  auto query = radar::Foray::Open(*root_ + "/query");
+  ASSERT_TRUE(map.ok() && query.ok());
+  testing::PoolingEmbedder embedder;
+  EmbedForayOptions eo;
+  eo.show_progress = false;
+  auto me = EmbedForay(*map, embedder, eo), qe = EmbedForay(*query, embedder, eo);
+  ASSERT_TRUE(me.ok() && qe.ok());
+  EvalOptions options;
+  auto e = EvaluateEmbeddings(*map, *query, *me, *qe, place::Metric::kExpectedCosine, "E",
+                              options);
+  ASSERT_TRUE(e.ok()) << e.status();
+  EXPECT_EQ(e->method, "expected_cosine");
+  EXPECT_GE(e->evaluation.RecallN(Category::kRpt)->recall[0], 0.8);
+  // It divides by nothing, so no floor is named.
+  EXPECT_EQ(absl::StrJoin(e->notes, "\n").find("variance floor"), std::string::npos);
+  // Widening map place r by a total variance of Δ moves every query Δ/2 away from it.
+  ForayEmbeddings widened = *me;
+  std::vector<double> added(widened.rows, 0.0);
+  for (int64_t r = 0; r < widened.rows; r += 3) {
+    for (int k = 0; k < widened.dim; ++k) {
+      float& v = widened.variance[r * widened.dim + k];
+      added[r] += v;  // doubled
+      v *= 2.0f;
+    }
+  }
+  auto w = EvaluateEmbeddings(*map, *query, widened, *qe, place::Metric::kExpectedCosine, "W",
+                              options);
+  ASSERT_TRUE(w.ok()) << w.status();
+  const int64_t m = me->rows;
+  for (size_t k = 0; k < e->distances.size(); ++k) {
+    ASSERT_NEAR(w->distances[k] - e->distances[k], 0.5 * added[k % m], 1e-4) << k;
+  }
+}
+
 TEST_F(PipelineTest, HeadingSearchTakesTheNearestHeadingAndFindsReversedPlaces) {
   auto map = radar::Foray::Open(*root_ + "/map");
   auto query = radar::Foray::Open(*root_ + "/query");

@@ -1,6 +1,7 @@
 #include "lib/place/distances.h"
 
 #include <cmath>
+#include <numeric>
 #include <random>
 #include <vector>
 
@@ -97,7 +98,66 @@ TEST(Distances, ParseMetric) {
   EXPECT_EQ(*ParseMetric("l2"), Metric::kEuclidean);
   EXPECT_EQ(*ParseMetric("euclidean"), Metric::kEuclidean);
   EXPECT_EQ(*ParseMetric("symmetric_kl"), Metric::kSymmetricKl);
+  EXPECT_EQ(*ParseMetric("expected_cosine"), Metric::kExpectedCosine);
+  EXPECT_STREQ(MetricName(Metric::kExpectedCosine), "expected_cosine");
+  EXPECT_TRUE(MetricUsesVariance(Metric::kExpectedCosine));
+  EXPECT_FALSE(MetricIsKl(Metric::kExpectedCosine));
   EXPECT_FALSE(ParseMetric("manhattan").ok());
+}
+
+TEST(Distances, ExpectedCosineIsTheMeanCosineDistanceBetweenUnitSamples) {
+  // Two families of unit-length samples: the distance of their moments (population
+  // variances) is exactly the mean of 1 − x·y over every pair of samples.
+  std::mt19937 rng(7);
+  std::normal_distribution<float> g(0, 1);
+  const int d = 6, t = 40;
+  auto family = [&](std::vector<float> centre, float spread) {
+    std::vector<std::vector<float>> samples(t, std::vector<float>(d));
+    for (auto& x : samples) {
+      double nn = 0;
+      for (int k = 0; k < d; ++k) nn += std::pow(x[k] = centre[k] + spread * g(rng), 2);
+      for (int k = 0; k < d; ++k) x[k] /= std::sqrt(nn);
+    }
+    return samples;
+  };
+  const auto a = family({1, 0, 0, 0, 0, 0}, 0.3f), b = family({0.6f, 0.8f, 0, 0, 0, 0}, 0.5f);
+  auto moments = [&](const std::vector<std::vector<float>>& xs, std::vector<float>* mean,
+                     std::vector<float>* var) {
+    mean->assign(d, 0);
+    var->assign(d, 0);
+    for (const auto& x : xs) {
+      for (int k = 0; k < d; ++k) (*mean)[k] += x[k] / t;
+    }
+    for (const auto& x : xs) {
+      for (int k = 0; k < d; ++k) (*var)[k] += std::pow(x[k] - (*mean)[k], 2) / t;
+    }
+  };
+  std::vector<float> ma, va, mb, vb;
+  moments(a, &ma, &va);
+  moments(b, &mb, &vb);
+  double pairs = 0;
+  for (const auto& x : a) {
+    for (const auto& y : b) pairs += 1.0 - std::inner_product(x.begin(), x.end(), y.begin(), 0.0);
+  }
+  pairs /= double(t) * t;
+  EXPECT_NEAR(ExpectedCosineDistance(ma.data(), va.data(), mb.data(), vb.data(), d), pairs, 1e-5);
+  // With no spread it is the cosine distance of unit vectors.
+  const std::vector<float> zero(d, 0.0f), u = {1, 0, 0, 0, 0, 0}, w = {0.6f, 0.8f, 0, 0, 0, 0};
+  EXPECT_NEAR(ExpectedCosineDistance(u.data(), zero.data(), w.data(), zero.data(), d),
+              CosineDistance(u.data(), w.data(), d), 1e-6);
+}
+
+TEST(Distances, ExpectedCosineCountsTheWiderPlaceFarther) {
+  // The case where KL prefers the wider of two equidistant places (above): the expected
+  // cosine distance prefers the narrower one, by half the difference of their spreads.
+  const std::vector<float> q = {0.0f, 0.0f}, qv = {0.01f, 0.01f};
+  const std::vector<float> p = {0.3f, 0.0f};
+  const std::vector<float> narrow = {0.01f, 0.02f}, wide = {0.04f, 0.08f};
+  const float to_wide = ExpectedCosineDistance(q.data(), qv.data(), p.data(), wide.data(), 2);
+  const float to_narrow = ExpectedCosineDistance(q.data(), qv.data(), p.data(), narrow.data(), 2);
+  EXPECT_NEAR(to_wide - to_narrow, 0.5 * (0.12 - 0.03), 1e-6);
+  EXPECT_LT(KlDivergence(q.data(), qv.data(), p.data(), wide.data(), 2),
+            KlDivergence(q.data(), qv.data(), p.data(), narrow.data(), 2));
 }
 
 struct Families {
@@ -141,7 +201,7 @@ TEST_P(BlockedMatrix, MatchesNaiveAcrossOddBlockSizes) {
 
 INSTANTIATE_TEST_SUITE_P(AllMetrics, BlockedMatrix,
                          ::testing::Values(Metric::kCosine, Metric::kEuclidean, Metric::kKl,
-                                           Metric::kSymmetricKl));
+                                           Metric::kSymmetricKl, Metric::kExpectedCosine));
 
 TEST(Distances, MatrixRejectsBadInput) {
   std::vector<float> a(6, 1.0f), out;
@@ -150,6 +210,7 @@ TEST(Distances, MatrixRejectsBadInput) {
   p.dim = 3;
   p.rows = 2;
   EXPECT_FALSE(DistanceMatrix(Metric::kKl, q, p, &out).ok());  // no variances
+  EXPECT_FALSE(DistanceMatrix(Metric::kExpectedCosine, q, p, &out).ok());
   EXPECT_TRUE(DistanceMatrix(Metric::kCosine, q, p, &out).ok());
   EXPECT_EQ(out.size(), 4u);
   EXPECT_FALSE(DistanceMatrix(Metric::kCosine, q, p, nullptr).ok());
