@@ -23,6 +23,26 @@ class PipelineTest : public ::testing::Test {
     root_ = new std::string(testing::CachedMapAndQuery());
   }
   static void TearDownTestSuite() { delete root_; }
+
+  // Both forays, embedded as driven by the test embedder.
+  struct Embedded {
+    radar::Foray map, query;
+    ForayEmbeddings map_embeddings, query_embeddings;
+  };
+  static absl::StatusOr<Embedded> OpenAndEmbed() {
+    auto map = radar::Foray::Open(*root_ + "/map");
+    if (!map.ok()) return map.status();
+    auto query = radar::Foray::Open(*root_ + "/query");
+    if (!query.ok()) return query.status();
+    testing::PoolingEmbedder embedder;
+    EmbedForayOptions eo;
+    eo.show_progress = false;
+    auto me = EmbedForay(*map, embedder, eo);
+    if (!me.ok()) return me.status();
+    auto qe = EmbedForay(*query, embedder, eo);
+    if (!qe.ok()) return qe.status();
+    return Embedded{std::move(*map), std::move(*query), std::move(*me), std::move(*qe)};
+  }
   static std::string* root_;
 };
 std::string* PipelineTest::root_ = nullptr;
@@ -52,14 +72,12 @@ TEST_F(PipelineTest, EmbedForayMatchesOneByOneConversion) {
 }
 
 TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
-  auto map = radar::Foray::Open(*root_ + "/map");
-  auto query = radar::Foray::Open(*root_ + "/query");
-  ASSERT_TRUE(map.ok() && query.ok());
-  testing::PoolingEmbedder embedder;
-  EmbedForayOptions eo;
-  eo.show_progress = false;
-  auto me = EmbedForay(*map, embedder, eo), qe = EmbedForay(*query, embedder, eo);
-  ASSERT_TRUE(me.ok() && qe.ok());
+  auto in = OpenAndEmbed();
+  ASSERT_TRUE(in.ok()) << in.status();
+  radar::Foray* map = &in->map;
+  radar::Foray* query = &in->query;
+  const ForayEmbeddings* me = &in->map_embeddings;
+  const ForayEmbeddings* qe = &in->query_embeddings;
   EvalOptions options;
   auto kl = EvaluateEmbeddings(*map, *query, *me, *qe, place::Metric::kKl, "KL-test", options);
   ASSERT_TRUE(kl.ok()) << kl.status();
@@ -176,24 +194,20 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
 // Heading search: a query's distance to a place is the nearest over its headings, which
 // finds the reversed stretch with an embedding that is not rotation-invariant.
 TEST_F(PipelineTest, ExpectedCosineScoresTheFamiliesAndCountsWidthAsDistance) {
-  auto map = radar::Foray::Open(*root_ + "/map");
-  auto query = radar::Foray::Open(*root_ + "/query");
-  ASSERT_TRUE(map.ok() && query.ok());
-  testing::PoolingEmbedder embedder;
-  EmbedForayOptions eo;
-  eo.show_progress = false;
-  auto me = EmbedForay(*map, embedder, eo), qe = EmbedForay(*query, embedder, eo);
-  ASSERT_TRUE(me.ok() && qe.ok());
-  EvalOptions options;
-  auto e = EvaluateEmbeddings(*map, *query, *me, *qe, place::Metric::kExpectedCosine, "E",
-                              options);
+  auto in = OpenAndEmbed();
+  ASSERT_TRUE(in.ok()) << in.status();
+  auto score = [&](const ForayEmbeddings& map_embeddings, const std::string& name) {
+    return EvaluateEmbeddings(in->map, in->query, map_embeddings, in->query_embeddings,
+                              place::Metric::kExpectedCosine, name, EvalOptions{});
+  };
+  auto e = score(in->map_embeddings, "E");
   ASSERT_TRUE(e.ok()) << e.status();
   EXPECT_EQ(e->method, "expected_cosine");
   EXPECT_GE(e->evaluation.RecallN(Category::kRpt)->recall[0], 0.8);
   // It divides by nothing, so no floor is named.
   EXPECT_EQ(absl::StrJoin(e->notes, "\n").find("variance floor"), std::string::npos);
   // Widening map place r by a total variance of Δ moves every query Δ/2 away from it.
-  ForayEmbeddings widened = *me;
+  ForayEmbeddings widened = in->map_embeddings;
   std::vector<double> added(widened.rows, 0.0);
   for (int64_t r = 0; r < widened.rows; r += 3) {
     for (int k = 0; k < widened.dim; ++k) {
@@ -202,10 +216,9 @@ TEST_F(PipelineTest, ExpectedCosineScoresTheFamiliesAndCountsWidthAsDistance) {
       v *= 2.0f;
     }
   }
-  auto w = EvaluateEmbeddings(*map, *query, widened, *qe, place::Metric::kExpectedCosine, "W",
-                              options);
+  auto w = score(widened, "W");
   ASSERT_TRUE(w.ok()) << w.status();
-  const int64_t m = me->rows;
+  const int64_t m = widened.rows;
   for (size_t k = 0; k < e->distances.size(); ++k) {
     ASSERT_NEAR(w->distances[k] - e->distances[k], 0.5 * added[k % m], 1e-4) << k;
   }
