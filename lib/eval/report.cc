@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "lib/eval/figures.h"
 #include "lib/eval/miss_breakdown.h"
+#include "lib/eval/miss_detection.h"
 #include "lib/eval/miss_figure.h"
 #include "lib/eval/number_format.h"
 #include "lib/eval/plot.h"
@@ -57,6 +59,26 @@ const std::vector<QueryOutcome>& OutcomesOf(const CategoryOutcomes& outcomes, Ca
   return outcomes[static_cast<size_t>(c)];
 }
 
+// How well the answer's distance and the query family's width tell a category's misses
+// from its hits (nullopt: nothing to tell apart, or no families).
+struct MissDetection {
+  std::optional<double> by_distance, by_uncertainty;
+};
+MissDetection DetectMisses(const MethodResult& r, const std::vector<QueryOutcome>& outcomes) {
+  MissDetection m;
+  m.by_distance = MissDetectionAuroc(AnswerDistances(r.input(), outcomes), outcomes);
+  if (!r.query_uncertainty.empty()) {
+    m.by_uncertainty = MissDetectionAuroc(r.query_uncertainty, outcomes);
+  }
+  return m;
+}
+
+nlohmann::json AurocJson(const std::optional<double>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
+
+std::string AurocText(const std::optional<double>& v) { return v ? Fixed3(*v) : "-"; }
+
 absl::Status MetricsJson(const MethodResult& r, const CategoryOutcomes& outcomes,
                          const std::string& path) {
   const Evaluation& e = r.evaluation;
@@ -97,6 +119,9 @@ absl::Status MetricsJson(const MethodResult& r, const CategoryOutcomes& outcomes
       j["average_precision"][cat][bk] = s->average_precision;
       j["positives"][cat][bk] = s->num_positives;
     }
+    const MissDetection md = DetectMisses(r, OutcomesOf(outcomes, c));
+    j["miss_detection_auroc"][cat] = {{"answer_distance", AurocJson(md.by_distance)},
+                                      {"query_uncertainty", AurocJson(md.by_uncertainty)}};
   }
   return WriteText(path, j.dump(2) + "\n");
 }
@@ -239,6 +264,17 @@ absl::Status MethodReport(const MethodResult& r, const CategoryOutcomes& outcome
   }
   md << "\nEvery counted query's outcome is in `misses.csv`; `misses_<category>.png` shows "
         "where they are.\n";
+  md << "\n## Telling misses from hits\n\n"
+     << "The area under the ROC curve of each score as a detector of a category's Recall@1 "
+        "misses (0.5: no information, 1: every miss scores above every hit): the answer's "
+        "distance, which acceptance thresholds, and the query family's width (mean variance "
+        "of the as-driven family), which the uncertainty gate thresholds.\n\n"
+     << "| category | answer distance | query family width |\n|---|---:|---:|\n";
+  for (Category c : kAllCategories) {
+    const MissDetection m = DetectMisses(r, OutcomesOf(outcomes, c));
+    md << "| " << CategoryName(c) << " | " << AurocText(m.by_distance) << " | "
+       << AurocText(m.by_uncertainty) << " |\n";
+  }
   md << "\n## Figures\n\n";
   for (const char* f : {"ground_truth", "ground_truth_rpt", "ground_truth_rev", "distance_matrix",
                         "matches_recall_at_p80", "matches_recall_at_n25", "pr_curves",

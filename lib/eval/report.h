@@ -38,6 +38,11 @@ struct MethodResult {
   Evaluation evaluation;
   double seconds = 0;  // time spent describing and matching
   std::vector<std::string> notes;  // settings and diagnostics listed in report.md
+  // Per query: the mean variance of its as-driven family (what the map service's
+  // uncertainty gate judges), for methods that score families; else empty. metrics.json
+  // and report.md then say how well it, and the answer's distance, tell misses from hits
+  // (miss_detection.h).
+  std::vector<float> query_uncertainty;
   MatrixInput input() const { return {distances.data(), &query_poses, &map_poses}; }
 };
 

@@ -125,6 +125,16 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
     r.notes.push_back(absl::StrCat("query search: each query at ", h,
                                    " views, its distance to a place the nearest of them"));
   }
+  if (place::MetricUsesVariance(metric) && !query_embeddings.variance.empty()) {
+    const int h = query_embeddings.views, d = query_embeddings.dim;
+    r.query_uncertainty.resize(query_embeddings.rows);
+    for (int64_t q = 0; q < query_embeddings.rows; ++q) {
+      const float* v = query_embeddings.variance.data() + (q * h) * d;  // view 0: as driven
+      double sum = 0;
+      for (int k = 0; k < d; ++k) sum += v[k];
+      r.query_uncertainty[q] = static_cast<float>(sum / d);
+    }
+  }
   r.evaluation = Evaluate(r.input(), options);
   r.seconds = SecondsSince(t0);
   return r;

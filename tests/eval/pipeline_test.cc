@@ -162,7 +162,18 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
     EXPECT_EQ(m["misses"].get<int64_t>(), m["answered_by_other_category"].get<int64_t>() +
                                               m["answer_near"].get<int64_t>() +
                                               m["answer_far"].get<int64_t>());
+    // The test embedder gives every family the same width, so it tells nothing: 0.5
+    // wherever there are misses and hits to tell apart.
+    const auto& d = j["miss_detection_auroc"][CategoryName(c)];
+    const int64_t misses = m["misses"].get<int64_t>();
+    if (misses > 0 && misses < rn->num_queries) {
+      EXPECT_DOUBLE_EQ(d["query_uncertainty"].get<double>(), 0.5) << CategoryName(c);
+      EXPECT_TRUE(d["answer_distance"].is_number()) << CategoryName(c);
+    } else {
+      EXPECT_TRUE(d["query_uncertainty"].is_null()) << CategoryName(c);
+    }
   }
+  ASSERT_EQ(kl->query_uncertainty.size(), 30u);
   std::ifstream csv(out + "/matches.csv");
   std::string line;
   std::getline(csv, line);
@@ -180,6 +191,7 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
   const std::string report_text((std::istreambuf_iterator<char>(report)),
                                 std::istreambuf_iterator<char>());
   EXPECT_NE(report_text.find("## Recall@1 misses at 25 m"), std::string::npos);
+  EXPECT_NE(report_text.find("## Telling misses from hits"), std::string::npos);
 
   const std::string ab = radarplace::testing_util::ScratchPath("eval_pipeline_ablation");
   ASSERT_TRUE(WriteAblationOutputs({&*kl, &*sc_result}, ab, "test").ok());
