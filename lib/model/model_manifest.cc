@@ -125,8 +125,10 @@ absl::StatusOr<ModelManifest> ReadManifest(const std::string& dir) {
     return absl::InvalidArgumentError(absl::StrCat(
         path, ": families expected sampled or closed_form, got ", m.info.families));
   }
-  if (m.info.families == "closed_form" &&
-      !(m.runtime == "composite" || (m.runtime == "native" && HeadHasClosedFormFamilies(m.info.head)))) {
+  const bool closed_form_capable =
+      m.runtime == "composite" ||
+      (m.runtime == "native" && HeadHasClosedFormFamilies(m.info.head));
+  if (m.info.families == "closed_form" && !closed_form_capable) {
     return absl::InvalidArgumentError(absl::StrCat(
         path, ": families closed_form needs a native network with the projection head (or a "
               "composite of them), got runtime ",

@@ -16,7 +16,7 @@
 // everything, where KL(q‖p), dividing by the place's variances, draws every query closer to
 // a wide place. It needs no variance floor.
 //
-// Every variance is clamped below at `variance_floor` before use: a dimension that
+// In the KL metrics every variance is clamped below at `variance_floor`: a dimension that
 // dropout never touches has σ² = 0 and would make the divergence infinite.
 //
 // All functions are pure and thread-safe.
@@ -89,7 +89,7 @@ struct DistanceMatrixOptions {
 //   variance sum to its squared norm); KL from the expansion
 //   Σ (μq−μp)²/σp² = Σ μq²/σp² − 2 μq·(μp/σp²) + Σ μp²/σp²  and  Σ σq²/σp² = σq²·(1/σp²),
 // i.e. one product of [σq²+μq², μq] with [1/σp²; −2μp/σp²] per tile.
-// Errors: mismatched dims, missing variances for a KL metric, empty inputs.
+// Errors: mismatched dims, missing variances for a metric that scores families.
 absl::Status DistanceMatrix(Metric metric, const EmbeddingView& queries,
                             const EmbeddingView& map, std::vector<float>* out,
                             const DistanceMatrixOptions& options = {});
