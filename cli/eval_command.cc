@@ -68,8 +68,7 @@ int RunEval(const std::vector<std::string>& args) {
                    "Evaluate a place-recognition method (paper metrics, figures, report).");
   parser.Option("map", "FORAY", "map foray (or from --recipe)")
       .Option("query", "FORAY", "query foray (or from --recipe)")
-      .Option("method", "NAME",
-              "kl, symmetric_kl, expected_cosine, cosine, l2, scancontext or seqslam", "", true)
+      .Option("method", "NAME", place::MetricNames(", ") + ", scancontext or seqslam", "", true)
       .Option("base", "NAME", "seqslam: the method whose distance matrix it searches", "kl")
       .Option("model", "DIR", "trained model folder (all methods but scancontext; default: the "
                               "shipped model, $RADARPLACE_MODEL_DIR or models/default)")
@@ -239,8 +238,7 @@ int RunEval(const std::vector<std::string>& args) {
   }
   if (sequence && method == "scancontext") {
     return parser.UsageError(
-        "--sequence calibrates from embeddings; use it with kl, symmetric_kl, expected_cosine, "
-        "cosine or l2");
+        "--sequence calibrates from embeddings; use it with " + place::MetricNames(", "));
   }
   auto accept = parser.GetDouble("sequence-accept");
   if (!accept.ok() || !(*accept >= 0 && *accept <= 1)) {

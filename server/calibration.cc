@@ -11,10 +11,7 @@
 namespace radarplace::server {
 
 double MeanVariance(const std::vector<float>& variance) {
-  if (variance.empty()) return 0.0;
-  double sum = 0;
-  for (float v : variance) sum += v;
-  return sum / static_cast<double>(variance.size());
+  return place::MeanVariance(variance.data(), static_cast<int64_t>(variance.size()));
 }
 
 absl::StatusOr<Calibration> CalibrateFromRun(const std::vector<place::Place>& places, int dim,

@@ -53,8 +53,7 @@ void MatrixBench(int n, int m, int d) {
   RandomFamilies(n, d, 1, &qm, &qv);
   RandomFamilies(m, d, 2, &pm, &pv);
   radarplace::place::EmbeddingView q{qm.data(), qv.data(), n, d}, p{pm.data(), pv.data(), m, d};
-  for (Metric metric : {Metric::kCosine, Metric::kEuclidean, Metric::kKl, Metric::kSymmetricKl,
-                        Metric::kExpectedCosine}) {
+  for (Metric metric : radarplace::place::kAllMetrics) {
     std::vector<float> a, b;
     auto t0 = Clock::now();
     (void)radarplace::place::NaiveDistanceMatrix(metric, q, p, &a);

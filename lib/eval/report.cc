@@ -43,22 +43,6 @@ double RecallN(const Evaluation& e, Category c, int n) {
   return r->recall[std::min<size_t>(n, r->recall.size()) - 1];
 }
 
-// Each category's Recall@1 outcomes, in kAllCategories order. One evaluation's outputs
-// (metrics.json, misses.csv, the miss maps, report.md) share one classification.
-using CategoryOutcomes = std::vector<std::vector<QueryOutcome>>;
-
-CategoryOutcomes ClassifyEveryCategory(const MethodResult& r) {
-  CategoryOutcomes out;
-  for (Category c : kAllCategories) {
-    out.push_back(ClassifyRecallAtOne(r.input(), c, r.evaluation.options));
-  }
-  return out;
-}
-
-const std::vector<QueryOutcome>& OutcomesOf(const CategoryOutcomes& outcomes, Category c) {
-  return outcomes[static_cast<size_t>(c)];
-}
-
 // How well the answer's distance and the query family's width tell a category's misses
 // from its hits (nullopt: nothing to tell apart, or no families).
 struct MissDetection {
@@ -71,6 +55,34 @@ MissDetection DetectMisses(const MethodResult& r, const std::vector<QueryOutcome
     m.by_uncertainty = MissDetectionAuroc(r.query_uncertainty, outcomes);
   }
   return m;
+}
+
+// One category's Recall@1 outcomes and how well its misses can be told apart.
+struct CategoryOutcome {
+  std::vector<QueryOutcome> outcomes;
+  MissDetection detection;
+};
+// Every category's, in kAllCategories order. One evaluation's outputs (metrics.json,
+// misses.csv, the miss maps, report.md) share one classification.
+using CategoryOutcomes = std::vector<CategoryOutcome>;
+
+CategoryOutcomes ClassifyEveryCategory(const MethodResult& r) {
+  CategoryOutcomes out;
+  for (Category c : kAllCategories) {
+    CategoryOutcome o;
+    o.outcomes = ClassifyRecallAtOne(r.input(), c, r.evaluation.options);
+    o.detection = DetectMisses(r, o.outcomes);
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+const std::vector<QueryOutcome>& OutcomesOf(const CategoryOutcomes& outcomes, Category c) {
+  return outcomes[static_cast<size_t>(c)].outcomes;
+}
+
+const MissDetection& DetectionOf(const CategoryOutcomes& outcomes, Category c) {
+  return outcomes[static_cast<size_t>(c)].detection;
 }
 
 nlohmann::json AurocJson(const std::optional<double>& v) {
@@ -119,7 +131,7 @@ absl::Status MetricsJson(const MethodResult& r, const CategoryOutcomes& outcomes
       j["average_precision"][cat][bk] = s->average_precision;
       j["positives"][cat][bk] = s->num_positives;
     }
-    const MissDetection md = DetectMisses(r, OutcomesOf(outcomes, c));
+    const MissDetection& md = DetectionOf(outcomes, c);
     j["miss_detection_auroc"][cat] = {{"answer_distance", AurocJson(md.by_distance)},
                                       {"query_uncertainty", AurocJson(md.by_uncertainty)}};
   }
@@ -271,7 +283,7 @@ absl::Status MethodReport(const MethodResult& r, const CategoryOutcomes& outcome
         "of the as-driven family), which the uncertainty gate thresholds.\n\n"
      << "| category | answer distance | query family width |\n|---|---:|---:|\n";
   for (Category c : kAllCategories) {
-    const MissDetection m = DetectMisses(r, OutcomesOf(outcomes, c));
+    const MissDetection& m = DetectionOf(outcomes, c);
     md << "| " << CategoryName(c) << " | " << AurocText(m.by_distance) << " | "
        << AurocText(m.by_uncertainty) << " |\n";
   }

@@ -130,9 +130,7 @@ absl::StatusOr<MethodResult> EvaluateEmbeddings(const radar::Foray& map,
     r.query_uncertainty.resize(query_embeddings.rows);
     for (int64_t q = 0; q < query_embeddings.rows; ++q) {
       const float* v = query_embeddings.variance.data() + (q * h) * d;  // view 0: as driven
-      double sum = 0;
-      for (int k = 0; k < d; ++k) sum += v[k];
-      r.query_uncertainty[q] = static_cast<float>(sum / d);
+      r.query_uncertainty[q] = static_cast<float>(place::MeanVariance(v, d));
     }
   }
   r.evaluation = Evaluate(r.input(), options);

@@ -20,14 +20,19 @@ const char* MetricName(Metric metric) {
   return "unknown";
 }
 
+std::string MetricNames(const std::string& separator) {
+  std::string out;
+  for (Metric m : kAllMetrics) absl::StrAppend(&out, out.empty() ? "" : separator, MetricName(m));
+  return out;
+}
+
 absl::StatusOr<Metric> ParseMetric(const std::string& name) {
-  if (name == "cosine") return Metric::kCosine;
-  if (name == "l2" || name == "euclidean") return Metric::kEuclidean;
-  if (name == "kl") return Metric::kKl;
-  if (name == "symmetric_kl") return Metric::kSymmetricKl;
-  if (name == "expected_cosine") return Metric::kExpectedCosine;
-  return absl::InvalidArgumentError(absl::StrCat(
-      "metric: expected cosine|l2|kl|symmetric_kl|expected_cosine, got '", name, "'"));
+  if (name == "euclidean") return Metric::kEuclidean;
+  for (Metric m : kAllMetrics) {
+    if (name == MetricName(m)) return m;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("metric: expected ", MetricNames("|"), ", got '", name, "'"));
 }
 
 bool MetricIsKl(Metric metric) { return metric == Metric::kKl || metric == Metric::kSymmetricKl; }
@@ -72,6 +77,13 @@ float SymmetricKlDivergence(const float* mean_q, const float* var_q, const float
                             const float* var_p, int d, float variance_floor) {
   return 0.5f * (KlDivergence(mean_q, var_q, mean_p, var_p, d, variance_floor) +
                  KlDivergence(mean_p, var_p, mean_q, var_q, d, variance_floor));
+}
+
+double MeanVariance(const float* variance, int64_t d) {
+  if (d <= 0) return 0.0;
+  double sum = 0;
+  for (int64_t k = 0; k < d; ++k) sum += variance[k];
+  return sum / static_cast<double>(d);
 }
 
 float ExpectedCosineDistance(const float* mean_q, const float* var_q, const float* mean_p,
@@ -189,9 +201,9 @@ absl::Status DistanceMatrix(Metric metric, const EmbeddingView& queries, const E
   std::vector<double> qs, ps, qs2, ps2;
   // Map blocks outer: the map side's features are built once per map block; query
   // features are rebuilt per tile, which is O(d) per row and small next to the GEMM.
+  const bool expected = metric == Metric::kExpectedCosine;
   for (int64_t j0 = 0; j0 < m; j0 += bc) {
     const int cols = static_cast<int>(std::min<int64_t>(bc, m - j0));
-    const bool expected = metric == Metric::kExpectedCosine;
     if (MetricIsKl(metric)) {
       KlFeatures(map, j0, cols, /*as_map=*/true, floor, &pfeat, &ps);
       if (metric == Metric::kSymmetricKl) KlFeatures(map, j0, cols, false, floor, &pfeat2, &ps2);

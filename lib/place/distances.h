@@ -39,8 +39,14 @@ enum class Metric {
   kExpectedCosine,  // ½ E‖x_q − x_p‖² over independent family samples
 };
 
+inline constexpr Metric kAllMetrics[] = {Metric::kCosine, Metric::kEuclidean, Metric::kKl,
+                                         Metric::kSymmetricKl, Metric::kExpectedCosine};
+
 // "cosine", "l2", "kl", "symmetric_kl", "expected_cosine".
 const char* MetricName(Metric metric);
+// Every metric's name in kAllMetrics order, joined by `separator` (for help and errors,
+// so that a new metric is listed wherever the names are).
+std::string MetricNames(const std::string& separator);
 // Accepts the names above (and "euclidean" for kEuclidean). Error names the bad value.
 absl::StatusOr<Metric> ParseMetric(const std::string& name);
 // Whether the metric needs variances (families) rather than single vectors.
@@ -69,6 +75,9 @@ float KlDivergence(const float* mean_q, const float* var_q, const float* mean_p,
 float SymmetricKlDivergence(const float* mean_q, const float* var_q, const float* mean_p,
                             const float* var_p, int d,
                             float variance_floor = kDefaultVarianceFloor);
+// The mean of a family's `d` variances: its width as one number (the map service's
+// query_uncertainty). 0 for d ≤ 0.
+double MeanVariance(const float* variance, int64_t d);
 // ½ (‖μq − μp‖² + Σ σq² + Σ σp²); negative variances (rounding) count as 0.
 float ExpectedCosineDistance(const float* mean_q, const float* var_q, const float* mean_p,
                              const float* var_p, int d);

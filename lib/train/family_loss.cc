@@ -29,9 +29,7 @@ torch::Tensor FamilyInstanceLoss(const torch::Tensor& mean, const torch::Tensor&
                                  double temperature) {
   TORCH_CHECK(temperature > 0, "FamilyInstanceLoss: temperature must be > 0, got ", temperature);
   const auto kl = FamilyKlMatrix(mean, variance);
-  const int64_t n = kl.size(0);
-  TORCH_CHECK(n >= 4 && n % 2 == 0,
-              "FamilyInstanceLoss: expected an even number >= 4 of rows, got ", n);
+  const int64_t n = kl.size(0);  // InstanceLossOfLogits checks it is even and >= 4
   const auto off = ~torch::eye(n, torch::TensorOptions().dtype(torch::kBool).device(kl.device()));
   const auto scale = kl.detach().masked_select(off).median().clamp_min(1e-12);
   return InstanceLossOfLogits(-kl / (scale * temperature));

@@ -213,16 +213,14 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
       torch::manual_seed(StepSeed(o.seed ^ 0x5eedull, step));  // dropout masks of this step
       auto x = torch::from_blob(batch->images.data(), {batch->count, 1, w, w}, torch::kFloat32)
                    .to(device);
-      torch::Tensor loss;
+      // fc6 once; the dropout samples and, with the family loss, the closed-form
+      // families from it.
+      const auto hidden = net->HeadPre(net->Trunk(x));
+      auto loss = InstanceLoss(net->HeadPost(hidden, /*stochastic=*/true), o.temperature);
       if (o.family_loss_weight > 0) {
-        // fc6 once; the dropout samples and the closed-form families from it.
-        const auto hidden = net->HeadPre(net->Trunk(x));
-        loss = InstanceLoss(net->HeadPost(hidden, /*stochastic=*/true), o.temperature) +
-               o.family_loss_weight *
-                   FamilyInstanceLoss(net->HeadPost(hidden, /*stochastic=*/false),
-                                      net->ClosedFormVariance(hidden), o.temperature);
-      } else {
-        loss = InstanceLoss(net->forward(x, /*stochastic=*/true), o.temperature);
+        loss = loss + o.family_loss_weight *
+                          FamilyInstanceLoss(net->HeadPost(hidden, /*stochastic=*/false),
+                                             net->ClosedFormVariance(hidden), o.temperature);
       }
       optimizer.zero_grad();
       loss.backward();

@@ -200,8 +200,7 @@ TEST_P(BlockedMatrix, MatchesNaiveAcrossOddBlockSizes) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllMetrics, BlockedMatrix,
-                         ::testing::Values(Metric::kCosine, Metric::kEuclidean, Metric::kKl,
-                                           Metric::kSymmetricKl, Metric::kExpectedCosine));
+                         ::testing::ValuesIn(kAllMetrics));
 
 TEST(Distances, MatrixRejectsBadInput) {
   std::vector<float> a(6, 1.0f), out;
