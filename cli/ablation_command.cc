@@ -95,6 +95,11 @@ int RunAblation(const std::vector<std::string>& args) {
     if (!v->ok()) return parser.UsageError(v->status().message());
   }
   if (!lr.ok()) return parser.UsageError(lr.status().message());
+  if (*epochs < 1) {  // every strategy's row would be the same untrained network
+    return parser.UsageError(absl::StrCat("epochs: expected >= 1, got ", *epochs,
+                                          " (radarplace train --epochs 0 writes the initial "
+                                          "weights)"));
+  }
   StrategyModelOptions model_options;
   model_options.reuse = parser.GetBool("reuse-models");
   for (const std::string& text : parser.GetList("resolutions")) {

@@ -1,5 +1,6 @@
 // radarplace compare: evaluation folders side by side — one Markdown table of Recall@1,
-// Recall@P and AUC, their mean, and against paired baselines the mean difference.
+// Recall@P and AUC, their mean, and against paired baselines the mean difference and
+// the exact McNemar test of each Recall@1 difference.
 #include <cstdio>
 #include <fstream>
 
@@ -29,6 +30,18 @@ int RunCompare(const std::vector<std::string>& args) {
   }
   auto table = eval::CompareTable(runs, baselines);
   if (!table.ok()) return parser.Failure(table.status());
+  if (!baselines.empty()) {
+    // Whether each difference of Recall@1 is more than chance, from the per-query outcomes.
+    auto paired = eval::PairedRecallTable(runs, baselines);
+    if (paired.ok()) {
+      *table += "\n" + *paired;
+    } else if (paired.status().code() == absl::StatusCode::kNotFound) {
+      std::fprintf(stderr, "radarplace compare: no paired test: %s\n",
+                   std::string(paired.status().message()).c_str());
+    } else {
+      return parser.Failure(paired.status());
+    }
+  }
   std::fputs(table->c_str(), stdout);
   if (parser.Has("out")) {
     const std::string path = parser.Get("out");
@@ -44,5 +57,6 @@ int RunCompare(const std::vector<std::string>& args) {
 }  // namespace radarplace::cli
 
 RADARPLACE_COMMAND(compare, "compare",
-                   "compare evaluation folders: Recall@1, Recall@P, AUC, means, differences",
+                   "compare evaluation folders: Recall@1, Recall@P, AUC, means, differences, "
+                   "paired tests",
                    radarplace::cli::RunCompare);

@@ -28,7 +28,7 @@ int RunTrain(const std::vector<std::string>& args) {
       .Option("dim", "D", "embedding size d (default: the preset's)")
       .Option("dropout", "P", "dropout probability of the head (default: the preset's, lite 0.1, "
                               "paper 0.5)")
-      .Option("epochs", "N", "epochs", "10")
+      .Option("epochs", "N", "epochs (0: write the initial weights untrained, the baseline)", "10")
       .Option("steps", "N", "steps per epoch (0: scans / batch)", "0")
       .Option("batch", "M", "instances per batch (2M images per step)", "12")
       .Option("lr", "RATE", "Adam learning rate", "3e-4")
@@ -129,23 +129,29 @@ int RunTrain(const std::vector<std::string>& args) {
   auto result = train::Train(o);
   if (!result.ok()) return parser.Failure(result.status());
   std::printf("model:        %s (id %s)\n", result->model_dir.c_str(), result->model_id.c_str());
-  std::printf("epochs:       %d (%lld steps)\n", result->epochs_done,
-              static_cast<long long>(result->steps_done));
-  std::string losses;
-  for (double l : result->epoch_losses) losses += absl::StrFormat(" %.4f", l);
-  std::printf("epoch losses:%s\n", losses.c_str());
-  std::printf("throughput:   %.1f images/s through the network\n", result->scans_per_second);
+  if (result->steps_done == 0) {
+    std::printf("untrained:    the initial weights of seed %llu, no step taken\n",
+                static_cast<unsigned long long>(o.seed));
+  } else {
+    std::printf("epochs:       %d (%lld steps)\n", result->epochs_done,
+                static_cast<long long>(result->steps_done));
+    std::string losses;
+    for (double l : result->epoch_losses) losses += absl::StrFormat(" %.4f", l);
+    std::printf("epoch losses:%s\n", losses.c_str());
+    std::printf("throughput:   %.1f images/s through the network\n", result->scans_per_second);
+  }
   std::printf("wall time:    %.1f s\n", result->seconds);
   if (result->best_step >= 0) {
     std::printf("validation:   best Recall@1 %.4f (rpt %.4f, rev %.4f) at step %lld of %d "
                 "validations; the model folder holds those weights\n",
                 result->best_recall1_all, result->best_recall1_rpt, result->best_recall1_rev,
                 static_cast<long long>(result->best_step + 1), result->validations);
-    if (result->initial_recall1_all > 0) {
-      std::printf("              initial weights Recall@1 %.4f (rpt %.4f, rev %.4f)\n",
-                  result->initial_recall1_all, result->initial_recall1_rpt,
-                  result->initial_recall1_rev);
-    }
+  }
+  if (result->initial_recall1_all > 0) {  // scored only where a validation pair was given
+    std::printf("%s initial weights Recall@1 %.4f (rpt %.4f, rev %.4f)\n",
+                result->best_step >= 0 ? "             " : "validation:  ",
+                result->initial_recall1_all, result->initial_recall1_rpt,
+                result->initial_recall1_rev);
   }
   if (result->cache_hits + result->cache_misses > 0) {
     std::printf("scan cache:   %.0f MiB budget, %.1f%% of %lld scan reads served from memory\n",

@@ -7,8 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "lib/eval/metrics.h"
 #include "lib/eval/number_format.h"
+#include "lib/eval/paired_outcomes.h"
 
 namespace radarplace::eval {
 namespace {
@@ -87,6 +89,38 @@ void Print(std::ostringstream& t, const Row& r, bool difference = false) {
     << Num(r.auc, difference) << " | " << r.other << " |\n";
 }
 
+// "+b / −c, p" of one category's test, and where any of b or c are misses answered by
+// the other category, how many ("other category b' / c'").
+std::string McNemarCell(const McNemar& m) {
+  const std::string p = m.p_value < 0.001 ? "< 0.001" : absl::StrFormat("%.3f", m.p_value);
+  std::string cell = absl::StrCat("+", m.run_only, " / −", m.baseline_only, ", p ", p);
+  if (m.run_only_other_category + m.baseline_only_other_category > 0) {
+    absl::StrAppend(&cell, "; other category ", m.run_only_other_category, " / ",
+                    m.baseline_only_other_category);
+  }
+  return cell;
+}
+
+// Checks that `runs` and `baselines` pair, as CompareTable needs them to.
+absl::Status CheckPairs(const std::vector<MetricsSummary>& runs,
+                        const std::vector<MetricsSummary>& baselines) {
+  if (!baselines.empty() && baselines.size() != runs.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("compare: ", runs.size(), " runs but ",
+                                                   baselines.size(),
+                                                   " baselines; they pair in order"));
+  }
+  for (size_t k = 0; k < baselines.size(); ++k) {
+    const MetricsSummary &r = runs[k], &b = baselines[k];
+    if (r.map != b.map || r.query != b.query || r.boundary_m != b.boundary_m) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "compare: pair ", k + 1, " is not on the same forays and boundary: ", r.path,
+          " (map ", r.map, ", query ", r.query, ", ", r.boundary_m, " m) against ", b.path,
+          " (map ", b.map, ", query ", b.query, ", ", b.boundary_m, " m)"));
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::StatusOr<MetricsSummary> ReadMetricsSummary(const std::string& path) {
@@ -149,11 +183,6 @@ absl::StatusOr<MetricsSummary> ReadMetricsSummary(const std::string& path) {
 absl::StatusOr<std::string> CompareTable(const std::vector<MetricsSummary>& runs,
                                          const std::vector<MetricsSummary>& baselines) {
   if (runs.empty()) return absl::InvalidArgumentError("compare: no runs");
-  if (!baselines.empty() && baselines.size() != runs.size()) {
-    return absl::InvalidArgumentError(absl::StrCat("compare: ", runs.size(), " runs but ",
-                                                   baselines.size(),
-                                                   " baselines; they pair in order"));
-  }
   for (const MetricsSummary& s : runs) {
     if (s.boundary_m != runs[0].boundary_m) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -161,15 +190,7 @@ absl::StatusOr<std::string> CompareTable(const std::vector<MetricsSummary>& runs
           " at ", runs[0].boundary_m, " m"));
     }
   }
-  for (size_t k = 0; k < baselines.size(); ++k) {
-    const MetricsSummary &r = runs[k], &b = baselines[k];
-    if (r.map != b.map || r.query != b.query || r.boundary_m != b.boundary_m) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "compare: pair ", k + 1, " is not on the same forays and boundary: ", r.path,
-          " (map ", r.map, ", query ", r.query, ", ", r.boundary_m, " m) against ", b.path,
-          " (map ", b.map, ", query ", b.query, ", ", b.boundary_m, " m)"));
-    }
-  }
+  if (auto s = CheckPairs(runs, baselines); !s.ok()) return s;
   std::ostringstream t;
   const std::string bk = NumberKey(runs[0].boundary_m);
   t << "| run — world | R@1 all | rpt | rev | R@P95 | R@P99 | PR AUC | rpt / rev misses answered "
@@ -202,6 +223,48 @@ absl::StatusOr<std::string> CompareTable(const std::vector<MetricsSummary>& runs
   t << "\nRecall@1 at " << bk << " m in %, its differences in percentage points; Recall@P "
        "and PR AUC over all pairs at "
     << bk << " m, as fractions.\n";
+  return t.str();
+}
+
+absl::StatusOr<std::string> PairedRecallTable(const std::vector<MetricsSummary>& runs,
+                                              const std::vector<MetricsSummary>& baselines) {
+  if (baselines.empty()) return absl::InvalidArgumentError("compare: no baselines to pair with");
+  if (auto s = CheckPairs(runs, baselines); !s.ok()) return s;
+  std::ostringstream t;
+  t << "| run against baseline — world | all | rpt | rev |\n|---|---|---|---|\n";
+  std::array<McNemar, 3> pooled{};
+  for (size_t k = 0; k < runs.size(); ++k) {
+    const std::string run_dir = std::filesystem::path(runs[k].path).parent_path().string();
+    const std::string base_dir = std::filesystem::path(baselines[k].path).parent_path().string();
+    auto run = ReadQueryOutcomes(run_dir);
+    if (!run.ok()) return run.status();
+    auto base = ReadQueryOutcomes(base_dir);
+    if (!base.ok()) return base.status();
+    auto tests = PairOutcomes(*run, *base);
+    if (!tests.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("compare: pair ", k + 1, " (", run_dir,
+                                                     " against ", base_dir, "): ",
+                                                     tests.status().message()));
+    }
+    t << "| " << std::filesystem::path(run_dir).filename().string() << " against "
+      << std::filesystem::path(base_dir).filename().string() << " — "
+      << std::filesystem::path(runs[k].query).parent_path().filename().string();
+    for (int c = 0; c < 3; ++c) {
+      t << " | " << McNemarCell((*tests)[c]);
+      pooled[c] = Pool(pooled[c], (*tests)[c]);
+    }
+    t << " |\n";
+  }
+  if (runs.size() > 1) {
+    t << "| **pooled over the pairs**";
+    for (const McNemar& m : pooled) t << " | " << McNemarCell(m);
+    t << " |\n";
+  }
+  t << "\nPaired Recall@1 outcomes: +b queries the run answers right and the baseline wrong, "
+       "−c the reverse; p is the exact two-sided McNemar test of b against c (queries of "
+       "different worlds pool, being independent). \"Other category b' / c'\": of those, the "
+       "misses (the baseline's among b, the run's among c) answered with a true place of the "
+       "category the split masks, a pass driven the other way, where a vehicle is localised.\n";
   return t.str();
 }
 

@@ -40,4 +40,11 @@ absl::StatusOr<MetricsSummary> ReadMetricsSummary(const std::string& path);
 absl::StatusOr<std::string> CompareTable(const std::vector<MetricsSummary>& runs,
                                          const std::vector<MetricsSummary>& baselines);
 
+// For runs paired with baselines (as CompareTable checks them): a Markdown table of the
+// exact McNemar test of Recall@1 per pair and category, from the misses.csv beside each
+// metrics.json (paired_outcomes.h), and the test pooled over the pairs. Errors name a
+// missing or malformed misses.csv, or a query that one of a pair counts and the other not.
+absl::StatusOr<std::string> PairedRecallTable(const std::vector<MetricsSummary>& runs,
+                                              const std::vector<MetricsSummary>& baselines);
+
 }  // namespace radarplace::eval

@@ -1,5 +1,6 @@
 #include "lib/model/composite_embedder.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <filesystem>
@@ -148,6 +149,10 @@ ModelInfo CompositeInfo(ModelInfo own, const std::vector<ModelInfo>& members,
   return own;
 }
 
+bool SameInput(const ModelInfo& a, const ModelInfo& b) {
+  return a.metres_per_pixel == b.metres_per_pixel && a.width == b.width;
+}
+
 }  // namespace
 
 absl::StatusOr<CompositeLayout> PlanComposite(const std::vector<ModelInfo>& members) {
@@ -168,11 +173,13 @@ absl::StatusOr<CompositeLayout> PlanComposite(const std::vector<ModelInfo>& memb
   int64_t width = 0, dim = 0;
   for (size_t k = 0; k < members.size(); ++k) {
     const ModelInfo& m = members[k];
+    // The same weights may join at another pixel size or width (an untrained network
+    // seeing two scales is the baseline of a trained composite), not twice on one input.
     for (size_t j = 0; j < k; ++j) {
-      if (members[j].model_id == m.model_id) {
+      if (members[j].model_id == m.model_id && SameInput(members[j], m)) {
         return absl::InvalidArgumentError(absl::StrCat(
-            Describe(members, k), ": the same model as member ", j + 1,
-            " (a composite joins different networks)"));
+            Describe(members, k), ": the same model on the same input as member ", j + 1,
+            " (a composite joins different networks or scales)"));
       }
     }
     const double ratio = m.metres_per_pixel / layout.metres_per_pixel;
@@ -227,7 +234,15 @@ std::string CompositeModelId(const std::vector<ModelInfo>& members) {
     h = Fnv1a(&separator, 1, h);
   };
   mix("composite");
-  for (const ModelInfo& m : members) mix(m.model_id);
+  for (size_t k = 0; k < members.size(); ++k) {
+    const ModelInfo& m = members[k];
+    mix(m.model_id);
+    // An id names weights alone. Where a member's weights repeat an earlier member's,
+    // its input (pixel size and width) is what tells the two composites apart.
+    const bool repeats = std::any_of(members.begin(), members.begin() + k,
+                                     [&](const ModelInfo& e) { return e.model_id == m.model_id; });
+    if (repeats) mix(absl::StrFormat("%.17g m/px, %d px", m.metres_per_pixel, m.width));
+  }
   return absl::StrFormat("%016x", h);
 }
 

@@ -49,12 +49,13 @@ struct CompositeLayout {
 };
 
 // The layout of a composite of `members` (in order). Errors name the member (by its
-// index and model id): fewer than 2, the same model twice, a pixel size that is not a
-// whole multiple of the finest one, a field that cannot be centred on the composite's
-// pixels, or an image wider than kMaxCompositeWidth.
+// index and model id): fewer than 2, the same model twice on the same input, a pixel
+// size that is not a whole multiple of the finest one, a field that cannot be centred on
+// the composite's pixels, or an image wider than kMaxCompositeWidth.
 absl::StatusOr<CompositeLayout> PlanComposite(const std::vector<ModelInfo>& members);
 
-// The model id of a composite: a hash of its members' ids in order.
+// The model id of a composite: a hash of its members' ids in order, and of the input
+// (pixel size, width) of any member whose id repeats an earlier member's.
 std::string CompositeModelId(const std::vector<ModelInfo>& members);
 
 // Writes member `view`'s images (n × view.width² floats) from n composite images of

@@ -175,7 +175,8 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     ++result.validations;
     return absl::OkStatus();
   };
-  if (setup.validator && first_step == 0 && first_step < end_step) {
+  // A run of 0 epochs is scored too: its model folder is the baseline itself.
+  if (setup.validator && first_step == 0 && !initial_score) {
     auto score = score_now();
     if (!score.ok()) return score.status();
     initial_score = *score;
@@ -300,9 +301,10 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   training["steps"] = static_cast<int64_t>(rows.size());
   training["epoch_losses"] = epoch_losses;
   training["device"] = o.device;
-  if (best != nullptr) {
+  if (best != nullptr || initial_score) {
+    // A run of 0 epochs has no validated step, only its initial weights' score.
     json& validation = training["validation"];
-    validation = ScoreJson(best->validation);
+    validation = best != nullptr ? ScoreJson(best->validation) : json::object();
     // One pair is recorded as before (strings); several as lists.
     if (o.val_maps.size() == 1) {
       validation["map"] = o.val_maps.front();
@@ -311,7 +313,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
       validation["map"] = o.val_maps;
       validation["query"] = o.val_queries;
     }
-    validation["best_step"] = best->step;
+    if (best != nullptr) validation["best_step"] = best->step;
     if (initial_score) validation["initial"] = ScoreJson(*initial_score);
   }
   manifest.training_json = training.dump();

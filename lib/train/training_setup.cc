@@ -62,7 +62,11 @@ absl::StatusOr<TrainingSetup> PrepareTrainingSetup(const TrainOptions& o) {
   if (auto s = ValidateLookAlikeOptions(o.look_alikes); !s.ok()) return s;
   if (o.out_dir.empty()) return absl::InvalidArgumentError("out: an output folder is required");
   if (o.train_forays.empty()) return absl::InvalidArgumentError("train: at least one foray is required");
-  if (o.epochs < 1) return absl::InvalidArgumentError(absl::StrCat("epochs: expected >= 1, got ", o.epochs));
+  // 0 epochs writes the run's initial weights untrained: the baseline a run is read against.
+  if (o.epochs < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "epochs: expected >= 0 (0: write the initial weights untrained), got ", o.epochs));
+  }
   if (o.steps_per_epoch < 0) {
     return absl::InvalidArgumentError(absl::StrCat("steps: expected >= 0, got ", o.steps_per_epoch));
   }

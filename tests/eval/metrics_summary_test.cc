@@ -159,6 +159,23 @@ TEST(MetricsSummary, CompareCommandLine) {
   while (fgets(buf, sizeof buf, pipe)) text += buf;
   EXPECT_EQ(pclose(pipe), 0) << text;
   EXPECT_NE(text.find("run − baseline, mean"), std::string::npos) << text;
+  // Without the per-query outcomes there is no paired test, and compare says why.
+  EXPECT_NE(text.find("no paired test: " + a + "/misses.csv: cannot open"), std::string::npos)
+      << text;
+  for (const auto& [dir, outcome] : {std::pair{a, "hit"}, std::pair{b, "far"}}) {
+    std::ofstream(dir + "/misses.csv")
+        << "category,query_timestamp,outcome,answer_map_timestamp,answer_error_m,"
+           "nearest_true_m\nall,2000,"
+        << outcome << ",1000,3.00,3.00\n";
+  }
+  FILE* paired = popen(cmd.c_str(), "r");
+  ASSERT_NE(paired, nullptr);
+  text.clear();
+  while (fgets(buf, sizeof buf, paired)) text += buf;
+  EXPECT_EQ(pclose(paired), 0) << text;
+  EXPECT_NE(text.find("| summary_cli_a against summary_cli_b — w | +1 / −0, p 1.000 |"),
+            std::string::npos)
+      << text;
   std::ifstream written(out);
   std::string first;
   std::getline(written, first);

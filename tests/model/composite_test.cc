@@ -83,10 +83,13 @@ TEST(CompositeLayoutTest, RefusesWhatCannotBeLaidOut) {
                                         "centred in the composite's 128"),
             std::string::npos)
       << odd.status();
-  auto twice = PlanComposite({Info(128, 1.0, 8, "a"), Info(128, 2.0, 8, "a")});
-  EXPECT_NE(twice.status().message().find("member 2 (model a): the same model as member 1"),
+  auto twice = PlanComposite({Info(128, 1.0, 8, "a"), Info(128, 1.0, 8, "a")});
+  EXPECT_NE(twice.status().message().find(
+                "member 2 (model a): the same model on the same input as member 1"),
             std::string::npos)
       << twice.status();
+  // The same weights at another scale are another member (an untrained baseline).
+  EXPECT_TRUE(PlanComposite({Info(128, 1.0, 8, "a"), Info(128, 2.0, 8, "a")}).ok());
   // 128 px of 0.0001 m and 128 px of 1 m would need 1,280,000-px images.
   auto huge = PlanComposite({Info(128, 0.0001, 8, "a"), Info(128, 1.0, 8, "b")});
   EXPECT_NE(huge.status().message().find("at most 4096x can be laid out"), std::string::npos)
@@ -103,6 +106,13 @@ TEST(CompositeLayoutTest, ModelIdDependsOnTheMembersAndTheirOrder) {
   EXPECT_EQ(ab, CompositeModelId({Info(1, 1, 1, "ab"), Info(1, 1, 1, "c")}));
   EXPECT_NE(ab, CompositeModelId({Info(1, 1, 1, "a"), Info(1, 1, 1, "bc")}));
   EXPECT_NE(ab, CompositeModelId({Info(1, 1, 1, "c"), Info(1, 1, 1, "ab")}));
+  // Members of distinct weights are named by their ids alone; where weights repeat, the
+  // repeated member's scale and width tell the composites apart.
+  EXPECT_EQ(ab, CompositeModelId({Info(9, 3, 1, "ab"), Info(5, 2, 1, "c")}));
+  const auto two = CompositeModelId({Info(128, 1, 8, "a"), Info(128, 2, 8, "a")});
+  EXPECT_NE(two, CompositeModelId({Info(128, 1, 8, "a"), Info(128, 4, 8, "a")}));
+  EXPECT_NE(two, CompositeModelId({Info(128, 1, 8, "a"), Info(64, 2, 8, "a")}));
+  EXPECT_EQ(two, CompositeModelId({Info(128, 1, 8, "a"), Info(128, 2, 8, "a")}));
 }
 
 TEST(MemberImagesTest, CropsTheCentreAndAveragesBlocks) {

@@ -9,6 +9,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "lib/model/embedder.h"
 #include "tests/common/scratch_dir.h"
@@ -379,6 +380,48 @@ TEST(TrainerTest, InitFromStartsFromAModelsWeightsAndChecksItsNetwork) {
   EXPECT_THAT(std::string(ValidateTrainOptions(other).message()),
               testing::AllOf(testing::HasSubstr("a composite model has no single network"),
                              testing::HasSubstr("models/default/member-1")));
+}
+
+// --epochs 0 writes the network as the seed initialises it, with no step taken: it
+// embeds as a run of one vanishing step does, another seed gives other weights, and
+// the record says that nothing was trained.
+TEST(TrainerTest, ZeroEpochsWritesTheInitialWeightsUntrained) {
+  auto zero = Tiny(Fresh("zero"), "vT");
+  zero.epochs = 0;
+  int calls = 0;
+  zero.on_step = [&](int, int64_t, double) { ++calls; };
+  auto result = Train(zero);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(calls, 0);
+  EXPECT_EQ(result->steps_done, 0);
+  EXPECT_EQ(result->epochs_done, 0);
+  EXPECT_TRUE(result->epoch_losses.empty());
+  EXPECT_FALSE(fs::exists(zero.out_dir + "/loss_curve.png"));  // no loss to draw
+
+  auto vanishing = Tiny(Fresh("zero_vanishing"), "vT");
+  vanishing.epochs = 1;
+  vanishing.steps_per_epoch = 1;
+  vanishing.learning_rate = 1e-30;
+  ASSERT_TRUE(Train(vanishing).ok());
+  auto other_seed = zero;
+  other_seed.out_dir = Fresh("zero_other_seed");
+  other_seed.seed = 6;
+  ASSERT_TRUE(Train(other_seed).ok());
+  const auto reference = EmbedProbe(zero.out_dir);
+  EXPECT_LT(MaxDifference(EmbedProbe(vanishing.out_dir), reference), 1e-5);
+  EXPECT_GT(MaxDifference(EmbedProbe(other_seed.out_dir), reference), 1e-2);
+
+  std::ifstream in(zero.out_dir + "/model.json");
+  const auto training = nlohmann::json::parse(in).at("training");
+  EXPECT_EQ(training.at("epochs").get<int>(), 0);
+  EXPECT_EQ(training.at("steps").get<int>(), 0);
+  EXPECT_FALSE(training.contains("validation"));  // none was asked for
+
+  auto negative = Tiny(Fresh("zero_negative"));
+  negative.epochs = -1;
+  EXPECT_THAT(std::string(ValidateTrainOptions(negative).message()),
+              testing::AllOf(testing::HasSubstr("epochs: expected >= 0"),
+                             testing::HasSubstr("got -1")));
 }
 
 // Look-alikes need poses to keep a batch's instances apart; the tiny foray has none.

@@ -136,6 +136,33 @@ TEST(ValidationTest, ScoresExactlyWhatTheDefinitionGivesAndKeepsTheBestWeights) 
   EXPECT_DOUBLE_EQ(initial.at("recall1_rev").get<double>(), result->initial_recall1_rev);
 }
 
+// A run of 0 epochs writes its initial weights untrained and scores them: the folder is
+// the baseline, so its recorded score is exactly what validating the folder gives, by
+// the definition.
+TEST(ValidationTest, ZeroEpochsScoresAndRecordsTheInitialWeights) {
+  const std::string& root = eval::testing::CachedMapAndQuery();
+  const std::string out = radarplace::testing_util::ScratchPath("zero_epochs");
+  auto o = ValidatedRun(out, root);
+  o.epochs = 0;
+  auto result = Train(o);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->steps_done, 0);
+  EXPECT_EQ(result->validations, 0);
+  EXPECT_EQ(result->best_step, -1);
+  const ValidationScore hand = HandRecall(out, root);
+  EXPECT_DOUBLE_EQ(result->initial_recall1_all, hand.recall1_all);
+  EXPECT_DOUBLE_EQ(result->initial_recall1_rpt, hand.recall1_rpt);
+  EXPECT_DOUBLE_EQ(result->initial_recall1_rev, hand.recall1_rev);
+  std::ifstream in(out + "/model.json");
+  const auto manifest = nlohmann::json::parse(in);
+  const auto& validation = manifest.at("training").at("validation");
+  EXPECT_DOUBLE_EQ(validation.at("initial").at("recall1_all").get<double>(), hand.recall1_all);
+  EXPECT_FALSE(validation.contains("best_step"));
+  EXPECT_FALSE(validation.contains("recall1_all"));  // no trained step to report
+  EXPECT_EQ(validation.at("map").get<std::string>(), root + "/map");
+  EXPECT_FALSE(fs::exists(out + "/best_weights.pt"));
+}
+
 TEST(ValidationTest, ResumedRunKeepsTheSameBestWeights) {
   const std::string& root = eval::testing::CachedMapAndQuery();
   // Validated at epoch ends only, so the shorter first run validates where the
