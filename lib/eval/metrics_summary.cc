@@ -234,8 +234,12 @@ absl::StatusOr<std::string> PairedRecallTable(const std::vector<MetricsSummary>&
   t << "| run against baseline — world | all | rpt | rev |\n|---|---|---|---|\n";
   std::array<McNemar, 3> pooled{};
   for (size_t k = 0; k < runs.size(); ++k) {
-    const std::string run_dir = std::filesystem::path(runs[k].path).parent_path().string();
-    const std::string base_dir = std::filesystem::path(baselines[k].path).parent_path().string();
+    // The folder of each metrics.json ("." for a bare file name).
+    auto folder = [](const std::string& path) {
+      const std::string dir = std::filesystem::path(path).parent_path().string();
+      return dir.empty() ? std::string(".") : dir;
+    };
+    const std::string run_dir = folder(runs[k].path), base_dir = folder(baselines[k].path);
     auto run = ReadQueryOutcomes(run_dir);
     if (!run.ok()) return run.status();
     auto base = ReadQueryOutcomes(base_dir);
@@ -246,8 +250,12 @@ absl::StatusOr<std::string> PairedRecallTable(const std::vector<MetricsSummary>&
                                                      " against ", base_dir, "): ",
                                                      tests.status().message()));
     }
-    t << "| " << std::filesystem::path(run_dir).filename().string() << " against "
-      << std::filesystem::path(base_dir).filename().string() << " — "
+    auto label = [](const std::string& dir) {
+      std::error_code ec;
+      const auto canonical = std::filesystem::weakly_canonical(dir, ec);
+      return (ec ? std::filesystem::path(dir) : canonical).filename().string();
+    };
+    t << "| " << label(run_dir) << " against " << label(base_dir) << " — "
       << std::filesystem::path(runs[k].query).parent_path().filename().string();
     for (int c = 0; c < 3; ++c) {
       t << " | " << McNemarCell((*tests)[c]);
