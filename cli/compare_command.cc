@@ -13,7 +13,9 @@ namespace {
 
 int RunCompare(const std::vector<std::string>& args) {
   ArgParser parser("radarplace compare",
-                   "Compare evaluation folders written by `radarplace eval` (their metrics.json).");
+                   "Compare evaluation folders written by `radarplace eval` (their metrics.json). "
+                   "Against baselines it also tests each Recall@1 difference query by query "
+                   "(exact McNemar, from the folders' misses.csv).");
   parser.List("runs", "DIR", "evaluation folders (or metrics.json files)", true)
       .List("baselines", "DIR",
             "evaluation folders paired with --runs in order, each on the same map and query")

@@ -105,7 +105,7 @@ std::string McNemarCell(const McNemar& m) {
 absl::Status CheckPairs(const std::vector<MetricsSummary>& runs,
                         const std::vector<MetricsSummary>& baselines) {
   if (!baselines.empty() && baselines.size() != runs.size()) {
-    return absl::InvalidArgumentError(absl::StrCat("compare: ", runs.size(), " runs but ",
+    return absl::InvalidArgumentError(absl::StrCat(runs.size(), " runs but ",
                                                    baselines.size(),
                                                    " baselines; they pair in order"));
   }
@@ -113,7 +113,7 @@ absl::Status CheckPairs(const std::vector<MetricsSummary>& runs,
     const MetricsSummary &r = runs[k], &b = baselines[k];
     if (r.map != b.map || r.query != b.query || r.boundary_m != b.boundary_m) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "compare: pair ", k + 1, " is not on the same forays and boundary: ", r.path,
+          "pair ", k + 1, " is not on the same forays and boundary: ", r.path,
           " (map ", r.map, ", query ", r.query, ", ", r.boundary_m, " m) against ", b.path,
           " (map ", b.map, ", query ", b.query, ", ", b.boundary_m, " m)"));
     }
@@ -182,11 +182,11 @@ absl::StatusOr<MetricsSummary> ReadMetricsSummary(const std::string& path) {
 
 absl::StatusOr<std::string> CompareTable(const std::vector<MetricsSummary>& runs,
                                          const std::vector<MetricsSummary>& baselines) {
-  if (runs.empty()) return absl::InvalidArgumentError("compare: no runs");
+  if (runs.empty()) return absl::InvalidArgumentError("no runs");
   for (const MetricsSummary& s : runs) {
     if (s.boundary_m != runs[0].boundary_m) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "compare: ", s.path, " scores Recall@N at ", s.boundary_m, " m, ", runs[0].path,
+          s.path, " scores Recall@N at ", s.boundary_m, " m, ", runs[0].path,
           " at ", runs[0].boundary_m, " m"));
     }
   }
@@ -228,7 +228,7 @@ absl::StatusOr<std::string> CompareTable(const std::vector<MetricsSummary>& runs
 
 absl::StatusOr<std::string> PairedRecallTable(const std::vector<MetricsSummary>& runs,
                                               const std::vector<MetricsSummary>& baselines) {
-  if (baselines.empty()) return absl::InvalidArgumentError("compare: no baselines to pair with");
+  if (baselines.empty()) return absl::InvalidArgumentError("no baselines to pair with");
   if (auto s = CheckPairs(runs, baselines); !s.ok()) return s;
   std::ostringstream t;
   t << "| run against baseline — world | all | rpt | rev |\n|---|---|---|---|\n";
@@ -246,7 +246,7 @@ absl::StatusOr<std::string> PairedRecallTable(const std::vector<MetricsSummary>&
     if (!base.ok()) return base.status();
     auto tests = PairOutcomes(*run, *base);
     if (!tests.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat("compare: pair ", k + 1, " (", run_dir,
+      return absl::InvalidArgumentError(absl::StrCat("pair ", k + 1, " (", run_dir,
                                                      " against ", base_dir, "): ",
                                                      tests.status().message()));
     }
