@@ -203,8 +203,8 @@ TEST_F(PipelineTest, EmbeddingsAndScanContextLocaliseAndWriteOutputs) {
   EXPECT_FALSE(cv::imread(ab + "/ablation_recall_at_p.png").empty());
 }
 
-// Heading search: a query's distance to a place is the nearest over its headings, which
-// finds the reversed stretch with an embedding that is not rotation-invariant.
+// The expected cosine distance scores families, and a wider place lies farther by half
+// its added spread.
 TEST_F(PipelineTest, ExpectedCosineScoresTheFamiliesAndCountsWidthAsDistance) {
   auto in = OpenAndEmbed();
   ASSERT_TRUE(in.ok()) << in.status();
@@ -236,6 +236,8 @@ TEST_F(PipelineTest, ExpectedCosineScoresTheFamiliesAndCountsWidthAsDistance) {
   }
 }
 
+// Heading search: a query's distance to a place is the nearest over its headings, which
+// finds the reversed stretch with an embedding that is not rotation-invariant.
 TEST_F(PipelineTest, HeadingSearchTakesTheNearestHeadingAndFindsReversedPlaces) {
   auto map = radar::Foray::Open(*root_ + "/map");
   auto query = radar::Foray::Open(*root_ + "/query");
