@@ -147,11 +147,11 @@ int RunTrain(const std::vector<std::string>& args) {
                 result->best_recall1_all, result->best_recall1_rpt, result->best_recall1_rev,
                 static_cast<long long>(result->best_step + 1), result->validations);
   }
-  if (result->initial_recall1_all > 0) {  // scored only where a validation pair was given
+  if (result->initial) {  // scored only where a validation pair was given
     std::printf("%s initial weights Recall@1 %.4f (rpt %.4f, rev %.4f)\n",
                 result->best_step >= 0 ? "             " : "validation:  ",
-                result->initial_recall1_all, result->initial_recall1_rpt,
-                result->initial_recall1_rev);
+                result->initial->recall1_all, result->initial->recall1_rpt,
+                result->initial->recall1_rev);
   }
   if (result->cache_hits + result->cache_misses > 0) {
     std::printf("scan cache:   %.0f MiB budget, %.1f%% of %lld scan reads served from memory\n",

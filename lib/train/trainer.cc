@@ -185,11 +185,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
                    score->recall1_all, score->recall1_rpt, score->recall1_rev);
     }
   }
-  if (initial_score) {
-    result.initial_recall1_all = initial_score->recall1_all;
-    result.initial_recall1_rpt = initial_score->recall1_rpt;
-    result.initial_recall1_rev = initial_score->recall1_rev;
-  }
+  result.initial = initial_score;
   std::string last_validation;
   const int images_per_step = 2 * o.batch;
   const int w = setup.config.width;

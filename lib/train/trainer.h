@@ -19,6 +19,7 @@
 #include "absl/status/statusor.h"
 #include "lib/train/condition_augment.h"
 #include "lib/train/look_alikes.h"
+#include "lib/train/validation.h"
 
 namespace radarplace::train {
 
@@ -143,8 +144,9 @@ struct TrainResult {
   // held-out Recall@1 (all / rpt / rev); best_step is -1 without validation.
   int64_t best_step = -1;
   double best_recall1_all = 0, best_recall1_rpt = 0, best_recall1_rev = 0;
-  // With validation on a fresh run: the initial weights' held-out Recall@1 (else 0).
-  double initial_recall1_all = 0, initial_recall1_rpt = 0, initial_recall1_rev = 0;
+  // With validation on a fresh run (or one resumed from it): the initial weights'
+  // held-out score; empty when no validation pair was given.
+  std::optional<ValidationScore> initial;
   int validations = 0;             // validations run by this call
 };
 

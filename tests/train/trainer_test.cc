@@ -396,6 +396,7 @@ TEST(TrainerTest, ZeroEpochsWritesTheInitialWeightsUntrained) {
   EXPECT_EQ(result->steps_done, 0);
   EXPECT_EQ(result->epochs_done, 0);
   EXPECT_TRUE(result->epoch_losses.empty());
+  EXPECT_FALSE(result->initial.has_value());  // no validation pair: nothing scored
   EXPECT_FALSE(fs::exists(zero.out_dir + "/loss_curve.png"));  // no loss to draw
 
   auto vanishing = Tiny(Fresh("zero_vanishing"), "vT");

@@ -127,13 +127,14 @@ TEST(ValidationTest, ScoresExactlyWhatTheDefinitionGivesAndKeepsTheBestWeights) 
   EXPECT_TRUE(fs::exists(out + "/best_weights.pt"));
 
   // The initial weights were scored before the first step and recorded beside the best.
-  EXPECT_GT(result->initial_recall1_all, 0);
-  EXPECT_LE(result->initial_recall1_all, 1);
+  ASSERT_TRUE(result->initial.has_value());
+  EXPECT_GT(result->initial->recall1_all, 0);
+  EXPECT_LE(result->initial->recall1_all, 1);
   std::ifstream manifest_file(out + "/model.json");
   const auto manifest = nlohmann::json::parse(manifest_file);
   const auto& initial = manifest.at("training").at("validation").at("initial");
-  EXPECT_DOUBLE_EQ(initial.at("recall1_all").get<double>(), result->initial_recall1_all);
-  EXPECT_DOUBLE_EQ(initial.at("recall1_rev").get<double>(), result->initial_recall1_rev);
+  EXPECT_DOUBLE_EQ(initial.at("recall1_all").get<double>(), result->initial->recall1_all);
+  EXPECT_DOUBLE_EQ(initial.at("recall1_rev").get<double>(), result->initial->recall1_rev);
 }
 
 // A run of 0 epochs writes its initial weights untrained and scores them: the folder is
@@ -150,9 +151,10 @@ TEST(ValidationTest, ZeroEpochsScoresAndRecordsTheInitialWeights) {
   EXPECT_EQ(result->validations, 0);
   EXPECT_EQ(result->best_step, -1);
   const ValidationScore hand = HandRecall(out, root);
-  EXPECT_DOUBLE_EQ(result->initial_recall1_all, hand.recall1_all);
-  EXPECT_DOUBLE_EQ(result->initial_recall1_rpt, hand.recall1_rpt);
-  EXPECT_DOUBLE_EQ(result->initial_recall1_rev, hand.recall1_rev);
+  ASSERT_TRUE(result->initial.has_value());
+  EXPECT_DOUBLE_EQ(result->initial->recall1_all, hand.recall1_all);
+  EXPECT_DOUBLE_EQ(result->initial->recall1_rpt, hand.recall1_rpt);
+  EXPECT_DOUBLE_EQ(result->initial->recall1_rev, hand.recall1_rev);
   std::ifstream in(out + "/model.json");
   const auto manifest = nlohmann::json::parse(in);
   const auto& validation = manifest.at("training").at("validation");
@@ -187,13 +189,14 @@ TEST(ValidationTest, ResumedRunKeepsTheSameBestWeights) {
   EXPECT_EQ(resumed->model_id, straight->model_id);
   // The initial weights' score survives the interruption: the checkpoint carries it into
   // the resumed run's result and model.json.
-  EXPECT_DOUBLE_EQ(resumed->initial_recall1_all, straight->initial_recall1_all);
-  EXPECT_DOUBLE_EQ(resumed->initial_recall1_rev, straight->initial_recall1_rev);
+  ASSERT_TRUE(resumed->initial.has_value() && straight->initial.has_value());
+  EXPECT_DOUBLE_EQ(resumed->initial->recall1_all, straight->initial->recall1_all);
+  EXPECT_DOUBLE_EQ(resumed->initial->recall1_rev, straight->initial->recall1_rev);
   std::ifstream in(out + "/model.json");
   const auto manifest = nlohmann::json::parse(in);
   EXPECT_DOUBLE_EQ(
       manifest.at("training").at("validation").at("initial").at("recall1_all").get<double>(),
-      straight->initial_recall1_all);
+      straight->initial->recall1_all);
 }
 
 TEST(ValidationTest, RefusesTrainingForaysAndHalfPairs) {
