@@ -121,6 +121,19 @@ absl::Status CheckPairs(const std::vector<MetricsSummary>& runs,
   return absl::OkStatus();
 }
 
+// The folder of a metrics.json ("." for a bare file name).
+std::string FolderOf(const std::string& metrics_path) {
+  const std::string dir = std::filesystem::path(metrics_path).parent_path().string();
+  return dir.empty() ? std::string(".") : dir;
+}
+
+// A folder's own name, also for "." and paths ending in "/".
+std::string FolderLabel(const std::string& dir) {
+  std::error_code ec;
+  const auto canonical = std::filesystem::weakly_canonical(dir, ec);
+  return (ec ? std::filesystem::path(dir) : canonical).filename().string();
+}
+
 }  // namespace
 
 absl::StatusOr<MetricsSummary> ReadMetricsSummary(const std::string& path) {
@@ -234,12 +247,7 @@ absl::StatusOr<std::string> PairedRecallTable(const std::vector<MetricsSummary>&
   t << "| run against baseline — world | all | rpt | rev |\n|---|---|---|---|\n";
   std::array<McNemar, 3> pooled{};
   for (size_t k = 0; k < runs.size(); ++k) {
-    // The folder of each metrics.json ("." for a bare file name).
-    auto folder = [](const std::string& path) {
-      const std::string dir = std::filesystem::path(path).parent_path().string();
-      return dir.empty() ? std::string(".") : dir;
-    };
-    const std::string run_dir = folder(runs[k].path), base_dir = folder(baselines[k].path);
+    const std::string run_dir = FolderOf(runs[k].path), base_dir = FolderOf(baselines[k].path);
     auto run = ReadQueryOutcomes(run_dir);
     if (!run.ok()) return run.status();
     auto base = ReadQueryOutcomes(base_dir);
@@ -250,12 +258,7 @@ absl::StatusOr<std::string> PairedRecallTable(const std::vector<MetricsSummary>&
                                                      " against ", base_dir, "): ",
                                                      tests.status().message()));
     }
-    auto label = [](const std::string& dir) {
-      std::error_code ec;
-      const auto canonical = std::filesystem::weakly_canonical(dir, ec);
-      return (ec ? std::filesystem::path(dir) : canonical).filename().string();
-    };
-    t << "| " << label(run_dir) << " against " << label(base_dir) << " — "
+    t << "| " << FolderLabel(run_dir) << " against " << FolderLabel(base_dir) << " — "
       << std::filesystem::path(runs[k].query).parent_path().filename().string();
     for (int c = 0; c < 3; ++c) {
       t << " | " << McNemarCell((*tests)[c]);
