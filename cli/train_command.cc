@@ -49,6 +49,10 @@ int RunTrain(const std::vector<std::string>& args) {
             "held-out query forays, paired with --val-map in order: Recall@1 pooled over the "
             "pairs, logged, best weights kept")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
+      .Flag("no-initial-candidate",
+            "keep the best validated step even where the starting weights scored higher (by "
+            "default they compete, so a run that only lost ground on the validation pair "
+            "writes its starting weights and says so)")
       .Option("served-lateral", "METRES",
               "lateral search the finished model.json records, when the model is served with "
               "another one than --query-lateral, which validation uses (default: the same)")
@@ -78,6 +82,7 @@ int RunTrain(const std::vector<std::string>& args) {
   o.init_from = parser.Get("init-from");
   o.val_maps = parser.GetList("val-map");
   o.val_queries = parser.GetList("val-query");
+  o.initial_candidate = !parser.GetBool("no-initial-candidate");
   o.resume = parser.GetBool("resume");
   o.show_progress = !parser.GetBool("quiet");
   o.device = parser.Get("device");
@@ -147,7 +152,13 @@ int RunTrain(const std::vector<std::string>& args) {
                 result->best_recall1_all, result->best_recall1_rpt, result->best_recall1_rev,
                 static_cast<long long>(result->best_step + 1), result->validations);
   }
-  if (result->initial) {  // scored only where a validation pair was given
+  if (result->kept_initial) {
+    std::printf("validation:   the starting weights scored best (Recall@1 %.4f, rpt %.4f, rev "
+                "%.4f; no validated step beat them, of %d): the model folder holds them, "
+                "unchanged by this run\n",
+                result->best_recall1_all, result->best_recall1_rpt, result->best_recall1_rev,
+                result->validations);
+  } else if (result->initial) {  // scored only where a validation pair was given
     std::printf("%s initial weights Recall@1 %.4f (rpt %.4f, rev %.4f)\n",
                 result->best_step >= 0 ? "             " : "validation:  ",
                 result->initial->recall1_all, result->initial->recall1_rpt,

@@ -112,8 +112,9 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   std::vector<double> epoch_losses;
   std::vector<StepRow> rows;
   // The initial weights' score: the baseline every validation is read against
-  // (recorded in model.json and drawn on the curve, not a candidate for the kept
-  // weights). A fresh run measures it; a resumed one has it from the checkpoint.
+  // (recorded in model.json and drawn on the curve; a candidate for the kept weights
+  // with initial_candidate). A fresh run measures it; a resumed one has it from the
+  // checkpoint.
   std::optional<ValidationScore> initial_score;
   if (o.resume && checkpoint.exists()) {
     if (auto s = checkpoint.Load(*net, optimizer, config, &epochs_done, &epoch_losses, &rows,
@@ -158,9 +159,11 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   };
   // Scores into `row`; keeps the weights in best_weights.pt when they beat every earlier
   // validation of this run. With weight averaging both are the average's.
+  const bool initial_competes = o.initial_candidate && setup.validator != nullptr;
   auto validate = [&](StepRow* row) -> absl::Status {
     const StepRow* previous_best = BestRow(rows);
-    const double to_beat = previous_best ? previous_best->validation.recall1_all : -1;
+    double to_beat = previous_best ? previous_best->validation.recall1_all : -1;
+    if (initial_competes && initial_score) to_beat = std::max(to_beat, initial_score->recall1_all);
     if (average) average->Swap(*net);
     auto score = score_now();
     absl::Status kept = absl::OkStatus();
@@ -180,6 +183,11 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     auto score = score_now();
     if (!score.ok()) return score.status();
     initial_score = *score;
+    // As a candidate, the starting weights are the first kept ones (the checkpoint
+    // carries the file across a resume).
+    if (initial_competes && first_step < end_step) {
+      if (auto s = model::SaveWeights(*net, best_weights); !s.ok()) return s;
+    }
     if (o.show_progress) {
       std::fprintf(stderr, "initial weights: held-out Recall@1 %.3f (rpt %.3f, rev %.3f)\n",
                    score->recall1_all, score->recall1_rpt, score->recall1_rev);
@@ -281,7 +289,16 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   net->eval();
   net->to(torch::kCPU);
   const StepRow* best = BestRow(rows);
-  if (best != nullptr) {
+  // Ties go to the earlier weights, as between steps.
+  result.kept_initial = initial_competes && best != nullptr && initial_score &&
+                        initial_score->recall1_all >= best->validation.recall1_all;
+  if (result.kept_initial) {
+    if (auto s = model::LoadWeights(*net, best_weights); !s.ok()) return s;
+    result.best_recall1_all = initial_score->recall1_all;
+    result.best_recall1_rpt = initial_score->recall1_rpt;
+    result.best_recall1_rev = initial_score->recall1_rev;
+    best = nullptr;  // no step's weights are kept
+  } else if (best != nullptr) {
     if (auto s = model::LoadWeights(*net, best_weights); !s.ok()) return s;
     result.best_step = best->step;
     result.best_recall1_all = best->validation.recall1_all;
@@ -300,7 +317,10 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   if (best != nullptr || initial_score) {
     // A run of 0 epochs has no validated step, only its initial weights' score.
     json& validation = training["validation"];
-    validation = best != nullptr ? ScoreJson(best->validation) : json::object();
+    validation = best != nullptr          ? ScoreJson(best->validation)
+                 : result.kept_initial ? ScoreJson(*initial_score)
+                                       : json::object();
+    if (result.kept_initial) validation["kept"] = "initial";
     // One pair is recorded as before (strings); several as lists.
     if (o.val_maps.size() == 1) {
       validation["map"] = o.val_maps.front();

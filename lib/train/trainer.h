@@ -120,6 +120,12 @@ struct TrainOptions {
   std::vector<std::string> val_maps;
   std::vector<std::string> val_queries;
   int validate_every = 0;          // steps; 0 = at the end of every epoch
+  // With validation: the starting weights (random, or init_from's) compete with the
+  // validated steps for what the model folder keeps, and win ties. A run that only lost
+  // ground on the held-out pair then writes its starting weights instead of worse ones
+  // (TrainResult::kept_initial). Off here so that an ablation's rows stay the strategies'
+  // own training; `radarplace train` turns it on unless told not to.
+  bool initial_candidate = false;
   bool show_progress = true;       // progress bar / periodic lines on stderr
 
   // Optional: called after every step (epoch, global step, loss). Runs on the
@@ -144,6 +150,9 @@ struct TrainResult {
   // held-out Recall@1 (all / rpt / rev); best_step is -1 without validation.
   int64_t best_step = -1;
   double best_recall1_all = 0, best_recall1_rpt = 0, best_recall1_rev = 0;
+  // initial_candidate and no validated step beat the starting weights: the model folder
+  // holds them, best_step is -1 and best_recall1_* are their score.
+  bool kept_initial = false;
   // With validation on a fresh run (or one resumed from it): the initial weights'
   // held-out score; empty when no validation pair was given.
   std::optional<ValidationScore> initial;

@@ -200,6 +200,7 @@ nlohmann::json TrainingConfigJson(const TrainOptions& o, const TrainingSetup& s)
                         {"per_scan", o.look_alikes.per_scan},
                         {"per_instance", BatchSampler::kLookAlikesPerInstance}};
   }
+  if (o.initial_candidate && s.validator) j["initial_candidate"] = true;
   if (o.weight_average_decay > 0) j["weight_average_decay"] = o.weight_average_decay;
   if (o.family_loss_weight > 0) j["family_loss_weight"] = o.family_loss_weight;
   if (o.augment.enabled()) {

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # `radarplace train` end to end: with no recipe options it trains the shipped recipe,
-# `--defaults paper` the paper's, and a foray without ground truth turns cross-drive
+# `--defaults paper` the paper's, validation lets the starting weights compete for the
+# kept weights unless told not to, and a foray without ground truth turns cross-drive
 # positives off under the shipped recipe but is an error when a radius is asked for.
 #   train_defaults_test.sh BUILD_DIR SCRATCH_DIR
 set -euo pipefail
@@ -31,6 +32,21 @@ expect "paper head" "$(field "$m" 'm["head"]')" classifier
 expect "paper query headings" "$(field "$m" 'm["query_headings"]')" 1
 expect "paper lateral search" "$(field "$m" 'm["query_lateral_m"]')" 0.0
 expect "paper augmentation" "$(field "$m" '"augment" in m["training"] or "cross_drive" in m["training"]')" False
+
+# With a validation pair the starting weights compete for the kept weights: a step too
+# small to change any score ties with them, and the tie keeps them, said on stdout.
+val=(--val-map "$work/sim/map" --val-query "$work/sim/query")
+train --train "$work/sim/train-00" --out "$work/tie" --lr 1e-9 "${val[@]}" > "$work/tie.out"
+grep -q "the starting weights scored best .*no validated step beat them, of 1" "$work/tie.out" ||
+  { echo "FAIL: no word that the starting weights were kept:" >&2; cat "$work/tie.out" >&2; exit 1; }
+m="$work/tie/model.json"
+expect "initial candidate recorded" "$(field "$m" 'm["training"]["initial_candidate"]')" True
+expect "initial weights kept" "$(field "$m" 'm["training"]["validation"]["kept"]')" initial
+train --train "$work/sim/train-00" --out "$work/tie-off" --lr 1e-9 "${val[@]}" \
+  --no-initial-candidate > /dev/null
+m="$work/tie-off/model.json"
+expect "no initial candidate" "$(field "$m" '"initial_candidate" in m["training"]')" False
+expect "a step kept" "$(field "$m" 'm["training"]["validation"]["best_step"]')" 0
 
 # A foray of radar only: the same scans without the INS file.
 mkdir -p "$work/own"

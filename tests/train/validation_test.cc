@@ -165,6 +165,85 @@ TEST(ValidationTest, ZeroEpochsScoresAndRecordsTheInitialWeights) {
   EXPECT_FALSE(fs::exists(out + "/best_weights.pt"));
 }
 
+// The starting weights as a candidate. A step of 1e-9 leaves every validated score
+// where the starting weights' is (a tie, which the earlier weights win) while it still
+// moves the small weights, so the kept folder tells the two apart by its model id.
+TEST(ValidationTest, StartingWeightsAreKeptWhenNoStepBeatsThem) {
+  const std::string& root = eval::testing::CachedMapAndQuery();
+  auto untrained = ValidatedRun(radarplace::testing_util::ScratchPath("candidate_initial"), root);
+  untrained.epochs = 0;
+  auto initial = Train(untrained);
+  ASSERT_TRUE(initial.ok()) << initial.status();
+
+  auto o = ValidatedRun(radarplace::testing_util::ScratchPath("candidate_kept"), root);
+  o.learning_rate = 1e-9;
+  o.initial_candidate = true;
+  auto kept = Train(o);
+  ASSERT_TRUE(kept.ok()) << kept.status();
+  EXPECT_TRUE(kept->kept_initial);
+  EXPECT_EQ(kept->best_step, -1);
+  EXPECT_EQ(kept->validations, 3);
+  EXPECT_EQ(kept->model_id, initial->model_id);  // the starting weights, bit for bit
+  ASSERT_TRUE(kept->initial.has_value());
+  EXPECT_DOUBLE_EQ(kept->best_recall1_all, kept->initial->recall1_all);
+  std::ifstream in(o.out_dir + "/model.json");
+  const auto manifest = nlohmann::json::parse(in);
+  const auto& training = manifest.at("training");
+  EXPECT_TRUE(training.at("initial_candidate").get<bool>());
+  const auto& validation = training.at("validation");
+  EXPECT_EQ(validation.at("kept").get<std::string>(), "initial");
+  EXPECT_FALSE(validation.contains("best_step"));
+  EXPECT_DOUBLE_EQ(validation.at("recall1_all").get<double>(), kept->initial->recall1_all);
+  EXPECT_DOUBLE_EQ(HandRecall(o.out_dir, root).recall1_all, kept->initial->recall1_all);
+
+  // The same run without the candidate keeps its first validated step: other weights.
+  auto plain = ValidatedRun(radarplace::testing_util::ScratchPath("candidate_off"), root);
+  plain.learning_rate = 1e-9;
+  auto stepped = Train(plain);
+  ASSERT_TRUE(stepped.ok()) << stepped.status();
+  EXPECT_FALSE(stepped->kept_initial);
+  EXPECT_EQ(stepped->best_step, 1);  // the first validation (after step 2); ties keep it
+  EXPECT_NE(stepped->model_id, initial->model_id);
+  EXPECT_DOUBLE_EQ(stepped->best_recall1_all, kept->best_recall1_all);
+  std::ifstream plain_in(plain.out_dir + "/model.json");
+  const auto plain_manifest = nlohmann::json::parse(plain_in);
+  EXPECT_FALSE(plain_manifest.at("training").contains("initial_candidate"));
+  EXPECT_FALSE(plain_manifest.at("training").at("validation").contains("kept"));
+
+  // Interrupted after its first epoch and resumed, the run still ends on the starting
+  // weights: the checkpoint carries them.
+  auto first = ValidatedRun(radarplace::testing_util::ScratchPath("candidate_resumed"), root);
+  first.learning_rate = 1e-9;
+  first.initial_candidate = true;
+  first.epochs = 1;
+  ASSERT_TRUE(Train(first).ok());
+  auto second = first;
+  second.epochs = 2;
+  second.resume = true;
+  auto resumed = Train(second);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  EXPECT_TRUE(resumed->kept_initial);
+  EXPECT_EQ(resumed->model_id, initial->model_id);
+}
+
+// A step that scores above the starting weights is kept as before, candidate or not.
+TEST(ValidationTest, AStepThatBeatsTheStartingWeightsIsKept) {
+  const std::string& root = eval::testing::CachedMapAndQuery();
+  auto plain = Train(ValidatedRun(radarplace::testing_util::ScratchPath("beat_plain"), root));
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  ASSERT_TRUE(plain->initial.has_value());
+  auto o = ValidatedRun(radarplace::testing_util::ScratchPath("beat_candidate"), root);
+  o.initial_candidate = true;
+  auto candidate = Train(o);
+  ASSERT_TRUE(candidate.ok()) << candidate.status();
+  // This run's training helps: its best step scores above the starting weights.
+  ASSERT_GT(plain->best_recall1_all, plain->initial->recall1_all);
+  EXPECT_FALSE(candidate->kept_initial);
+  EXPECT_EQ(candidate->best_step, plain->best_step);
+  EXPECT_DOUBLE_EQ(candidate->best_recall1_all, plain->best_recall1_all);
+  EXPECT_EQ(candidate->model_id, plain->model_id);
+}
+
 TEST(ValidationTest, ResumedRunKeepsTheSameBestWeights) {
   const std::string& root = eval::testing::CachedMapAndQuery();
   // Validated at epoch ends only, so the shorter first run validates where the
