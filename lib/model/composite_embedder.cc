@@ -237,8 +237,9 @@ std::string CompositeModelId(const std::vector<ModelInfo>& members) {
   for (size_t k = 0; k < members.size(); ++k) {
     const ModelInfo& m = members[k];
     mix(m.model_id);
-    // An id names weights alone. Where a member's weights repeat an earlier member's,
-    // its input (pixel size and width) is what tells the two composites apart.
+    // A native member's id covers its input already; a TorchScript member's is its
+    // exporter's and may name weights alone. Where a member's id repeats an earlier
+    // member's, its input (pixel size and width) is what tells the two composites apart.
     const bool repeats = std::any_of(members.begin(), members.begin() + k,
                                      [&](const ModelInfo& e) { return e.model_id == m.model_id; });
     if (repeats) mix(absl::StrFormat("%.17g m/px, %d px", m.metres_per_pixel, m.width));

@@ -74,7 +74,12 @@ void FamilyStatistics(const float* samples, int t_count, int d, EmbeddingFamily*
 // deterministic embedding and T stochastic samples of a chunk, fill the families.
 class EmbedderBase : public Embedder {
  public:
-  EmbedderBase(ModelInfo info, torch::Device device) : info_(std::move(info)), device_(device) {}
+  // `mask_key` names what seeds each image's dropout masks (with the image's bytes);
+  // empty: the model id.
+  EmbedderBase(ModelInfo info, torch::Device device, const std::string& mask_key = "")
+      : info_(std::move(info)), device_(device),
+        mask_basis_(mask_key.empty() ? Fnv1a(info_.model_id.data(), info_.model_id.size())
+                                     : Fnv1a(mask_key.data(), mask_key.size())) {}
   const ModelInfo& info() const override { return info_; }
 
   absl::StatusOr<std::vector<EmbeddingFamily>> Embed(const float* images, int n,
@@ -90,7 +95,6 @@ class EmbedderBase : public Embedder {
     std::vector<EmbeddingFamily> families(n);
     std::optional<at::Generator> generator;
     if (options.seed != 0) generator = at::make_generator<at::CPUGeneratorImpl>(options.seed);
-    const uint64_t model_hash = Fnv1a(info_.model_id.data(), info_.model_id.size());
     const size_t pixels = static_cast<size_t>(w) * w;
     try {
       c10::InferenceMode inference;
@@ -103,7 +107,7 @@ class EmbedderBase : public Embedder {
         if (options.seed == 0 && !*closed_form) {  // closed form draws no masks
           for (int i = 0; i < count; ++i) {
             image_seeds.push_back(Fnv1a(images + (start + i) * pixels, pixels * sizeof(float),
-                                        model_hash));
+                                        mask_basis_));
           }
         }
         torch::Tensor det, stoch, variance;
@@ -148,12 +152,15 @@ class EmbedderBase : public Embedder {
 
   ModelInfo info_;
   torch::Device device_;
+  const uint64_t mask_basis_;
 };
 
 class NativeEmbedder : public EmbedderBase {
  public:
+  // Masks are seeded by the hash of the weights alone, not by the id (which also covers
+  // the network's fields), so one set of weights draws the same masks whatever its id.
   NativeEmbedder(ModelInfo info, torch::Device device, EmbeddingNet net)
-      : EmbedderBase(std::move(info), device), net_(std::move(net)) {
+      : EmbedderBase(std::move(info), device, WeightsHash(*net)), net_(std::move(net)) {
     net_->to(device_);
     net_->eval();
   }

@@ -75,7 +75,9 @@ absl::Status LoadWeights(EmbeddingNetImpl& net, const std::string& path) {
   return absl::OkStatus();
 }
 
-std::string WeightsHash(EmbeddingNetImpl& net) {
+namespace {
+
+uint64_t StateHash(EmbeddingNetImpl& net) {
   uint64_t h = kStoredChecksumBasis;
   auto mix = [&h](const void* data, size_t n) { h = Fnv1a(data, n, h); };
   const auto dict = StateDict(net);
@@ -88,7 +90,23 @@ std::string WeightsHash(EmbeddingNetImpl& net) {
     for (int64_t s : t.sizes()) mix(&s, sizeof(s));
     mix(t.data_ptr(), t.numel() * t.element_size());
   }
-  return absl::StrFormat("%016x", h);
+  return h;
+}
+
+}  // namespace
+
+std::string WeightsHash(EmbeddingNetImpl& net) {
+  return absl::StrFormat("%016x", StateHash(net));
+}
+
+std::string NativeModelId(EmbeddingNetImpl& net) {
+  const NetworkConfig& c = net.config();
+  // %.17g: every double prints to a string that reads back as itself.
+  const std::string network =
+      absl::StrFormat("network backbone=%s head=%s width=%d metres_per_pixel=%.17g dim=%d "
+                      "dropout=%.17g", c.backbone, c.head, c.width, c.metres_per_pixel, c.dim,
+                      c.dropout);
+  return absl::StrFormat("%016x", Fnv1a(network.data(), network.size(), StateHash(net)));
 }
 
 NetworkConfig ConfigFromInfo(const ModelInfo& info) {
@@ -116,7 +134,7 @@ absl::StatusOr<ModelManifest> SaveModelFolder(const std::string& dir, EmbeddingN
   manifest.info.dim = c.dim;
   manifest.info.dropout = c.dropout;
   manifest.info.head = c.head;
-  manifest.info.model_id = WeightsHash(net);
+  manifest.info.model_id = NativeModelId(net);
   if (auto s = SaveWeights(net, dir + "/" + kWeightsFile); !s.ok()) return s;
   if (auto s = WriteManifest(dir, manifest); !s.ok()) return s;
   return manifest;
@@ -130,6 +148,14 @@ absl::StatusOr<EmbeddingNet> LoadNativeNetwork(const std::string& dir,
   }
   EmbeddingNet net(config);
   if (auto s = LoadWeights(*net, dir + "/" + manifest.weights_file); !s.ok()) return s;
+  const std::string id = NativeModelId(*net);
+  if (id != manifest.info.model_id) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        dir, "/", kManifestFile, ": model_id ", manifest.info.model_id, " is not this folder's: ",
+        manifest.weights_file, " read as its backbone, head, width, metres_per_pixel, dim and "
+        "dropout say is model ", id, " (a folder changed after it was written is another "
+        "model; train it, or save the network anew, instead of editing it)"));
+  }
   net->eval();
   return net;
 }

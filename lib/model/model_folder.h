@@ -23,16 +23,25 @@ absl::Status SaveWeights(EmbeddingNetImpl& net, const std::string& path);
 // with the same shape; errors name the file and the parameter.
 absl::Status LoadWeights(EmbeddingNetImpl& net, const std::string& path);
 
-// 64-bit FNV-1a over names, shapes and bytes of the state dict, as 16 hex digits.
+// 64-bit FNV-1a over names, shapes and bytes of the state dict, as 16 hex digits. It
+// seeds a native model's dropout masks (embedder.cc), so it names the weights alone.
 std::string WeightsHash(EmbeddingNetImpl& net);
 
-// Writes weights.pt and model.json (model_id = WeightsHash) into `dir` (created if
+// A native model's id (ModelInfo::model_id): the weights' hash continued over everything
+// else that decides what a scan embeds to: backbone, head, W, metres per pixel, d and the
+// dropout p. One set of weights read at another pixel size, or with another head or p,
+// embeds scans differently, so it is another model to every route.
+std::string NativeModelId(EmbeddingNetImpl& net);
+
+// Writes weights.pt and model.json (model_id = NativeModelId) into `dir` (created if
 // missing). `manifest.info` geometry fields are taken from the network's config.
 // Returns the manifest as written.
 absl::StatusOr<ModelManifest> SaveModelFolder(const std::string& dir, EmbeddingNetImpl& net,
                                               ModelManifest manifest);
 
-// Builds the network that a native manifest describes and loads its weights.
+// Builds the network that a native manifest describes and loads its weights. The
+// manifest's model_id must be the loaded network's NativeModelId: a folder whose weights
+// file or network fields changed after it was written is refused, both ids named.
 absl::StatusOr<EmbeddingNet> LoadNativeNetwork(const std::string& dir,
                                                const ModelManifest& manifest);
 

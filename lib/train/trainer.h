@@ -135,7 +135,7 @@ struct TrainOptions {
 
 struct TrainResult {
   std::string model_dir;           // == options.out_dir; LoadEmbedder(model_dir) reads it
-  std::string model_id;            // content hash of the saved weights
+  std::string model_id;            // the saved model's id (model::NativeModelId)
   int epochs_done = 0;             // epochs completed in total (including resumed ones)
   int64_t steps_done = 0;          // optimiser steps in total
   double first_loss = 0;           // mean loss of the first epoch run

@@ -158,7 +158,68 @@ TEST(ModelFolderTest, SaveLoadGivesIdenticalDeterministicEmbeddings) {
   // Re-saving the loaded weights hashes to the same id.
   auto again = LoadNativeNetwork(dir, *ReadManifest(dir));
   ASSERT_TRUE(again.ok());
-  EXPECT_EQ(WeightsHash(**again), saved->info.model_id);
+  EXPECT_EQ(NativeModelId(**again), saved->info.model_id);
+}
+
+// The id covers what a scan embeds to: the weights and the network fields. A folder
+// edited after it was written is refused on load, naming both ids; the serving fields
+// may change; and one set of weights at another pixel size is another model whose
+// dropout masks are nonetheless the same.
+TEST(ModelFolderTest, IdCoversTheNetworkAndAnEditedFolderIsRefused) {
+  const std::string dir = TempDir("edited");
+  EmbeddingNet net(Tiny("lite", 32, 16));
+  ASSERT_TRUE(SaveModelFolder(dir, *net, {}).ok());
+  const ModelManifest written = *ReadManifest(dir);
+  ASSERT_TRUE(LoadEmbedder(dir, {.threads = 1}).ok());
+  auto refused = [&](ModelManifest edited) {
+    EXPECT_TRUE(WriteManifest(dir, edited).ok());
+    auto loaded = LoadEmbedder(dir, {.threads = 1});
+    EXPECT_FALSE(loaded.ok());
+    return std::string(loaded.status().message());
+  };
+  ModelManifest m = written;
+  m.info.metres_per_pixel = 2.0;
+  std::string message = refused(m);
+  EXPECT_THAT(message, testing::HasSubstr(dir + "/model.json: model_id " + written.info.model_id +
+                                          " is not this folder's"));
+  m.info.dropout = 0.3;
+  EXPECT_THAT(refused(m), testing::HasSubstr("is not this folder's"));
+  m = written;
+  m.info.head = written.info.head == "projection" ? "classifier" : "projection";
+  EXPECT_THAT(refused(m), testing::HasSubstr("is not this folder's"));
+  // Another network's weights under this model.json.
+  EmbeddingNet other(Tiny("lite", 32, 16));
+  ASSERT_TRUE(SaveWeights(*other, dir + "/weights.pt").ok());
+  EXPECT_THAT(refused(written), testing::HasSubstr("is not this folder's"));
+  ASSERT_TRUE(SaveWeights(*net, dir + "/weights.pt").ok());
+  // Serving fields are not the network: changing them keeps the model.
+  m = written;
+  m.info.query_headings = 2;
+  m.info.default_samples = 7;
+  ASSERT_TRUE(WriteManifest(dir, m).ok());
+  ASSERT_TRUE(LoadEmbedder(dir, {.threads = 1}).ok());
+
+  // The same weights saved for 2 m pixels: another id, the same masks and so the same
+  // families of the same image (the pixel size does not enter the network's arithmetic).
+  NetworkConfig coarse = Tiny("lite", 32, 16);
+  coarse.metres_per_pixel = 2.0;
+  EmbeddingNet twin(coarse);
+  ASSERT_TRUE(SaveWeights(*net, dir + "/copy.pt").ok());
+  ASSERT_TRUE(LoadWeights(*twin, dir + "/copy.pt").ok());
+  const std::string twin_dir = TempDir("edited_twin");
+  auto twin_saved = SaveModelFolder(twin_dir, *twin, {});
+  ASSERT_TRUE(twin_saved.ok()) << twin_saved.status();
+  EXPECT_NE(twin_saved->info.model_id, written.info.model_id);
+  EXPECT_EQ(WeightsHash(*twin), WeightsHash(*net));
+  auto a = LoadEmbedder(dir, {.threads = 1});
+  auto b = LoadEmbedder(twin_dir, {.threads = 1});
+  ASSERT_TRUE(a.ok() && b.ok());
+  const auto images = RandomImages(1, 32, 9);
+  auto fa = (*a)->Embed(images.data(), 1, {.samples = 8});
+  auto fb = (*b)->Embed(images.data(), 1, {.samples = 8});
+  ASSERT_TRUE(fa.ok() && fb.ok());
+  EXPECT_EQ((*fa)[0].variance, (*fb)[0].variance);
+  EXPECT_EQ((*fa)[0].mean, (*fb)[0].mean);
 }
 
 TEST(EmbedderTest, FamiliesAreSeededAndSpreadAndThreadSafe) {

@@ -6,7 +6,8 @@ set -euo pipefail
 build="$1"
 test_binary="$2"
 fixtures="$build/test-fixtures/server-real-model"
-if [ ! -f "$fixtures/model/model.json" ]; then
+# Made anew when the radarplace binary is newer than the model (an older build's folder).
+if [ ! -f "$fixtures/model/model.json" ] || [ "$build/cli/radarplace" -nt "$fixtures/model/model.json" ]; then
   rm -rf "$fixtures"
   mkdir -p "$fixtures"
   "$build/cli/radarplace" simulate --out "$fixtures/sim" --preset tiny --quiet

@@ -30,8 +30,8 @@ TEST(ShippedModelTest, IsTheDefaultAndItsIdIsItsWeights) {
   EXPECT_EQ(model::DefaultModelDir(), kModelDir);
   auto manifest = model::ReadManifest(kModelDir);
   ASSERT_TRUE(manifest.ok()) << manifest.status();
-  // A composite of two scales: each member's id is the hash of its weights, and the
-  // composite's id is the hash of its members' ids.
+  // A composite of two scales: each member's id is the hash of its weights and network
+  // fields, and the composite's id is the hash of its members' ids.
   ASSERT_EQ(manifest->runtime, "composite");
   ASSERT_EQ(manifest->members.size(), 2u);
   std::vector<model::ModelInfo> members;
@@ -41,7 +41,7 @@ TEST(ShippedModelTest, IsTheDefaultAndItsIdIsItsWeights) {
     ASSERT_TRUE(member.ok()) << member.status();
     auto net = model::LoadNativeNetwork(dir, *member);
     ASSERT_TRUE(net.ok()) << net.status();
-    EXPECT_EQ(model::WeightsHash(**net), member->info.model_id) << name;
+    EXPECT_EQ(model::NativeModelId(**net), member->info.model_id) << name;
     members.push_back(member->info);
   }
   EXPECT_DOUBLE_EQ(members[0].metres_per_pixel, 1.0);
