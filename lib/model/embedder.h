@@ -15,7 +15,7 @@ namespace radarplace::model {
 
 // What a trained model is and what input it takes (also written as model.json).
 struct ModelInfo {
-  std::string model_id;          // content hash of the weights and network fields; embeddings carry it
+  std::string model_id;          // hash of the weights and network fields; embeddings carry it
   std::string backbone;          // "vgg19", "resnet152", "lite" or "ring"
   int width = 128;               // W: Cartesian input is W×W
   double metres_per_pixel = 1.0;
@@ -69,9 +69,10 @@ struct EmbedOptions {
   // error for networks without a projection head.
   bool closed_form = false;
   // Dropout masks. 0: each image's masks derive from a hash of its pixels and of the
-  // model's weights (a TorchScript model's: its id), so a scan's family is a function of the scan (the same answer on every call,
-  // server and restart, whatever else shares its batch). Non-zero: drawn from this seed
-  // for the whole call (reproducible for the same batch).
+  // model's weights (a TorchScript model's: its id), so a scan's family is a function of
+  // the scan (the same answer on every call, server and restart, whatever else shares its
+  // batch). Non-zero: drawn from this seed for the whole call (reproducible for the same
+  // batch).
   uint64_t seed = 0;
 };
 

@@ -13,6 +13,7 @@
 
 #include "lib/model/embedder.h"
 #include "tests/common/scratch_dir.h"
+#include "tests/train/interrupted_run.h"
 #include "tests/train/tiny_foray.h"
 
 namespace radarplace::train {
@@ -119,13 +120,7 @@ TEST(TrainerTest, SeededRunsAreReproducibleAndResumeMatchesOneRun) {
   EXPECT_EQ(straight->model_id, again->model_id);
   EXPECT_EQ(straight->epoch_losses, again->epoch_losses);
 
-  const std::string out = Fresh("resumed");
-  auto first = Tiny(out);
-  first.epochs = 1;
-  ASSERT_TRUE(Train(first).ok());
-  auto second = Tiny(out);
-  second.resume = true;
-  auto resumed = Train(second);
+  auto resumed = testing_util::TrainInterruptedAfterFirstEpoch(Tiny(Fresh("resumed")));
   ASSERT_TRUE(resumed.ok()) << resumed.status();
   EXPECT_EQ(resumed->steps_done, 6);
   EXPECT_EQ(resumed->model_id, straight->model_id);
@@ -154,15 +149,9 @@ TEST(TrainerTest, WeightAverageIsKeptRecordedAndResumedExactly) {
   EXPECT_THAT(text.str(), testing::ContainsRegex("\"weight_average_decay\": ?0\\.5"));
   EXPECT_TRUE(fs::exists(averaged_options.out_dir + "/checkpoint/weight_average.pt"));
 
-  const std::string out = Fresh("wa_resumed");
-  auto first = Tiny(out);
-  first.weight_average_decay = 0.5;
-  first.epochs = 1;
-  ASSERT_TRUE(Train(first).ok());
-  auto second = first;
-  second.epochs = 2;
-  second.resume = true;
-  auto resumed = Train(second);
+  auto interrupted = Tiny(Fresh("wa_resumed"));
+  interrupted.weight_average_decay = 0.5;
+  auto resumed = testing_util::TrainInterruptedAfterFirstEpoch(interrupted);
   ASSERT_TRUE(resumed.ok()) << resumed.status();
   EXPECT_EQ(resumed->model_id, averaged->model_id);
 

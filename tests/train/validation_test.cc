@@ -16,6 +16,7 @@
 #include "lib/train/trainer.h"
 #include "tests/common/scratch_dir.h"
 #include "tests/eval/test_forays.h"
+#include "tests/train/interrupted_run.h"
 #include "tests/train/tiny_foray.h"
 
 namespace radarplace::train {
@@ -212,15 +213,10 @@ TEST(ValidationTest, StartingWeightsAreKeptWhenNoStepBeatsThem) {
 
   // Interrupted after its first epoch and resumed, the run still ends on the starting
   // weights: the checkpoint carries them.
-  auto first = ValidatedRun(radarplace::testing_util::ScratchPath("candidate_resumed"), root);
-  first.learning_rate = 1e-9;
-  first.initial_candidate = true;
-  first.epochs = 1;
-  ASSERT_TRUE(Train(first).ok());
-  auto second = first;
-  second.epochs = 2;
-  second.resume = true;
-  auto resumed = Train(second);
+  auto interrupted = ValidatedRun(radarplace::testing_util::ScratchPath("candidate_resumed"), root);
+  interrupted.learning_rate = 1e-9;
+  interrupted.initial_candidate = true;
+  auto resumed = testing_util::TrainInterruptedAfterFirstEpoch(interrupted);
   ASSERT_TRUE(resumed.ok()) << resumed.status();
   EXPECT_TRUE(resumed->kept_initial);
   EXPECT_EQ(resumed->model_id, initial->model_id);
@@ -256,12 +252,7 @@ TEST(ValidationTest, ResumedRunKeepsTheSameBestWeights) {
   auto straight = Train(options(radarplace::testing_util::ScratchPath("straight")));
   ASSERT_TRUE(straight.ok()) << straight.status();
   const std::string out = radarplace::testing_util::ScratchPath("resumed");
-  auto first = options(out);
-  first.epochs = 1;
-  ASSERT_TRUE(Train(first).ok());
-  auto second = options(out);
-  second.resume = true;
-  auto resumed = Train(second);
+  auto resumed = testing_util::TrainInterruptedAfterFirstEpoch(options(out));
   ASSERT_TRUE(resumed.ok()) << resumed.status();
   EXPECT_EQ(resumed->best_step, straight->best_step);
   EXPECT_DOUBLE_EQ(resumed->best_recall1_all, straight->best_recall1_all);
