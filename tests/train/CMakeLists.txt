@@ -13,6 +13,11 @@ add_test(NAME train_defaults_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_defaults_test.sh ${PROJECT_BINARY_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/train_defaults)
 set_tests_properties(train_defaults_test PROPERTIES LABELS integration TIMEOUT 300)
+# scripts/train-composite: a user's own forays into a two-scale composite.
+add_test(NAME train_composite_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_composite_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/train_composite)
+set_tests_properties(train_composite_test PROPERTIES LABELS integration TIMEOUT 300)
 # `radarplace ablation --resolutions`: strategies compared as composites, as the shipped model.
 add_test(NAME ablation_composite_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ablation_composite_test.sh ${PROJECT_BINARY_DIR}
