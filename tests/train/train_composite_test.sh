@@ -24,7 +24,7 @@ refused "no training forays" "--train FORAY... is required" --out "$work/x" --va
 refused "no validation" "--val-map MAP... is required" --train "$work/sim/train-00" --out "$work/x"
 refused "unpaired validation" "got 2 maps and 1 queries" --train "$work/sim/train-00" \
   --val-map "$work/sim/map" "$work/sim/map" --val-query "$work/sim/query" --out "$work/x"
-refused "a bad count" "expected a whole number, got 'ten'" --train "$work/sim/train-00" \
+refused "a bad count" "--steps: expected a whole number, got 'ten'" --train "$work/sim/train-00" \
   --val-map "$work/sim/map" --val-query "$work/sim/query" --out "$work/x" --steps ten
 refused "a folder in the way" "exists and is not empty" --train "$work/sim/train-00" \
   --val-map "$work/sim/map" --val-query "$work/sim/query" --out "$work/sim"
