@@ -179,9 +179,9 @@ TEST(ModelFolderTest, IdCoversTheNetworkAndAnEditedFolderIsRefused) {
   };
   ModelManifest m = written;
   m.info.metres_per_pixel = 2.0;
-  std::string message = refused(m);
-  EXPECT_THAT(message, testing::HasSubstr(dir + "/model.json: model_id " + written.info.model_id +
-                                          " is not this folder's"));
+  EXPECT_THAT(refused(m), testing::HasSubstr(dir + "/model.json: model_id " +
+                                             written.info.model_id + " is not this folder's"));
+  m = written;
   m.info.dropout = 0.3;
   EXPECT_THAT(refused(m), testing::HasSubstr("is not this folder's"));
   m = written;
