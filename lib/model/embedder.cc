@@ -157,10 +157,12 @@ class EmbedderBase : public Embedder {
 
 class NativeEmbedder : public EmbedderBase {
  public:
-  // Masks are seeded by the hash of the weights alone, not by the id (which also covers
-  // the network's fields), so one set of weights draws the same masks whatever its id.
-  NativeEmbedder(ModelInfo info, torch::Device device, EmbeddingNet net)
-      : EmbedderBase(std::move(info), device, WeightsHash(*net)), net_(std::move(net)) {
+  // Masks are seeded by the hash of the weights alone (`weights_hash`, WeightsHash), not
+  // by the id (which also covers the network's fields), so one set of weights draws the
+  // same masks whatever its id.
+  NativeEmbedder(ModelInfo info, torch::Device device, EmbeddingNet net,
+                 const std::string& weights_hash)
+      : EmbedderBase(std::move(info), device, weights_hash), net_(std::move(net)) {
     net_->to(device_);
     net_->eval();
   }
@@ -258,10 +260,11 @@ absl::StatusOr<std::unique_ptr<Embedder>> LoadEmbedder(const std::string& model_
     return LoadCompositeEmbedder(model_dir, *manifest, options);
   }
   if (manifest->runtime == "native") {
-    auto net = LoadNativeNetwork(model_dir, *manifest);
+    std::string weights_hash;
+    auto net = LoadNativeNetwork(model_dir, *manifest, &weights_hash);
     if (!net.ok()) return net.status();
     return std::unique_ptr<Embedder>(
-        new NativeEmbedder(manifest->info, *device, std::move(*net)));
+        new NativeEmbedder(manifest->info, *device, std::move(*net), weights_hash));
   }
   const std::string path = model_dir + "/" + manifest->torchscript_file;
   torch::jit::Module module;

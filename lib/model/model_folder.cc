@@ -93,20 +93,26 @@ uint64_t StateHash(EmbeddingNetImpl& net) {
   return h;
 }
 
-}  // namespace
+std::string Hex16(uint64_t h) { return absl::StrFormat("%016x", h); }
 
-std::string WeightsHash(EmbeddingNetImpl& net) {
-  return absl::StrFormat("%016x", StateHash(net));
-}
-
-std::string NativeModelId(EmbeddingNetImpl& net) {
-  const NetworkConfig& c = net.config();
+// The id continued from the weights' state hash over the network fields.
+std::string IdFromStateHash(const NetworkConfig& c, uint64_t state_hash) {
   // %.17g: every double prints to a string that reads back as itself.
   const std::string network =
       absl::StrFormat("network backbone=%s head=%s width=%d metres_per_pixel=%.17g dim=%d "
                       "dropout=%.17g", c.backbone, c.head, c.width, c.metres_per_pixel, c.dim,
                       c.dropout);
-  return absl::StrFormat("%016x", Fnv1a(network.data(), network.size(), StateHash(net)));
+  return Hex16(Fnv1a(network.data(), network.size(), state_hash));
+}
+
+}  // namespace
+
+std::string WeightsHash(EmbeddingNetImpl& net) {
+  return Hex16(StateHash(net));
+}
+
+std::string NativeModelId(EmbeddingNetImpl& net) {
+  return IdFromStateHash(net.config(), StateHash(net));
 }
 
 NetworkConfig ConfigFromInfo(const ModelInfo& info) {
@@ -141,14 +147,17 @@ absl::StatusOr<ModelManifest> SaveModelFolder(const std::string& dir, EmbeddingN
 }
 
 absl::StatusOr<EmbeddingNet> LoadNativeNetwork(const std::string& dir,
-                                               const ModelManifest& manifest) {
+                                               const ModelManifest& manifest,
+                                               std::string* weights_hash) {
   const NetworkConfig config = ConfigFromInfo(manifest.info);
   if (auto s = config.Validate(); !s.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(dir, "/", kManifestFile, ": ", s.message()));
   }
   EmbeddingNet net(config);
   if (auto s = LoadWeights(*net, dir + "/" + manifest.weights_file); !s.ok()) return s;
-  const std::string id = NativeModelId(*net);
+  // One pass over the weights gives both the id to check and the weights' own hash.
+  const uint64_t state_hash = StateHash(*net);
+  const std::string id = IdFromStateHash(net->config(), state_hash);
   if (id != manifest.info.model_id) {
     return absl::InvalidArgumentError(absl::StrCat(
         dir, "/", kManifestFile, ": model_id ", manifest.info.model_id, " is not this folder's: ",
@@ -156,6 +165,7 @@ absl::StatusOr<EmbeddingNet> LoadNativeNetwork(const std::string& dir,
         "dropout say is model ", id, " (a folder changed after it was written is another "
         "model; train it, or save the network anew, instead of editing it)"));
   }
+  if (weights_hash != nullptr) *weights_hash = Hex16(state_hash);
   net->eval();
   return net;
 }

@@ -42,8 +42,10 @@ absl::StatusOr<ModelManifest> SaveModelFolder(const std::string& dir, EmbeddingN
 // Builds the network that a native manifest describes and loads its weights. The
 // manifest's model_id must be the loaded network's NativeModelId: a folder whose weights
 // file or network fields changed after it was written is refused, both ids named.
+// `weights_hash`, when given, receives the loaded weights' WeightsHash.
 absl::StatusOr<EmbeddingNet> LoadNativeNetwork(const std::string& dir,
-                                               const ModelManifest& manifest);
+                                               const ModelManifest& manifest,
+                                               std::string* weights_hash = nullptr);
 
 // NetworkConfig from a manifest's info.
 NetworkConfig ConfigFromInfo(const ModelInfo& info);

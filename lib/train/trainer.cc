@@ -292,18 +292,18 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
   // Ties go to the earlier weights, as between steps.
   result.kept_initial = initial_competes && best != nullptr && initial_score &&
                         initial_score->recall1_all >= best->validation.recall1_all;
-  if (result.kept_initial) {
+  if (result.kept_initial || best != nullptr) {
+    // best_weights.pt holds the kept weights: the starting ones or the best step's.
     if (auto s = model::LoadWeights(*net, best_weights); !s.ok()) return s;
-    result.best_recall1_all = initial_score->recall1_all;
-    result.best_recall1_rpt = initial_score->recall1_rpt;
-    result.best_recall1_rev = initial_score->recall1_rev;
-    best = nullptr;  // no step's weights are kept
-  } else if (best != nullptr) {
-    if (auto s = model::LoadWeights(*net, best_weights); !s.ok()) return s;
-    result.best_step = best->step;
-    result.best_recall1_all = best->validation.recall1_all;
-    result.best_recall1_rpt = best->validation.recall1_rpt;
-    result.best_recall1_rev = best->validation.recall1_rev;
+    const ValidationScore& kept = result.kept_initial ? *initial_score : best->validation;
+    result.best_recall1_all = kept.recall1_all;
+    result.best_recall1_rpt = kept.recall1_rpt;
+    result.best_recall1_rev = kept.recall1_rev;
+    if (result.kept_initial) {
+      best = nullptr;  // no step's weights are kept
+    } else {
+      result.best_step = best->step;
+    }
   } else if (average) {
     average->Swap(*net);  // an unvalidated run keeps its last average
   }
