@@ -31,6 +31,9 @@ void AddRecipeOptions(ArgParser& parser, bool with_strategy) {
               "add W times a loss on the families: the instance loss on negative KL between "
               "the batch's closed-form MC-dropout families, so training shapes the variances "
               "KL ranks by (projection head only; 0: off, the default)")
+      .Flag("family-loss-variances-only",
+            "with --family-loss: detach the families' means in that loss, so it trains the "
+            "network only through the variances and the embeddings only by the instance loss")
       .Flag("augment", "condition augmentation of every training image: gain within +-3 dB, "
                        "contrast within +-25 %, up to 6 occluders of 2-10 m (what differs "
                        "between two drives past one place; on in the shipped recipe)")
@@ -88,6 +91,7 @@ absl::Status ReadRecipeOptions(const ArgParser& parser, const std::string& progr
     if (!v.ok()) return v.status();
     *opt.out = *v;
   }
+  o->family_loss_variances_only = parser.GetBool("family-loss-variances-only");
   // A radius asked for on the command line is meant: forays without poses are an error.
   if (!parser.Get("cross-drive-radius").empty()) o->cross_drive_optional = false;
   return absl::OkStatus();
@@ -101,7 +105,10 @@ std::string DescribeRecipe(train::TrainingRecipe recipe, const train::TrainOptio
       o.augment.enabled() ? ", condition augmentation" : "",
       o.one_foray_per_batch ? ", one-foray batches" : "",
       o.weight_average_decay > 0 ? absl::StrCat(", weight average ", o.weight_average_decay) : "",
-      o.family_loss_weight > 0 ? absl::StrCat(", family loss ", o.family_loss_weight) : "");
+      o.family_loss_weight > 0
+          ? absl::StrCat(", family loss ", o.family_loss_weight,
+                         o.family_loss_variances_only ? " (variances only)" : "")
+          : "");
 }
 
 }  // namespace radarplace::cli

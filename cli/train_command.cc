@@ -1,11 +1,13 @@
 // radarplace train: unsupervised training of the embedding network from radar forays
 // (paper §III), writing a model folder that `LoadEmbedder` and the servers read.
+#include <algorithm>
 #include <cstdio>
 
 #include "absl/strings/str_format.h"
 #include "cli/command.h"
 #include "cli/recipe_options.h"
 #include "lib/common/arg_parser.h"
+#include "lib/train/held_out_validation.h"
 #include "lib/train/trainer.h"
 
 namespace radarplace::cli {
@@ -49,6 +51,10 @@ int RunTrain(const std::vector<std::string>& args) {
             "held-out query forays, paired with --val-map in order: Recall@1 pooled over the "
             "pairs, logged, best weights kept")
       .Option("validate-every", "STEPS", "steps between validations (0: every epoch)", "0")
+      .Flag("no-hold-out",
+            "without --val-map, train on every foray, unvalidated (by default, when 3 or more "
+            "training forays have ground truth, the one another of them covers best is held "
+            "out of training as the validation query, against that one as the map)")
       .Flag("no-initial-candidate",
             "keep the best validated step even where the starting weights scored higher (by "
             "default they compete, so a run that only lost ground on the validation pair "
@@ -83,8 +89,36 @@ int RunTrain(const std::vector<std::string>& args) {
   o.val_maps = parser.GetList("val-map");
   o.val_queries = parser.GetList("val-query");
   o.initial_candidate = !parser.GetBool("no-initial-candidate");
+  const bool quiet = parser.GetBool("quiet");
+  if (o.val_maps.empty() && o.val_queries.empty() && !parser.GetBool("no-hold-out")) {
+    // No pair given: hold a drive out of training instead, so the run is still validated
+    // and its starting weights still compete (held_out_validation.h).
+    std::string why_not;
+    auto held_out = train::ChooseHeldOutValidation(o.train_forays, &why_not);
+    if (!held_out.ok()) return parser.Failure(held_out.status());
+    if (held_out->has_value()) {
+      const train::HeldOutValidation& h = **held_out;
+      o.train_forays.erase(std::remove(o.train_forays.begin(), o.train_forays.end(), h.query),
+                           o.train_forays.end());
+      o.val_maps = {h.map};
+      o.val_queries = {h.query};
+      o.validation_maps_trained = true;
+      std::fprintf(stderr,
+                   "radarplace train: no --val-map given: %s is held out of training as the "
+                   "validation query (%lld of its %lld scans within %.0f m of %s, the map, "
+                   "which trains); --no-hold-out trains on every foray, unvalidated\n",
+                   h.query.c_str(), static_cast<long long>(h.query_scans_near_map),
+                   static_cast<long long>(h.query_scans), train::kHeldOutBoundaryM,
+                   h.map.c_str());
+    } else if (!quiet) {
+      std::fprintf(stderr,
+                   "radarplace train: no validation pair (%s): the model folder will hold the "
+                   "last step's weights\n",
+                   why_not.c_str());
+    }
+  }
   o.resume = parser.GetBool("resume");
-  o.show_progress = !parser.GetBool("quiet");
+  o.show_progress = !quiet;
   o.device = parser.Get("device");
   // Numeric options: each parse error names its option.
   struct IntOpt { const char* name; int* out; };
@@ -127,7 +161,7 @@ int RunTrain(const std::vector<std::string>& args) {
     return s.code() == absl::StatusCode::kInvalidArgument ? parser.UsageError(s.message())
                                                           : parser.Failure(s);
   }
-  if (!parser.GetBool("quiet")) {
+  if (!quiet) {
     std::fprintf(stderr, "radarplace train: %s %s\n", o.strategy.c_str(),
                  DescribeRecipe(recipe, o).c_str());
   }

@@ -26,9 +26,10 @@ torch::Tensor FamilyKlMatrix(const torch::Tensor& mean, const torch::Tensor& var
 }
 
 torch::Tensor FamilyInstanceLoss(const torch::Tensor& mean, const torch::Tensor& variance,
-                                 double temperature) {
+                                 double temperature, FamilyLossTrains trains) {
   TORCH_CHECK(temperature > 0, "FamilyInstanceLoss: temperature must be > 0, got ", temperature);
-  const auto kl = FamilyKlMatrix(mean, variance);
+  const auto kl = FamilyKlMatrix(
+      trains == FamilyLossTrains::kVariancesOnly ? mean.detach() : mean, variance);
   const int64_t n = kl.size(0);  // InstanceLossOfLogits checks it is even and >= 4
   const auto off = ~torch::eye(n, torch::TensorOptions().dtype(torch::kBool).device(kl.device()));
   const auto scale = kl.detach().masked_select(off).median().clamp_min(1e-12);

@@ -22,9 +22,16 @@ namespace radarplace::train {
 torch::Tensor FamilyKlMatrix(const torch::Tensor& mean, const torch::Tensor& variance,
                              double variance_floor = 1e-6);
 
-// The loss above (0-dim, differentiable w.r.t. mean and variance). Requires an even
-// number of rows ≥ 4; throws c10::Error otherwise or when the shapes differ.
+// Which parts of the families the loss trains: both (the default above), or the variances
+// only, the means detached in it so that its gradient reaches a network only through the
+// variances and the embeddings are left to the instance loss on them.
+enum class FamilyLossTrains { kMeansAndVariances, kVariancesOnly };
+
+// The loss above (0-dim, differentiable w.r.t. variance, and w.r.t. mean unless
+// kVariancesOnly). Requires an even number of rows ≥ 4; throws c10::Error otherwise or
+// when the shapes differ.
 torch::Tensor FamilyInstanceLoss(const torch::Tensor& mean, const torch::Tensor& variance,
-                                 double temperature);
+                                 double temperature,
+                                 FamilyLossTrains trains = FamilyLossTrains::kMeansAndVariances);
 
 }  // namespace radarplace::train

@@ -225,7 +225,10 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
       if (o.family_loss_weight > 0) {
         loss = loss + o.family_loss_weight *
                           FamilyInstanceLoss(net->HeadPost(hidden, /*stochastic=*/false),
-                                             net->ClosedFormVariance(hidden), o.temperature);
+                                             net->ClosedFormVariance(hidden), o.temperature,
+                                             o.family_loss_variances_only
+                                                 ? FamilyLossTrains::kVariancesOnly
+                                                 : FamilyLossTrains::kMeansAndVariances);
       }
       optimizer.zero_grad();
       loss.backward();
@@ -329,6 +332,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
       validation["map"] = o.val_maps;
       validation["query"] = o.val_queries;
     }
+    if (o.validation_maps_trained) validation["map_trained"] = true;
     if (best != nullptr) validation["best_step"] = best->step;
     if (initial_score) validation["initial"] = ScoreJson(*initial_score);
   }

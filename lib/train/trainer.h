@@ -58,6 +58,10 @@ struct TrainOptions {
   // the instance loss on negative KL between the batch's closed-form families, added to
   // the instance loss on the embeddings. 0 = off. Needs the projection head.
   double family_loss_weight = 0;
+  // With the family loss: detach the families' means in it, so that its gradient reaches
+  // the weights only through the closed-form variances and the embeddings are trained by
+  // the instance loss alone. Off: both the means and the variances.
+  bool family_loss_variances_only = false;
   double temperature = 0.1;        // τ of the instance loss
   double d_min_s = 2.0;            // vT/vTR positive window (0, d_min], vTR2 partner [d_min, d_max]
   double d_max_s = 6.0;
@@ -120,6 +124,9 @@ struct TrainOptions {
   std::vector<std::string> val_maps;
   std::vector<std::string> val_queries;
   int validate_every = 0;          // steps; 0 = at the end of every epoch
+  // The validation maps may be training forays; the queries never (a drive held out of
+  // training against a taught one, held_out_validation.h). Recorded in model.json.
+  bool validation_maps_trained = false;
   // With validation: the starting weights (random, or init_from's) compete with the
   // validated steps for what the model folder keeps, and win ties. A run that only lost
   // ground on the held-out pair then writes its starting weights instead of worse ones

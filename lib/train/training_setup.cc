@@ -97,6 +97,10 @@ absl::StatusOr<TrainingSetup> PrepareTrainingSetup(const TrainOptions& o) {
     return absl::InvalidArgumentError(absl::StrCat(
         "family-loss: expected a weight >= 0 (0: off), got ", o.family_loss_weight));
   }
+  if (o.family_loss_variances_only && !(o.family_loss_weight > 0)) {
+    return absl::InvalidArgumentError(
+        "family-loss-variances-only: needs a family loss (--family-loss W with W > 0)");
+  }
   if (o.family_loss_weight > 0 && !model::HeadHasClosedFormFamilies(config->head)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "family-loss: the families' closed form needs the projection head, got head ",
@@ -120,7 +124,8 @@ absl::StatusOr<TrainingSetup> PrepareTrainingSetup(const TrainOptions& o) {
   }
   // Validator::Open refuses lists of different lengths, one of them empty included.
   if (!o.val_maps.empty() || !o.val_queries.empty()) {
-    auto validator = Validator::Open(o.val_maps, o.val_queries, o.train_forays);
+    auto validator =
+        Validator::Open(o.val_maps, o.val_queries, o.train_forays, o.validation_maps_trained);
     if (!validator.ok()) return validator.status();
     setup.validator = std::make_unique<Validator>(*std::move(validator));
   }
@@ -203,6 +208,7 @@ nlohmann::json TrainingConfigJson(const TrainOptions& o, const TrainingSetup& s)
   if (o.initial_candidate && s.validator) j["initial_candidate"] = true;
   if (o.weight_average_decay > 0) j["weight_average_decay"] = o.weight_average_decay;
   if (o.family_loss_weight > 0) j["family_loss_weight"] = o.family_loss_weight;
+  if (o.family_loss_variances_only) j["family_loss_variances_only"] = true;
   if (o.augment.enabled()) {
     j["augment"] = {{"gain_db", o.augment.gain_db},
                     {"contrast", o.augment.contrast},

@@ -36,7 +36,8 @@ ValidationScore PoolScores(const std::vector<ValidationScore>& scores) {
 
 absl::StatusOr<Validator> Validator::Open(const std::vector<std::string>& map_dirs,
                                           const std::vector<std::string>& query_dirs,
-                                          const std::vector<std::string>& train_forays) {
+                                          const std::vector<std::string>& train_forays,
+                                          bool maps_may_train) {
   if (map_dirs.empty() || map_dirs.size() != query_dirs.size()) {
     return absl::InvalidArgumentError(absl::StrCat(
         "validation: give both a map and a query foray for each pair, or neither; expected "
@@ -45,12 +46,15 @@ absl::StatusOr<Validator> Validator::Open(const std::vector<std::string>& map_di
   }
   std::vector<Pair> pairs;
   for (size_t i = 0; i < map_dirs.size(); ++i) {
-    for (const auto& dir : {map_dirs[i], query_dirs[i]}) {
+    std::vector<std::string> held_out = {query_dirs[i]};
+    if (!maps_may_train) held_out.push_back(map_dirs[i]);
+    for (const auto& dir : held_out) {
       for (const auto& train : train_forays) {
         if (SameFolder(dir, train)) {
           return absl::InvalidArgumentError(absl::StrCat(
-              "validation: ", dir, " is also a training foray; validate on a city the model "
-              "does not train on"));
+              "validation: ", dir, " is also a training foray; validate on ",
+              maps_may_train ? "a query drive the model does not train on"
+                             : "a city the model does not train on"));
         }
       }
     }

@@ -32,10 +32,13 @@ class Validator {
  public:
   // Opens the pairs map_dirs[i] / query_dirs[i] and checks their ground truth. Errors
   // name the foray; counts that differ or are zero are refused, and so is a foray that
-  // is also among `train_forays` (same folder): it would not be held out.
+  // is also among `train_forays` (same folder): it would not be held out. With
+  // `maps_may_train`, only the queries must be held out (a new drive against a taught
+  // one of the same route, held_out_validation.h).
   static absl::StatusOr<Validator> Open(const std::vector<std::string>& map_dirs,
                                         const std::vector<std::string>& query_dirs,
-                                        const std::vector<std::string>& train_forays);
+                                        const std::vector<std::string>& train_forays,
+                                        bool maps_may_train = false);
   // One pair.
   static absl::StatusOr<Validator> Open(const std::string& map_dir, const std::string& query_dir,
                                         const std::vector<std::string>& train_forays) {

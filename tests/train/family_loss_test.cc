@@ -61,5 +61,27 @@ TEST(FamilyLossTest, GradientReachesEveryFamilysVariances) {
   }
 }
 
+TEST(FamilyLossTest, VariancesOnlyLeavesTheMeansWithoutGradient) {
+  torch::manual_seed(5);
+  const auto mean0 = torch::randn({6, 5}, torch::kDouble);
+  const auto variance0 = torch::rand({6, 5}, torch::kDouble) + 0.2;
+  auto both_mean = mean0.clone().requires_grad_(true);
+  auto both_variance = variance0.clone().requires_grad_(true);
+  const auto both = FamilyInstanceLoss(both_mean, both_variance, 0.1);
+  both.backward();
+  auto only_mean = mean0.clone().requires_grad_(true);
+  auto only_variance = variance0.clone().requires_grad_(true);
+  const auto only =
+      FamilyInstanceLoss(only_mean, only_variance, 0.1, FamilyLossTrains::kVariancesOnly);
+  only.backward();
+  // The same loss; the means get nothing from it, and the variances exactly what they
+  // get when both are trained (the means are constants of the variances' gradient).
+  EXPECT_DOUBLE_EQ(only.item<double>(), both.item<double>());
+  EXPECT_FALSE(only_mean.grad().defined() && only_mean.grad().abs().sum().item<double>() > 0);
+  EXPECT_GT(both_mean.grad().abs().sum().item<double>(), 0);
+  EXPECT_TRUE(torch::allclose(only_variance.grad(), both_variance.grad(), 1e-12, 1e-14));
+  EXPECT_GT(only_variance.grad().abs().sum().item<double>(), 0);
+}
+
 }  // namespace
 }  // namespace radarplace::train

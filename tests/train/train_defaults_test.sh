@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # `radarplace train` end to end: with no recipe options it trains the shipped recipe,
 # `--defaults paper` the paper's, validation lets the starting weights compete for the
-# kept weights unless told not to, and a foray without ground truth turns cross-drive
+# kept weights unless told not to, a run given no validation pair holds a drive out for
+# one, and a foray without ground truth turns cross-drive
 # positives off under the shipped recipe but is an error when a radius is asked for.
 #   train_defaults_test.sh BUILD_DIR SCRATCH_DIR
 set -euo pipefail
@@ -47,6 +48,29 @@ train --train "$work/sim/train-00" --out "$work/tie-off" --lr 1e-9 "${val[@]}" \
 m="$work/tie-off/model.json"
 expect "no initial candidate" "$(field "$m" '"initial_candidate" in m["training"]')" False
 expect "a step kept" "$(field "$m" 'm["training"]["validation"]["best_step"]')" 0
+
+# Without a pair, three forays with ground truth: the last is held out of training as the
+# validation query against the one overlapping it most, which trains; --no-hold-out
+# trains on all three, unvalidated.
+three=("$work/sim/train-00" "$work/sim/map" "$work/sim/query")
+train --train "${three[@]}" --out "$work/held" 2> "$work/held.err" > /dev/null
+grep -q "no --val-map given: $work/sim/query is held out of training as the validation query" \
+  "$work/held.err" || { echo "FAIL: no word of the held-out drive:" >&2; cat "$work/held.err" >&2; exit 1; }
+m="$work/held/model.json"
+expect "held-out query" "$(field "$m" 'm["training"]["validation"]["query"]')" "$work/sim/query"
+expect "its map trains" "$(field "$m" 'm["training"]["validation"]["map_trained"]')" True
+expect "the query does not train" "$(field "$m" '"'"$work/sim/query"'" in m["training"]["forays"]')" False
+expect "the map trains" "$(field "$m" 'm["training"]["validation"]["map"] in m["training"]["forays"]')" True
+train --train "${three[@]}" --out "$work/all" --no-hold-out > /dev/null
+m="$work/all/model.json"
+expect "no hold-out: no validation" "$(field "$m" '"validation" in m["training"]')" False
+expect "no hold-out: every foray trains" "$(field "$m" 'len(m["training"]["forays"])')" 3
+# The tiny world's training drives never come within 25 m of its query: no pair, said why.
+"$radarplace" train --epochs 1 --steps 1 --batch 2 --threads 2 --out "$work/apart" \
+  --train "$work/sim/train-00" "$work/sim/train-01" "$work/sim/query" 2> "$work/apart.err" > /dev/null
+grep -q "no validation pair (no training foray has 50 of its scans within 25 m of another's; the most: 0 " \
+  "$work/apart.err" || { echo "FAIL: no word why no drive was held out:" >&2; cat "$work/apart.err" >&2; exit 1; }
+expect "no pair: every foray trains" "$(field "$work/apart/model.json" 'len(m["training"]["forays"])')" 3
 
 # A foray of radar only: the same scans without the INS file.
 mkdir -p "$work/own"

@@ -187,6 +187,27 @@ TEST(TrainerTest, FamilyLossTrainsIsRecordedAndNeedsTheProjectionHead) {
   std::stringstream text;
   text << manifest.rdbuf();
   EXPECT_THAT(text.str(), testing::ContainsRegex("\"family_loss_weight\": ?1"));
+  EXPECT_THAT(text.str(), testing::Not(testing::HasSubstr("family_loss_variances_only")));
+
+  // The variances-only term is another gradient (none through the means), so other
+  // weights; it is recorded.
+  auto variances_options = family_options;
+  variances_options.out_dir = Fresh("family_variances_only");
+  variances_options.family_loss_variances_only = true;
+  auto variances = Train(variances_options);
+  ASSERT_TRUE(variances.ok()) << variances.status();
+  EXPECT_NE(variances->model_id, family->model_id);
+  EXPECT_NE(variances->model_id, plain->model_id);
+  std::ifstream variances_manifest(variances_options.out_dir + "/model.json");
+  std::stringstream variances_text;
+  variances_text << variances_manifest.rdbuf();
+  EXPECT_THAT(variances_text.str(),
+              testing::ContainsRegex("\"family_loss_variances_only\": ?true"));
+  auto without_loss = Tiny(Fresh("family_variances_without_loss"));
+  without_loss.head = "projection";
+  without_loss.family_loss_variances_only = true;
+  EXPECT_THAT(std::string(ValidateTrainOptions(without_loss).message()),
+              testing::HasSubstr("family-loss-variances-only: needs a family loss"));
 
   auto classifier = Tiny(Fresh("family_classifier"));
   classifier.head = "classifier";
