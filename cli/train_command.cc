@@ -9,6 +9,7 @@
 #include "lib/common/arg_parser.h"
 #include "lib/train/held_out_validation.h"
 #include "lib/train/trainer.h"
+#include "lib/train/validation.h"
 
 namespace radarplace::cli {
 namespace {
@@ -181,22 +182,18 @@ int RunTrain(const std::vector<std::string>& args) {
   }
   std::printf("wall time:    %.1f s\n", result->seconds);
   if (result->best_step >= 0) {
-    std::printf("validation:   best Recall@1 %.4f (rpt %.4f, rev %.4f) at step %lld of %d "
-                "validations; the model folder holds those weights\n",
-                result->best_recall1_all, result->best_recall1_rpt, result->best_recall1_rev,
+    std::printf("validation:   best %s at step %lld of %d validations; the model folder holds "
+                "those weights\n",
+                train::DescribeScore(result->kept_score).c_str(),
                 static_cast<long long>(result->best_step + 1), result->validations);
   }
   if (result->kept_initial) {
-    std::printf("validation:   the starting weights scored best (Recall@1 %.4f, rpt %.4f, rev "
-                "%.4f; no validated step beat them, of %d): the model folder holds them, "
-                "unchanged by this run\n",
-                result->best_recall1_all, result->best_recall1_rpt, result->best_recall1_rev,
-                result->validations);
+    std::printf("validation:   the starting weights scored best (%s; no validated step beat "
+                "them, of %d): the model folder holds them, unchanged by this run\n",
+                train::DescribeScore(result->kept_score).c_str(), result->validations);
   } else if (result->initial) {  // scored only where a validation pair was given
-    std::printf("%s initial weights Recall@1 %.4f (rpt %.4f, rev %.4f)\n",
-                result->best_step >= 0 ? "             " : "validation:  ",
-                result->initial->recall1_all, result->initial->recall1_rpt,
-                result->initial->recall1_rev);
+    std::printf("%s initial weights %s\n", result->best_step >= 0 ? "             " : "validation:  ",
+                train::DescribeScore(*result->initial).c_str());
   }
   if (result->cache_hits + result->cache_misses > 0) {
     std::printf("scan cache:   %.0f MiB budget, %.1f%% of %lld scan reads served from memory\n",

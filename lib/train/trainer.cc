@@ -189,8 +189,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
       if (auto s = model::SaveWeights(*net, best_weights); !s.ok()) return s;
     }
     if (o.show_progress) {
-      std::fprintf(stderr, "initial weights: held-out Recall@1 %.3f (rpt %.3f, rev %.3f)\n",
-                   score->recall1_all, score->recall1_rpt, score->recall1_rev);
+      std::fprintf(stderr, "initial weights: held-out %s\n", DescribeScore(*score).c_str());
     }
   }
   result.initial = initial_score;
@@ -299,9 +298,7 @@ absl::StatusOr<TrainResult> Train(const TrainOptions& o) {
     // best_weights.pt holds the kept weights: the starting ones or the best step's.
     if (auto s = model::LoadWeights(*net, best_weights); !s.ok()) return s;
     const ValidationScore& kept = result.kept_initial ? *initial_score : best->validation;
-    result.best_recall1_all = kept.recall1_all;
-    result.best_recall1_rpt = kept.recall1_rpt;
-    result.best_recall1_rev = kept.recall1_rev;
+    result.kept_score = kept;
     if (result.kept_initial) {
       best = nullptr;  // no step's weights are kept
     } else {

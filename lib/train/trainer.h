@@ -154,11 +154,11 @@ struct TrainResult {
   int64_t cache_hits = 0;          // scans served from the cache (this call)
   int64_t cache_misses = 0;        // scans decoded from disk (this call)
   // With validation: the step (0-based) whose weights the model folder holds, and its
-  // held-out Recall@1 (all / rpt / rev); best_step is -1 without validation.
+  // held-out score (kept_score); best_step is -1 without validation.
   int64_t best_step = -1;
-  double best_recall1_all = 0, best_recall1_rpt = 0, best_recall1_rev = 0;
+  ValidationScore kept_score;
   // initial_candidate and no validated step beat the starting weights: the model folder
-  // holds them, best_step is -1 and best_recall1_* are their score.
+  // holds them, best_step is -1 and kept_score is their score.
   bool kept_initial = false;
   // With validation on a fresh run (or one resumed from it): the initial weights'
   // held-out score; empty when no validation pair was given.

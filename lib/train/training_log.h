@@ -26,14 +26,16 @@ struct StepRow {
 std::string CsvHeader();
 std::string CsvRow(const StepRow& r);
 
-// state.json rows: [epoch, step, loss, images/s] plus [all, rpt, rev] when validated.
+// state.json rows: [epoch, step, loss, images/s] plus [all, rpt, rev] and their query
+// counts when validated (rows written before the counts have the recalls only).
 // RowFromJson throws nlohmann::json::exception on a malformed row.
 nlohmann::json RowJson(const StepRow& r);
 StepRow RowFromJson(const nlohmann::json& r);
 
-// A held-out score as {"recall1_all", "recall1_rpt", "recall1_rev"} (model.json's
-// training.validation entries and the checkpoint's initial score), and back;
-// ScoreFromJson throws nlohmann::json::exception when a field is missing.
+// A held-out score as {"recall1_all", "recall1_rpt", "recall1_rev", "queries": {"all",
+// "rpt", "rev"}} (model.json's training.validation entries and the checkpoint's initial
+// score), and back; ScoreFromJson throws nlohmann::json::exception when a recall is
+// missing (the counts are optional: records older than them have none).
 nlohmann::json ScoreJson(const ValidationScore& s);
 ValidationScore ScoreFromJson(const nlohmann::json& j);
 

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "lib/eval/run_method.h"
 #include "lib/model/embedder.h"
 
@@ -32,6 +33,16 @@ ValidationScore PoolScores(const std::vector<ValidationScore>& scores) {
   pooled.recall1_rpt = ratio(correct_rpt, pooled.queries_rpt);
   pooled.recall1_rev = ratio(correct_rev, pooled.queries_rev);
   return pooled;
+}
+
+std::string DescribeScore(const ValidationScore& s) {
+  const bool counted = s.queries_all > 0;
+  auto part = [&](const char* name, double recall, int64_t queries, const char* none) {
+    return counted && queries == 0 ? std::string(none) : absl::StrFormat("%s %.4f", name, recall);
+  };
+  return absl::StrFormat("Recall@1 %.4f (%s, %s)", s.recall1_all,
+                         part("rpt", s.recall1_rpt, s.queries_rpt, "no same-direction queries"),
+                         part("rev", s.recall1_rev, s.queries_rev, "no reversed queries"));
 }
 
 absl::StatusOr<Validator> Validator::Open(const std::vector<std::string>& map_dirs,

@@ -28,6 +28,12 @@ struct ValidationScore {
 // Pools scores of disjoint query sets: each category's recall weighted by its queries.
 ValidationScore PoolScores(const std::vector<ValidationScore>& scores);
 
+// "Recall@1 0.9202 (rpt 0.9202, rev 0.7706)"; a category the pair has no query of reads
+// "no reversed queries" (or same-direction) instead of a recall of 0. A score whose
+// counts are unknown (queries_all 0, as read from a record older than the counts) prints
+// every recall.
+std::string DescribeScore(const ValidationScore& s);
+
 class Validator {
  public:
   // Opens the pairs map_dirs[i] / query_dirs[i] and checks their ground truth. Errors

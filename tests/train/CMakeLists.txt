@@ -1,7 +1,7 @@
 radarplace_test(train_test
   SOURCES instance_loss_test.cc family_loss_test.cc batch_sampler_test.cc batch_loader_test.cc trainer_test.cc
           validation_test.cc condition_augment_test.cc cross_drive_roll_test.cc look_alikes_test.cc
-          weight_average_test.cc held_out_validation_test.cc tiny_foray.cc
+          weight_average_test.cc held_out_validation_test.cc training_log_test.cc tiny_foray.cc
   DEPS radarplace_train radarplace_model radarplace_radar radarplace_sim LABELS unit)
 # The recipes, and the command-line options of `radarplace train` / `ablation` that read them.
 radarplace_test(training_recipe_test

@@ -112,15 +112,15 @@ TEST(ValidationTest, ScoresExactlyWhatTheDefinitionGivesAndKeepsTheBestWeights) 
     best = std::max(best, std::stod(fields[4]));
   }
   EXPECT_EQ(validated, 3);
-  EXPECT_NEAR(best, result->best_recall1_all, 1e-6);  // the log keeps 6 decimals
+  EXPECT_NEAR(best, result->kept_score.recall1_all, 1e-6);  // the log keeps 6 decimals
 
   auto validator = Validator::Open(root + "/map", root + "/query", {});
   ASSERT_TRUE(validator.ok()) << validator.status();
   auto score = validator->Score(out, 1);
   ASSERT_TRUE(score.ok()) << score.status();
-  EXPECT_DOUBLE_EQ(score->recall1_all, result->best_recall1_all);
-  EXPECT_DOUBLE_EQ(score->recall1_rpt, result->best_recall1_rpt);
-  EXPECT_DOUBLE_EQ(score->recall1_rev, result->best_recall1_rev);
+  EXPECT_DOUBLE_EQ(score->recall1_all, result->kept_score.recall1_all);
+  EXPECT_DOUBLE_EQ(score->recall1_rpt, result->kept_score.recall1_rpt);
+  EXPECT_DOUBLE_EQ(score->recall1_rev, result->kept_score.recall1_rev);
   const ValidationScore hand = HandRecall(out, root);
   EXPECT_DOUBLE_EQ(score->recall1_all, hand.recall1_all);
   EXPECT_DOUBLE_EQ(score->recall1_rpt, hand.recall1_rpt);
@@ -186,7 +186,7 @@ TEST(ValidationTest, StartingWeightsAreKeptWhenNoStepBeatsThem) {
   EXPECT_EQ(kept->validations, 3);
   EXPECT_EQ(kept->model_id, initial->model_id);  // the starting weights, bit for bit
   ASSERT_TRUE(kept->initial.has_value());
-  EXPECT_DOUBLE_EQ(kept->best_recall1_all, kept->initial->recall1_all);
+  EXPECT_DOUBLE_EQ(kept->kept_score.recall1_all, kept->initial->recall1_all);
   std::ifstream in(o.out_dir + "/model.json");
   const auto manifest = nlohmann::json::parse(in);
   const auto& training = manifest.at("training");
@@ -205,7 +205,7 @@ TEST(ValidationTest, StartingWeightsAreKeptWhenNoStepBeatsThem) {
   EXPECT_FALSE(stepped->kept_initial);
   EXPECT_EQ(stepped->best_step, 1);  // the first validation (after step 2); ties keep it
   EXPECT_NE(stepped->model_id, initial->model_id);
-  EXPECT_DOUBLE_EQ(stepped->best_recall1_all, kept->best_recall1_all);
+  EXPECT_DOUBLE_EQ(stepped->kept_score.recall1_all, kept->kept_score.recall1_all);
   std::ifstream plain_in(plain.out_dir + "/model.json");
   const auto plain_manifest = nlohmann::json::parse(plain_in);
   EXPECT_FALSE(plain_manifest.at("training").contains("initial_candidate"));
@@ -233,10 +233,10 @@ TEST(ValidationTest, AStepThatBeatsTheStartingWeightsIsKept) {
   auto candidate = Train(o);
   ASSERT_TRUE(candidate.ok()) << candidate.status();
   // This run's training helps: its best step scores above the starting weights.
-  ASSERT_GT(plain->best_recall1_all, plain->initial->recall1_all);
+  ASSERT_GT(plain->kept_score.recall1_all, plain->initial->recall1_all);
   EXPECT_FALSE(candidate->kept_initial);
   EXPECT_EQ(candidate->best_step, plain->best_step);
-  EXPECT_DOUBLE_EQ(candidate->best_recall1_all, plain->best_recall1_all);
+  EXPECT_DOUBLE_EQ(candidate->kept_score.recall1_all, plain->kept_score.recall1_all);
   EXPECT_EQ(candidate->model_id, plain->model_id);
 }
 
@@ -255,7 +255,7 @@ TEST(ValidationTest, ResumedRunKeepsTheSameBestWeights) {
   auto resumed = testing_util::TrainInterruptedAfterFirstEpoch(options(out));
   ASSERT_TRUE(resumed.ok()) << resumed.status();
   EXPECT_EQ(resumed->best_step, straight->best_step);
-  EXPECT_DOUBLE_EQ(resumed->best_recall1_all, straight->best_recall1_all);
+  EXPECT_DOUBLE_EQ(resumed->kept_score.recall1_all, straight->kept_score.recall1_all);
   EXPECT_EQ(resumed->model_id, straight->model_id);
   // The initial weights' score survives the interruption: the checkpoint carries it into
   // the resumed run's result and model.json.
