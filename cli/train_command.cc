@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "cli/command.h"
 #include "cli/recipe_options.h"
@@ -55,7 +56,8 @@ int RunTrain(const std::vector<std::string>& args) {
       .Flag("no-hold-out",
             "without --val-map, train on every foray, unvalidated (by default, when 3 or more "
             "training forays have ground truth, the one another of them covers best is held "
-            "out of training as the validation query, against that one as the map)")
+            "out of training as the validation query, scored against the drives that cover "
+            "it as maps, which still train)")
       .Flag("no-initial-candidate",
             "keep the best validated step even where the starting weights scored higher (by "
             "default they compete, so a run that only lost ground on the validation pair "
@@ -101,16 +103,20 @@ int RunTrain(const std::vector<std::string>& args) {
       const train::HeldOutValidation& h = **held_out;
       o.train_forays.erase(std::remove(o.train_forays.begin(), o.train_forays.end(), h.query),
                            o.train_forays.end());
-      o.val_maps = {h.map};
-      o.val_queries = {h.query};
+      std::string against;
+      for (const train::HeldOutMap& m : h.maps) {
+        o.val_maps.push_back(m.dir);
+        o.val_queries.push_back(h.query);
+        absl::StrAppend(&against, against.empty() ? "" : ", ", m.dir, " (", m.near_scans, ")");
+      }
       o.validation_maps_trained = true;
       std::fprintf(stderr,
                    "radarplace train: no --val-map given: %s is held out of training as the "
-                   "validation query (%lld of its %lld scans within %.0f m of %s, the map, "
-                   "which trains); --no-hold-out trains on every foray, unvalidated\n",
-                   h.query.c_str(), static_cast<long long>(h.query_scans_near_map),
-                   static_cast<long long>(h.query_scans), train::kHeldOutBoundaryM,
-                   h.map.c_str());
+                   "validation query, scored against %s: the maps, which train, with how many "
+                   "of its %lld scans lie within %.0f m of each; --no-hold-out trains on every "
+                   "foray, unvalidated\n",
+                   h.query.c_str(), against.c_str(), static_cast<long long>(h.query_scans),
+                   train::kHeldOutBoundaryM);
     } else if (!quiet) {
       std::fprintf(stderr,
                    "radarplace train: no validation pair (%s): the model folder will hold the "

@@ -1,5 +1,6 @@
 #include "lib/train/held_out_validation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <unordered_map>
 
@@ -58,37 +59,48 @@ absl::StatusOr<std::optional<HeldOutValidation>> ChooseHeldOutValidation(
                             kHeldOutMinForays);
     return std::nullopt;
   }
-  HeldOutValidation best;
-  best.query_scans_near_map = -1;
-  int best_q = -1;
   std::vector<PoseGrid> grids;
   for (const auto& c : with_poses) grids.emplace_back(c.poses);
-  for (size_t q = 0; q < with_poses.size(); ++q) {
-    for (size_t m = 0; m < with_poses.size(); ++m) {
+  const size_t n = with_poses.size();
+  // near[q][m]: scans of q within the boundary of one of m's poses.
+  std::vector<std::vector<int64_t>> near(n, std::vector<int64_t>(n, 0));
+  size_t best_q = 0, best_m = 1;
+  for (size_t q = 0; q < n; ++q) {
+    for (size_t m = 0; m < n; ++m) {
       if (m == q) continue;
-      int64_t near = 0;
       for (const auto& p : with_poses[q].poses) {
-        near += grids[m].AnyWithin(p, kHeldOutBoundaryM) ? 1 : 0;
+        near[q][m] += grids[m].AnyWithin(p, kHeldOutBoundaryM) ? 1 : 0;
       }
       // On a tie a later query wins; within one query the earlier map keeps it.
-      if (near > best.query_scans_near_map ||
-          (near == best.query_scans_near_map && static_cast<int>(q) > best_q)) {
-        best_q = static_cast<int>(q);
-        best.query = with_poses[q].dir;
-        best.map = with_poses[m].dir;
-        best.query_scans = static_cast<int64_t>(with_poses[q].poses.size());
-        best.query_scans_near_map = near;
+      if (near[q][m] > near[best_q][best_m] || (near[q][m] == near[best_q][best_m] && q > best_q)) {
+        best_q = q;
+        best_m = m;
       }
     }
   }
-  if (best.query_scans_near_map < kHeldOutMinNearScans) {
+  const Candidate& query = with_poses[best_q];
+  if (near[best_q][best_m] < kHeldOutMinNearScans) {
     *why_not = absl::StrCat("no training foray has ", kHeldOutMinNearScans, " of its scans within ",
-                            kHeldOutBoundaryM, " m of another's; the most: ",
-                            best.query_scans_near_map, " of the ", best.query_scans, " scans of ",
-                            best.query, " near ", best.map);
+                            kHeldOutBoundaryM, " m of another's; the most: ", near[best_q][best_m],
+                            " of the ", query.poses.size(), " scans of ", query.dir, " near ",
+                            with_poses[best_m].dir);
     return std::nullopt;
   }
-  return best;
+  HeldOutValidation chosen;
+  chosen.query = query.dir;
+  chosen.query_scans = static_cast<int64_t>(query.poses.size());
+  chosen.maps.push_back({with_poses[best_m].dir, near[best_q][best_m]});
+  std::vector<size_t> others;
+  for (size_t m = 0; m < n; ++m) {
+    if (m != best_q && m != best_m && near[best_q][m] >= kHeldOutMinExtraScans) others.push_back(m);
+  }
+  std::stable_sort(others.begin(), others.end(),
+                   [&](size_t a, size_t b) { return near[best_q][a] > near[best_q][b]; });
+  for (size_t m : others) {
+    if (static_cast<int>(chosen.maps.size()) >= kHeldOutMaxMaps) break;
+    chosen.maps.push_back({with_poses[m].dir, near[best_q][m]});
+  }
+  return chosen;
 }
 
 }  // namespace radarplace::train

@@ -23,11 +23,19 @@
 
 namespace radarplace::train {
 
+struct HeldOutMap {
+  std::string dir;          // a training foray, kept in training
+  int64_t near_scans = 0;   // the query's scans within kHeldOutBoundaryM of one of its poses
+};
+
 struct HeldOutValidation {
-  std::string map;    // a training foray, kept in training
   std::string query;  // removed from training
   int64_t query_scans = 0;
-  int64_t query_scans_near_map = 0;  // within kHeldOutBoundaryM of some map pose
+  // The maps it is scored against, one validation pair each, pooled: the one covering
+  // it best first, then the others that cover at least kHeldOutMinExtraScans of it, at
+  // most kHeldOutMaxMaps in all. A second drive often passes the query's roads the
+  // other way, and its pair is what puts reversed queries into the score.
+  std::vector<HeldOutMap> maps;
 };
 
 // At least this many forays with ground truth, so that two still train.
@@ -36,10 +44,13 @@ inline constexpr int kHeldOutMinForays = 3;
 // be worth choosing by (a score of a handful of queries moves by tens of points).
 inline constexpr int64_t kHeldOutMinNearScans = 50;
 inline constexpr double kHeldOutBoundaryM = 25.0;  // validation's Recall@1 boundary
+inline constexpr int64_t kHeldOutMinExtraScans = 20;
+inline constexpr int kHeldOutMaxMaps = 3;  // each map costs an embedding pass per validation
 
 // Over the forays of `train_forays` with ground truth, the pair (query, map) with the
 // most of the query's scans within the boundary of one of the map's poses; on a tie the
-// later query, then the earlier map. When none qualifies (too few forays with ground
+// later query, then the earlier map. Further maps of that query follow, by coverage
+// (ties: the earlier). When none qualifies (too few forays with ground
 // truth, or no pair with kHeldOutMinNearScans) it returns std::nullopt and sets
 // `*why_not` to the reason. Errors: a foray that does not open (naming it).
 absl::StatusOr<std::optional<HeldOutValidation>> ChooseHeldOutValidation(

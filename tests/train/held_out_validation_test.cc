@@ -52,29 +52,46 @@ class HeldOutValidationTest : public ::testing::Test {
   std::string root_, road_, lane_, half_, far_, no_poses_;
 };
 
+// The maps chosen, as "dir near_scans" strings.
+std::vector<std::string> Maps(const HeldOutValidation& h) {
+  std::vector<std::string> out;
+  for (const HeldOutMap& m : h.maps) out.push_back(m.dir + " " + std::to_string(m.near_scans));
+  return out;
+}
+
 TEST_F(HeldOutValidationTest, HoldsOutTheDriveAnotherCoversBest) {
   std::string why;
-  // `road` and `lane` cover each other's 60 scans, `half` and either only 35 (x 125..295
-  // and 150..315); `far` nothing, and `no_poses` cannot be scored. Of the tied drives the
-  // later, `lane`, is held out, against the earlier of its best maps.
+  // `road` and `lane` cover each other's 60 scans, `half` 34 of `lane`'s (x 130..295);
+  // `far` nothing, and `no_poses` cannot be scored. Of the tied drives the
+  // later, `lane`, is held out, against the earlier of its best maps first, then `half`.
   auto chosen = ChooseHeldOutValidation({half_, road_, far_, lane_, no_poses_}, &why);
   ASSERT_TRUE(chosen.ok()) << chosen.status();
   ASSERT_TRUE(chosen->has_value()) << why;
   EXPECT_EQ((*chosen)->query, lane_);
-  EXPECT_EQ((*chosen)->map, road_);
   EXPECT_EQ((*chosen)->query_scans, 60);
-  EXPECT_EQ((*chosen)->query_scans_near_map, 60);
+  EXPECT_EQ(Maps(**chosen), (std::vector<std::string>{road_ + " 60", half_ + " 34"}));
   // Not the last drive when another is covered better: `half` is last, `lane` is held out.
   auto covered = ChooseHeldOutValidation({road_, lane_, far_, half_}, &why);
   ASSERT_TRUE(covered.ok() && covered->has_value()) << why;
   EXPECT_EQ((*covered)->query, lane_);
-  EXPECT_EQ((*covered)->map, road_);
+  EXPECT_EQ(Maps(**covered), (std::vector<std::string>{road_ + " 60", half_ + " 34"}));
   const std::string again = WritePoses(root_ + "/again", 60, 0, 0);  // `road` driven again
   auto tie = ChooseHeldOutValidation({again, road_, far_, half_}, &why);
   ASSERT_TRUE(tie.ok() && tie->has_value()) << why;
   EXPECT_EQ((*tie)->query, road_);
-  EXPECT_EQ((*tie)->map, again);
-  EXPECT_EQ((*tie)->query_scans_near_map, 60);
+  EXPECT_EQ(Maps(**tie), (std::vector<std::string>{again + " 60", half_ + " 35"}));  // x 125..
+  // At most three maps, the best covering first (ties: the earlier); under 20 scans none.
+  const std::string other_lane = WritePoses(root_ + "/other_lane", 60, 0, -1.5);
+  const std::string corner = WritePoses(root_ + "/corner", 60, 290, 10);  // x 290.., 10 m off
+  auto many = ChooseHeldOutValidation({again, road_, half_, lane_, corner, other_lane}, &why);
+  ASSERT_TRUE(many.ok() && many->has_value()) << why;
+  EXPECT_EQ((*many)->query, other_lane);
+  EXPECT_EQ(Maps(**many),
+            (std::vector<std::string>{again + " 60", road_ + " 60", lane_ + " 60"}));
+  auto few = ChooseHeldOutValidation({corner, road_, lane_}, &why);
+  ASSERT_TRUE(few.ok() && few->has_value()) << why;
+  EXPECT_EQ((*few)->query, lane_);
+  EXPECT_EQ(Maps(**few), (std::vector<std::string>{road_ + " 60"}));  // `corner` reaches 6
 }
 
 TEST_F(HeldOutValidationTest, NoPairWithoutEnoughForaysOrOverlap) {
