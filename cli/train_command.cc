@@ -173,6 +173,14 @@ int RunTrain(const std::vector<std::string>& args) {
                  DescribeRecipe(recipe, o).c_str());
   }
   auto result = train::Train(o);
+  if (!result.ok() && o.validation_maps_trained && o.resume &&
+      result.status().code() == absl::StatusCode::kFailedPrecondition) {
+    // A run started with every drive (before the hold-out, or with --no-hold-out) has
+    // other forays in its checkpoint than this one, which held a drive out.
+    return parser.Failure(absl::FailedPreconditionError(absl::StrCat(
+        result.status().message(), "; this run held ", o.val_queries.front(),
+        " out of training: if the checkpoint's run trained on it, resume with --no-hold-out")));
+  }
   if (!result.ok()) return parser.Failure(result.status());
   std::printf("model:        %s (id %s)\n", result->model_dir.c_str(), result->model_id.c_str());
   if (result->steps_done == 0) {

@@ -202,6 +202,9 @@ int main(int argc, char** argv) {
       o.route_index.approximate_above < 1) {
     return parser.UsageError("--approximate-above, --hnsw-ef-search and --ivf-nprobe: expected >= 1");
   }
+  if (auto s = radarplace::place::CheckSearchOptions(o.route_index.approximate); !s.ok()) {
+    return parser.UsageError(std::string(s.message()));
+  }
   o.compact_families = parser.GetBool("compact-families");
   o.projection_file = parser.Get("projection");
   if (!o.projection_file.empty() && !o.compact_families) {

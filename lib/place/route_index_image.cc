@@ -204,6 +204,9 @@ absl::StatusOr<RouteIndex> RouteIndex::Deserialize(std::string_view bytes,
     search.hnsw_ef_search = v[2];
     search.ivf_nlist = v[3];
     search.ivf_nprobe = v[4];
+    if (auto s = CheckSearchOptions(search); !s.ok()) {
+      return absl::DataLossError(absl::StrCat("route index: search parameters: ", s.message()));
+    }
     if (auto s = r.String(&structure_bytes, "search structure"); !s.ok()) return s;
   }
   if (r.remaining() != 0) {

@@ -195,6 +195,33 @@ class IvfStructure final : public SearchStructure {
   std::vector<float> units_;
 };
 
+}  // namespace
+
+absl::Status CheckSearchOptions(const SearchStructureOptions& o) {
+  struct Range {
+    const char* name;
+    int value, lo, hi;
+  };
+  std::vector<Range> ranges;
+  if (o.kind == SearchKind::kHnsw) {
+    ranges = {{"hnsw M", o.hnsw_m, 2, 1024},
+              {"hnsw efConstruction", o.hnsw_ef_construction, 1, kMaxHnswEf},
+              {"hnsw efSearch", o.hnsw_ef_search, 1, kMaxHnswEf}};
+  } else if (o.kind == SearchKind::kIvf) {
+    ranges = {{"ivf nlist", o.ivf_nlist, 0, kMaxIvfCells},
+              {"ivf nprobe", o.ivf_nprobe, 1, kMaxIvfCells}};
+  }
+  for (const Range& r : ranges) {
+    if (r.value < r.lo || r.value > r.hi) {
+      return absl::InvalidArgumentError(absl::StrCat(r.name, ": expected ", r.lo, "..", r.hi,
+                                                     ", got ", r.value));
+    }
+  }
+  return absl::OkStatus();
+}
+
+namespace {
+
 absl::StatusOr<std::unique_ptr<HnswStructure>> HnswStructure::Restore(
     int dim, int64_t n, const float* units, const SearchStructureOptions& o,
     std::string_view bytes) {

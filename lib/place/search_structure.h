@@ -42,6 +42,18 @@ struct SearchStructureOptions {
   int ivf_nprobe = 24;            // cells visited per search
 };
 
+// The largest candidate lists and cell counts a structure accepts: FAISS allocates a
+// search's heap by efSearch, so a route image (or flag) asking for 400 million would take
+// gigabytes per query. Far above any useful setting (the defaults are 64 and 128).
+inline constexpr int kMaxHnswEf = 1 << 16;
+inline constexpr int kMaxIvfCells = 1 << 20;
+
+// INVALID_ARGUMENT naming the first parameter of `options.kind` outside its range: for
+// hnsw, M in [2, 1024] and both candidate lists in [1, kMaxHnswEf]; for ivf, nlist in
+// [0, kMaxIvfCells] (0: chosen at build) and nprobe in [1, kMaxIvfCells]. A flat
+// structure uses none (images of flat routes have stored zeros).
+absl::Status CheckSearchOptions(const SearchStructureOptions& options);
+
 class SearchStructure {
  public:
   // An empty structure for `dim`-float vectors. ivf trains at its first Add, on the

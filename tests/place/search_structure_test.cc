@@ -177,5 +177,53 @@ TEST(SearchStructure, ImpossibleGraphIsDataLossEvenWithAValidChecksum) {
   EXPECT_NE(bad_ivf.status().message().find("cell"), std::string::npos) << bad_ivf.status();
 }
 
+// Search parameters are bounded: a route image asking for a candidate list of 400
+// million (FAISS sizes a search's heap by it) is refused on load, checksum or not.
+TEST(SearchStructure, SearchParametersOutOfRangeAreRefused) {
+  SearchStructureOptions hnsw, ivf;
+  hnsw.kind = SearchKind::kHnsw;
+  ivf.kind = SearchKind::kIvf;
+  EXPECT_TRUE(CheckSearchOptions(hnsw).ok());
+  EXPECT_TRUE(CheckSearchOptions(ivf).ok());
+  SearchStructureOptions o = hnsw;
+  o.hnsw_ef_search = kMaxHnswEf + 1;
+  EXPECT_EQ(CheckSearchOptions(o).message(), "hnsw efSearch: expected 1..65536, got 65537");
+  o.kind = SearchKind::kIvf;  // the HNSW fields are not IVF's
+  EXPECT_TRUE(CheckSearchOptions(o).ok());
+  o = hnsw;
+  o.hnsw_m = 1;
+  EXPECT_EQ(CheckSearchOptions(o).message(), "hnsw M: expected 2..1024, got 1");
+  o = hnsw;
+  o.hnsw_ef_construction = 0;
+  EXPECT_NE(CheckSearchOptions(o).message().find("hnsw efConstruction"), std::string::npos);
+  o = ivf;
+  o.ivf_nlist = -1;
+  EXPECT_NE(CheckSearchOptions(o).message().find("ivf nlist"), std::string::npos);
+  o = ivf;
+  o.ivf_nprobe = kMaxIvfCells + 1;
+  EXPECT_NE(CheckSearchOptions(o).message().find("ivf nprobe"), std::string::npos);
+  // A flat structure reads none of them (flat images of version 2 stored zeros).
+  SearchStructureOptions flat;
+  flat.hnsw_m = flat.hnsw_ef_search = flat.ivf_nprobe = 0;
+  EXPECT_TRUE(CheckSearchOptions(flat).ok());
+
+  RouteIndex index = IndexWith(SearchKind::kHnsw, Places(200, 14));
+  std::string body = index.Serialize();
+  body.resize(body.size() - 8);  // drop the checksum
+  // The parameters as written: M 32, efConstruction 64, efSearch 128 in a row.
+  const int32_t written[3] = {32, 64, 128};
+  const size_t at = body.find(std::string(reinterpret_cast<const char*>(written), sizeof(written)));
+  ASSERT_NE(at, std::string::npos);
+  const int32_t huge = 400000000;
+  std::memcpy(&body[at + 8], &huge, 4);
+  ByteWriter w;
+  w.Bytes(body.data(), body.size());
+  auto back = RouteIndex::Deserialize(w.Finish());
+  ASSERT_FALSE(back.ok());
+  EXPECT_EQ(back.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_EQ(back.status().message(),
+            "route index: search parameters: hnsw efSearch: expected 1..65536, got 400000000");
+}
+
 }  // namespace
 }  // namespace radarplace::place

@@ -65,6 +65,18 @@ train --train "${three[@]}" --out "$work/all" --no-hold-out > /dev/null
 m="$work/all/model.json"
 expect "no hold-out: no validation" "$(field "$m" '"validation" in m["training"]')" False
 expect "no hold-out: every foray trains" "$(field "$m" 'len(m["training"]["forays"])')" 3
+# A run started on every drive does not resume into one that holds a drive out; the
+# refusal says how to resume it.
+train --train "${three[@]}" --out "$work/upgrade" --no-hold-out > /dev/null
+if train --train "${three[@]}" --out "$work/upgrade" --epochs 2 --resume > /dev/null 2> "$work/upgrade.err"; then
+  echo "FAIL: a run on every drive resumed with a drive held out" >&2
+  exit 1
+fi
+grep -q "different settings.*resume with --no-hold-out" "$work/upgrade.err" ||
+  { echo "FAIL: no hint to resume with --no-hold-out:" >&2; cat "$work/upgrade.err" >&2; exit 1; }
+train --train "${three[@]}" --out "$work/upgrade" --epochs 2 --resume --no-hold-out > /dev/null
+expect "resumed on every drive" "$(field "$work/upgrade/model.json" 'm["training"]["steps"]')" 2
+
 # The tiny world's training drives never come within 25 m of its query: no pair, said why.
 "$radarplace" train --epochs 1 --steps 1 --batch 2 --threads 2 --out "$work/apart" \
   --train "$work/sim/train-00" "$work/sim/train-01" "$work/sim/query" 2> "$work/apart.err" > /dev/null
