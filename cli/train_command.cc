@@ -15,6 +15,42 @@
 namespace radarplace::cli {
 namespace {
 
+// No pair given: hold a drive out of training instead, so the run is still validated
+// and its starting weights still compete (held_out_validation.h). Says what it chose, or
+// (unless quiet) why it chose nothing. Errors: a training foray that does not open.
+absl::Status HoldOutValidationDrive(train::TrainOptions* o, bool quiet) {
+  std::string why_not;
+  auto held_out = train::ChooseHeldOutValidation(o->train_forays, &why_not);
+  if (!held_out.ok()) return held_out.status();
+  if (!held_out->has_value()) {
+    if (!quiet) {
+      std::fprintf(stderr,
+                   "radarplace train: no validation pair (%s): the model folder will hold the "
+                   "last step's weights\n",
+                   why_not.c_str());
+    }
+    return absl::OkStatus();
+  }
+  const train::HeldOutValidation& h = **held_out;
+  o->train_forays.erase(std::remove(o->train_forays.begin(), o->train_forays.end(), h.query),
+                        o->train_forays.end());
+  std::string against;
+  for (const train::HeldOutMap& m : h.maps) {
+    o->val_maps.push_back(m.dir);
+    o->val_queries.push_back(h.query);
+    absl::StrAppend(&against, against.empty() ? "" : ", ", m.dir, " (", m.near_scans, ")");
+  }
+  o->validation_maps_trained = true;
+  std::fprintf(stderr,
+               "radarplace train: no --val-map given: %s is held out of training as the "
+               "validation query, scored against %s: the maps, which train, with how many of "
+               "its %lld scans lie within %.0f m of each; --no-hold-out trains on every foray, "
+               "unvalidated\n",
+               h.query.c_str(), against.c_str(), static_cast<long long>(h.query_scans),
+               train::kHeldOutBoundaryM);
+  return absl::OkStatus();
+}
+
 int RunTrain(const std::vector<std::string>& args) {
   ArgParser parser("radarplace train",
                    "Trains the radar embedding network without labels from the temporal order "
@@ -94,34 +130,8 @@ int RunTrain(const std::vector<std::string>& args) {
   o.initial_candidate = !parser.GetBool("no-initial-candidate");
   const bool quiet = parser.GetBool("quiet");
   if (o.val_maps.empty() && o.val_queries.empty() && !parser.GetBool("no-hold-out")) {
-    // No pair given: hold a drive out of training instead, so the run is still validated
-    // and its starting weights still compete (held_out_validation.h).
-    std::string why_not;
-    auto held_out = train::ChooseHeldOutValidation(o.train_forays, &why_not);
-    if (!held_out.ok()) return parser.Failure(held_out.status());
-    if (held_out->has_value()) {
-      const train::HeldOutValidation& h = **held_out;
-      o.train_forays.erase(std::remove(o.train_forays.begin(), o.train_forays.end(), h.query),
-                           o.train_forays.end());
-      std::string against;
-      for (const train::HeldOutMap& m : h.maps) {
-        o.val_maps.push_back(m.dir);
-        o.val_queries.push_back(h.query);
-        absl::StrAppend(&against, against.empty() ? "" : ", ", m.dir, " (", m.near_scans, ")");
-      }
-      o.validation_maps_trained = true;
-      std::fprintf(stderr,
-                   "radarplace train: no --val-map given: %s is held out of training as the "
-                   "validation query, scored against %s: the maps, which train, with how many "
-                   "of its %lld scans lie within %.0f m of each; --no-hold-out trains on every "
-                   "foray, unvalidated\n",
-                   h.query.c_str(), against.c_str(), static_cast<long long>(h.query_scans),
-                   train::kHeldOutBoundaryM);
-    } else if (!quiet) {
-      std::fprintf(stderr,
-                   "radarplace train: no validation pair (%s): the model folder will hold the "
-                   "last step's weights\n",
-                   why_not.c_str());
+    if (absl::Status held = HoldOutValidationDrive(&o, quiet); !held.ok()) {
+      return parser.Failure(held);
     }
   }
   o.resume = parser.GetBool("resume");

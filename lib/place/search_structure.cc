@@ -228,7 +228,7 @@ absl::StatusOr<std::unique_ptr<HnswStructure>> HnswStructure::Restore(
   auto bad = [](const std::string& what) {
     return absl::DataLossError(absl::StrCat("search structure: HNSW graph: ", what));
   };
-  if (o.hnsw_m < 2 || o.hnsw_m > 1024) return bad(absl::StrCat("M = ", o.hnsw_m));
+  // M and the candidate lists were checked with the image's parameters (CheckSearchOptions).
   auto s = std::make_unique<HnswStructure>(dim, o);
   faiss::HNSW& h = s->index_->hnsw;
   const size_t header = 8 + size_t(n) * sizeof(int) + size_t(n + 1) * 8;

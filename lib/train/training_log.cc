@@ -14,7 +14,7 @@ std::string CsvRow(const StepRow& r) {
     const ValidationScore& v = r.validation;
     // A category the pair has no query of has no recall: its field stays empty.
     auto field = [&](double recall, int64_t queries) {
-      return v.queries_all > 0 && queries == 0 ? std::string() : absl::StrFormat("%.6f", recall);
+      return NoQueriesIn(v, queries) ? std::string() : absl::StrFormat("%.6f", recall);
     };
     absl::StrAppend(&row, absl::StrFormat(",%.6f,", v.recall1_all), field(v.recall1_rpt, v.queries_rpt),
                     ",", field(v.recall1_rev, v.queries_rev), "\n");

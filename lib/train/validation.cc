@@ -36,9 +36,8 @@ ValidationScore PoolScores(const std::vector<ValidationScore>& scores) {
 }
 
 std::string DescribeScore(const ValidationScore& s) {
-  const bool counted = s.queries_all > 0;
   auto part = [&](const char* name, double recall, int64_t queries, const char* none) {
-    return counted && queries == 0 ? std::string(none) : absl::StrFormat("%s %.4f", name, recall);
+    return NoQueriesIn(s, queries) ? std::string(none) : absl::StrFormat("%s %.4f", name, recall);
   };
   return absl::StrFormat("Recall@1 %.4f (%s, %s)", s.recall1_all,
                          part("rpt", s.recall1_rpt, s.queries_rpt, "no same-direction queries"),

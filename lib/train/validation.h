@@ -28,6 +28,12 @@ struct ValidationScore {
 // Pools scores of disjoint query sets: each category's recall weighted by its queries.
 ValidationScore PoolScores(const std::vector<ValidationScore>& scores);
 
+// Whether a category of `s` had no query (its recall means nothing): known only when the
+// counts are (queries_all > 0; records older than the counts have none).
+inline bool NoQueriesIn(const ValidationScore& s, int64_t category_queries) {
+  return s.queries_all > 0 && category_queries == 0;
+}
+
 // "Recall@1 0.9202 (rpt 0.9202, rev 0.7706)"; a category the pair has no query of reads
 // "no reversed queries" (or same-direction) instead of a recall of 0. A score whose
 // counts are unknown (queries_all 0, as read from a record older than the counts) prints
